@@ -1,0 +1,30 @@
+# Exactly one controller to run, with its parameters. Sent by the supervisor whenever the
+# selection changes and at a steady low rate besides. All vectors are in the end-effector
+# (tool) frame of the task file's frame convention unless stated otherwise.
+uint8 HOLD = 0          # zero joint velocity
+uint8 IBVS = 1          # image-based visual servoing to a recorded goal view
+uint8 BALL_SERVO = 2    # EE pointing down, descend, x-y servo over the closest ball
+uint8 IMPEDANCE = 3     # admittance-style impedance: motion + stiffness + force servo
+
+Header header
+uint32 sequence                    # increments with every change of selection
+string state                       # task state whose controller this is
+string controller                  # controller name from the task file
+uint8 type
+
+# IBVS
+string target_view                 # goal-view id (file stem under the task's view directory)
+float64 servo_gain                 # lambda of the servo law (1/s); 0 = nodelet default
+
+# motion (IMPEDANCE, BALL_SERVO)
+geometry_msgs/Vector3 motion_direction   # unit vector, tool frame
+float64 speed                      # m/s along motion_direction
+
+# force servoing (IMPEDANCE, BALL_SERVO): desired wrench of the environment on the tool
+# (Fx Fy Fz Tx Ty Tz, N and N·m, tool frame) on the axes flagged in wrench_servo_axes
+float64[6] desired_wrench
+bool[6] wrench_servo_axes
+float64[6] stiffness               # N/m, N·m/rad holding the non-moving, non-servoed axes
+
+float64 hand_inflation             # soft hand, 0 = deflated .. 1 = fully inflated
+string reason                      # why HOLD (empty otherwise)
