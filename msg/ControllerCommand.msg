@@ -26,5 +26,5 @@ float64[6] desired_wrench
 bool[6] wrench_servo_axes
 float64[6] stiffness               # N/m, N·m/rad holding the non-moving, non-servoed axes
 
-float64 hand_inflation             # soft hand, 0 = deflated .. 1 = fully inflated
+float64 hand_inflation             # soft hand, 0 = deflated .. 1 = fully inflated; < 0 = keep as is (HOLD)
 string reason                      # why HOLD (empty otherwise)

@@ -54,7 +54,8 @@ def inertial(mass, length, radius=0.05, xyz=(0, 0, 0)):
     return (
         f'    <inertial>\n      <origin xyz="{fmt(*xyz)}" rpy="0 0 0"/>\n'
         f'      <mass value="{mass:.6g}"/>\n'
-        f'      <inertia ixx="{ixx:.6g}" ixy="0" ixz="0" iyy="{ixx:.6g}" iyz="0" izz="{izz:.6g}"/>\n'
+        f'      <inertia ixx="{ixx:.6g}" ixy="0" ixz="0" iyy="{ixx:.6g}" iyz="0"'
+        f' izz="{izz:.6g}"/>\n'
         f"    </inertial>\n"
     )
 
@@ -109,7 +110,8 @@ def generate():
         out.append(f'    <origin xyz="{fmt(paa, 0, pd)}" rpy="{fmt(pa, 0, 0)}"/>')
         out.append('    <axis xyz="0 0 1"/>')
         out.append(
-            f'    <limit lower="{lo}" upper="{hi}" velocity="{VELOCITY_LIMIT}" effort="{EFFORT_LIMIT}"/>'
+            f'    <limit lower="{lo}" upper="{hi}"'
+            f' velocity="{VELOCITY_LIMIT}" effort="{EFFORT_LIMIT}"/>'
         )
         out.append('    <dynamics damping="0.5" friction="0.0"/>')
         out.append("  </joint>")
@@ -137,7 +139,9 @@ def generate():
     ]
     bodies = {
         "wam/ft_sensor_link": inertial(0.25, FT_SENSOR_LENGTH, 0.04, (0, 0, 0.0))
-        + cylinder_between((0, 0, -FT_SENSOR_OFFSET), (0, 0, FT_SENSOR_LENGTH - FT_SENSOR_OFFSET), 0.04),
+        + cylinder_between(
+            (0, 0, -FT_SENSOR_OFFSET), (0, 0, FT_SENSOR_LENGTH - FT_SENSOR_OFFSET), 0.04
+        ),
         "hand/palm_link": inertial(PALM_MASS, PALM_LENGTH, 0.04, (0, 0, PALM_LENGTH / 2))
         + box((0, 0, PALM_LENGTH / 2), (PALM_THICKNESS, PALM_WIDTH, PALM_LENGTH), "hand_orange"),
         "camera_color_optical_frame": box((0, 0, -0.012), (0.09, 0.025, 0.025), "sensor_black"),
@@ -148,7 +152,11 @@ def generate():
         out.append(f'    <origin xyz="{fmt(*xyz)}" rpy="{fmt(*rpy)}"/>')
         out.append("  </joint>")
         body = bodies.get(name, "")
-        out.append(f'  <link name="{name}">' + ("\n" + body.rstrip("\n") + "\n  " if body else "") + "</link>")
+        out.append(
+            f'  <link name="{name}">'
+            + ("\n" + body.rstrip("\n") + "\n  " if body else "")
+            + "</link>"
+        )
     out.append("</robot>")
     return "\n".join(out) + "\n"
 
@@ -158,7 +166,10 @@ def main(argv):
     text = generate()
     if "--check" in argv:
         if not path.exists() or path.read_text() != text:
-            print(f"{path}: differs from tools/generate_urdf.py output; run the script", file=sys.stderr)
+            print(
+                f"{path}: differs from tools/generate_urdf.py output; run the script",
+                file=sys.stderr,
+            )
             return 1
         return 0
     path.write_text(text)

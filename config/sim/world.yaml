@@ -1,0 +1,77 @@
+# World parameters of the MuJoCo simulation (loaded by simulation/world_params.py; every key is
+# required and checked). Units: metres, kilograms, seconds, radians, newtons.
+physics:
+  timestep: 0.002          # = the 500 Hz driver period (libbarrett 2 ms)
+  noslip_iterations: 3     # DESIGN.md §6: balls creep out of the hand without it
+  solver_iterations: 50
+  contact_solref: [0.005, 1.0]
+  contact_solimp: [0.9, 0.95, 0.001]
+robot:
+  # wam/base_link (DH frame 0, at the shoulder) in the world; the robot faces +x (the cabinet).
+  base_xyz: [0.0, 0.0, 0.60]
+  base_yaw: 0.0
+  # Reflected motor inertia per joint (the WAM's cable drives make it dominate the wrist).
+  armature: [0.20, 0.20, 0.08, 0.08, 0.01, 0.01, 0.004]
+  # Joint PD of the driver's position/velocity tracking (libbarrett-like magnitudes, N·m/rad
+  # and N·m·s/rad); gravity is compensated with the calibrated arm+hand model.
+  kp: [900.0, 2500.0, 600.0, 500.0, 50.0, 50.0, 8.0]
+  kd: [10.0, 20.0, 5.0, 2.0, 0.5, 0.5, 0.05]
+  home: [0.0, -2.0, 0.0, 3.13, 0.0, 0.0, 0.0]
+  # Nominal start pose of the drawer task: wrist camera sees the cabinet front from ~0.8 m,
+  # tool z toward the cabinet, tool x down. Each joint is jittered uniformly by ±start_jitter.
+  start_drawer: [0.0, -0.35, 0.0, 1.75, 0.0, 0.17, 0.0]
+  # Nominal start pose of the ball task: camera looks down at the open drawer from the front.
+  start_balls: [0.0, -0.25, 0.0, 1.85, 0.0, 0.55, 0.0]
+  start_jitter: 0.04
+  joint_move_speed: 0.5    # rad/s of /wam/joint_move and /wam/go_home (largest joint)
+  velocity_limit: 1.5      # rad/s, commands are clamped to it (counted)
+hand:
+  finger_count: 4
+  finger_spacing: 0.0225
+  link_count: 3
+  link_length: 0.037
+  link_radius: 0.009
+  link_mass: 0.015
+  curl_at_full_inflation: 1.4835   # 85 degrees per joint
+  kp: 0.6
+  kv: 0.01
+  torque_limit: 0.5
+  inflation_rate: 0.8      # 1/s: the valves fill/empty the fingers at most this fast
+  friction: 1.0
+ft_sensor:
+  force_noise_std: 0.05    # N, white
+  torque_noise_std: 0.003  # N·m, white
+  bias_drift_std: 0.0      # N/sqrt(s) random walk of the force bias (0: none)
+  saturation: 99.99        # N, like wam_node's FT
+cabinet:
+  # Cabinet front face centre (at floor height) in the world; its outward normal faces the robot.
+  front_xy: [0.80, 0.0]
+  yaw: 0.0                 # extra rotation about z (0: front faces -x, toward the robot)
+  jitter_xy: 0.02          # uniform ± by seed
+  jitter_yaw: 0.05
+  depth: 0.50
+  width: 0.56
+  height: 0.50
+drawer:
+  mass: 2.0
+  slide_friction: 5.0      # N, frictionloss of the prismatic joint
+  slide_damping: 5.0       # N·s/m
+  travel: 0.35             # m, joint limit
+  handle_radius: 0.010
+  handle_length: 0.150
+  handle_proud: 0.035      # plate face to bar axis
+  start_opening_balls: 0.30  # ball task starts with the drawer open this far
+balls:
+  count: 3
+  radius: 0.0335
+  mass: 0.10
+  friction: 1.0
+  rgba: [0.80, 1.0, 0.10, 1.0]   # fluorescent yellow-green, absent from every texture
+camera:
+  width: 640
+  height: 480
+  focal_px: 615.0          # D435 colour at 640x480; fx = fy, principal point at the centre
+  rate_hz: 30.0
+  depth_min: 0.10          # m; nearer or farther pixels read 0 (no depth), like the D435
+  depth_max: 6.0
+  latency: 0.033           # s of sim time from exposure to publication (fixed: deterministic)

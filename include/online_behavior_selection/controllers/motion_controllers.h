@@ -1,0 +1,58 @@
+// Controllers that map the robot state (and wrench, ball detections) to a desired tool twist:
+// admittance-style impedance with force servoing, and the ball servo. Twists are [v; w] with
+// base-frame axes, v at the tool origin.
+#pragma once
+
+#include "online_behavior_selection/controllers/types.h"
+
+namespace obs_controllers {
+
+struct ControlResult {
+  Vector6d twist = Vector6d::Zero();
+  double error_norm = 0.0;
+  std::string hold_reason;  // non-empty: this tick must hold
+};
+
+// Wrench convention: environment's force/torque on the tool, tool frame, at the tool origin.
+// Motion along the command's direction at speed; flagged axes servo v = g (F - F_desired);
+// other axes are springs to the pose at activation: v = (K e + F) / D (F past a deadband).
+class ImpedanceController {
+ public:
+  explicit ImpedanceController(const ImpedanceParams& params) : params_(params) {}
+  void activate(const CommandSpec& cmd, const RobotState& state);
+  ControlResult compute(const RobotState& state, const Vector6d& wrench) const;
+  // Tool-frame twist before conversion to base axes (exposed for tests).
+  Vector6d toolFrameTwist(const RobotState& state, const Vector6d& wrench) const;
+
+ private:
+  ImpedanceParams params_;
+  CommandSpec cmd_;
+  Vector6d stiffness_ = Vector6d::Zero();
+  Eigen::Isometry3d anchor_ = Eigen::Isometry3d::Identity();
+};
+
+// Tool z servoed to world -z, descent at speed along world -z (stopped by the force guard),
+// horizontal servo of the tool origin over the closest ball (3-D from the detector, or from the
+// apparent radius when its depth is missing). Flagged wrench axes are force-servoed as above.
+class BallServoController {
+ public:
+  BallServoController(const BallServoParams& ball, const ImpedanceParams& impedance)
+      : params_(ball), impedance_(impedance) {}
+  void activate(const CommandSpec& cmd) { cmd_ = cmd; }
+  ControlResult compute(const RobotState& state, const Vector6d& wrench,
+                        const BallDetectionSet* balls, const CameraIntrinsics* camera,
+                        double now) const;
+  // Closest ball in the base frame; false if none is usable.
+  bool closestBall(const RobotState& state, const BallDetectionSet& balls,
+                   const CameraIntrinsics* camera, Eigen::Vector3d* p_base) const;
+
+ private:
+  BallServoParams params_;
+  ImpedanceParams impedance_;
+  CommandSpec cmd_;
+};
+
+// Rotation vector (axis * angle) of R.
+Eigen::Vector3d rotationVector(const Eigen::Matrix3d& R);
+
+}  // namespace obs_controllers

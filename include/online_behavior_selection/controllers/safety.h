@@ -1,0 +1,52 @@
+// From a desired tool twist to safe joint velocities: Cartesian speed cap, damped least squares
+// through the Jacobian, joint-limit margin and joint velocity limits. Always applied, whatever
+// controller produced the twist.
+#pragma once
+
+#include <Eigen/Core>
+
+#include "online_behavior_selection/controllers/kinematics.h"
+
+namespace obs_controllers {
+
+struct SafetyParams {
+  double max_joint_velocity = 0.5;  // rad/s, additionally capped by each joint's URDF limit
+  double max_linear_speed = 0.15;   // m/s at the tool origin
+  double max_angular_speed = 0.5;   // rad/s
+  double joint_limit_margin = 0.05;  // rad kept free before each URDF limit
+  double dls_damping = 0.02;        // lambda of damped least squares (m, rad)
+};
+
+struct SaturationFlags {
+  bool cartesian = false;       // the tool twist was scaled down to the speed cap
+  bool joint_velocity = false;  // joint velocities were scaled down to their limits
+  bool joint_limit = false;     // a joint inside its margin was stopped or slowed
+  bool any() const { return cartesian || joint_velocity || joint_limit; }
+};
+
+class SafetyLimiter {
+ public:
+  SafetyLimiter(const JointLimits& limits, const SafetyParams& params);
+
+  // Scales a [v; w] twist (base axes) down uniformly to the linear and angular caps.
+  Vector6d capTwist(const Vector6d& twist, SaturationFlags* flags) const;
+  // qdot = J^T (J J^T + lambda^2 I)^-1 twist.
+  Eigen::VectorXd dampedLeastSquares(const Matrix6Xd& jacobian, const Vector6d& twist) const;
+  // Inside a band of 2*margin before a limit the speed toward it ramps to zero at limit - margin;
+  // beyond that it is zero (motion away from the limit stays allowed). Then all joints are scaled
+  // by one factor so that none exceeds its velocity limit (keeps the direction of motion).
+  Eigen::VectorXd limitJoints(const Eigen::VectorXd& q, const Eigen::VectorXd& qdot,
+                              SaturationFlags* flags) const;
+  // The whole chain: cap, DLS, limits. Non-finite input gives zeros.
+  Eigen::VectorXd toJointVelocities(const Eigen::VectorXd& q, const Matrix6Xd& jacobian,
+                                    const Vector6d& twist, SaturationFlags* flags) const;
+
+  const Eigen::VectorXd& velocityLimits() const { return velocity_limits_; }
+
+ private:
+  JointLimits limits_;
+  SafetyParams params_;
+  Eigen::VectorXd velocity_limits_;
+};
+
+}  // namespace obs_controllers

@@ -1,0 +1,116 @@
+// Plain data shared by the controller core: commands, parameters and sensor inputs (no ROS).
+#pragma once
+
+#include <Eigen/Geometry>
+#include <array>
+#include <cstdint>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "online_behavior_selection/controllers/kinematics.h"
+#include "online_behavior_selection/controllers/safety.h"
+
+namespace obs_controllers {
+
+// Values of ControllerCommand.type.
+enum ControllerType : uint8_t { kHold = 0, kIbvs = 1, kBallServo = 2, kImpedance = 3 };
+const char* controllerTypeName(int type);
+
+// Mirror of online_behavior_selection/ControllerCommand; vectors in the tool frame.
+struct CommandSpec {
+  uint32_t sequence = 0;
+  std::string state, controller;
+  int type = kHold;
+  std::string target_view;
+  double servo_gain = 0.0;
+  Eigen::Vector3d motion_direction = Eigen::Vector3d::Zero();
+  double speed = 0.0;
+  Vector6d desired_wrench = Vector6d::Zero();
+  std::array<bool, 6> wrench_servo_axes{};
+  Vector6d stiffness = Vector6d::Zero();
+  double hand_inflation = 0.0;
+  std::string reason;
+};
+
+// Same selection = same controller keeps running (the supervisor re-sends at a low rate).
+bool sameSelection(const CommandSpec& a, const CommandSpec& b);
+
+// Empty if the command can run; else why not (one line). known_view answers for IBVS views.
+std::string validateCommand(const CommandSpec& cmd,
+                            const std::function<bool(const std::string&)>& known_view);
+
+struct ImpedanceParams {
+  Vector6d default_stiffness = (Vector6d() << 300, 300, 300, 10, 10, 10).finished();
+  double linear_damping = 100.0;   // N s/m: v = (K e + F) / D on held axes
+  double angular_damping = 5.0;    // N m s/rad
+  double force_gain = 0.004;       // m/s per N of force error on servoed axes
+  double torque_gain = 0.05;       // rad/s per N m of torque error on servoed axes
+  double force_deadband = 1.0;     // N, compliance ignores smaller forces (sensor noise)
+  double torque_deadband = 0.1;    // N m
+};
+
+struct BallServoParams {
+  double xy_gain = 1.0;             // 1/s, horizontal position servo over the ball
+  double orientation_gain = 1.0;    // 1/s, tool z toward world -z
+  double max_xy_speed = 0.08;       // m/s
+  double force_guard = 8.0;         // N, |F| above it stops the descent
+  double detection_timeout = 0.5;   // s, older detections are not servoed on
+  double ball_radius = 0.0335;      // m, depth from apparent radius when 3-D is missing
+};
+
+struct IbvsParams {
+  double default_gain = 0.5;      // lambda (1/s) when the command's servo_gain is 0
+  double ratio_test = 0.6;        // Lowe ratio for SIFT matches
+  double image_scale = 0.5;       // SIFT runs on the image scaled by this (speed)
+  int sift_features = 1000;       // keypoints per image (0 = all)
+  int max_features = 40;          // point features in the servo law
+  int min_features = 4;           // fewer -> hold
+  double memory_max_age = 60.0;   // s, older remembered 3-D feature positions are dropped
+  double min_depth = 0.05;        // m, points nearer (or behind) the camera are not used
+};
+
+struct CoreParams {
+  SafetyParams safety;
+  ImpedanceParams impedance;
+  BallServoParams ball;
+  IbvsParams ibvs;
+  double joint_state_timeout = 0.05;  // s
+  double wrench_timeout = 0.1;        // s
+  double image_timeout = 0.5;         // s
+  double command_timeout = 2.0;       // s, 0 = a command never expires
+};
+
+// Empty if valid; else "<key> = <value>: <why>" for the first bad entry.
+std::string validateParams(const CoreParams& p);
+
+struct CameraIntrinsics {
+  double fx = 0, fy = 0, cx = 0, cy = 0;
+  int width = 0, height = 0;
+  bool valid() const { return fx > 0 && fy > 0 && width > 0 && height > 0; }
+};
+
+struct BallObservation {
+  double u = 0, v = 0, radius_px = 0;
+  Eigen::Vector3d p_camera = Eigen::Vector3d::Constant(NAN);  // NaN when depth was missing
+};
+
+struct BallDetectionSet {
+  double time = 0;  // receipt time, core clock
+  std::vector<BallObservation> balls;
+};
+
+// Kinematic state of one tick.
+struct RobotState {
+  Eigen::VectorXd q;
+  Eigen::Isometry3d tool = Eigen::Isometry3d::Identity();    // tool in base
+  Eigen::Isometry3d camera = Eigen::Isometry3d::Identity();  // camera optical frame in base
+};
+
+// Joint state: reorders by name into chain order; empty string if accepted, else why not.
+std::string jointStateToChainOrder(const std::vector<std::string>& names,
+                                   const std::vector<double>& positions,
+                                   const std::vector<std::string>& chain_names,
+                                   Eigen::VectorXd* q);
+
+}  // namespace obs_controllers

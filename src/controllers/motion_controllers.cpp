@@ -1,0 +1,144 @@
+#include "online_behavior_selection/controllers/motion_controllers.h"
+
+#include <algorithm>
+#include <cmath>
+
+namespace obs_controllers {
+namespace {
+
+double deadband(double value, double band) {
+  if (std::abs(value) <= band) return 0.0;
+  return value - std::copysign(band, value);
+}
+
+Vector6d toBaseAxes(const Eigen::Matrix3d& R, const Vector6d& tool_twist) {
+  Vector6d out;
+  out.head<3>() = R * tool_twist.head<3>();
+  out.tail<3>() = R * tool_twist.tail<3>();
+  return out;
+}
+
+}  // namespace
+
+Eigen::Vector3d rotationVector(const Eigen::Matrix3d& R) {
+  const Eigen::AngleAxisd aa(R);
+  return aa.axis() * aa.angle();
+}
+
+void ImpedanceController::activate(const CommandSpec& cmd, const RobotState& state) {
+  cmd_ = cmd;
+  anchor_ = state.tool;
+  for (int i = 0; i < 6; ++i)
+    stiffness_[i] = cmd.stiffness[i] > 0.0 ? cmd.stiffness[i] : params_.default_stiffness[i];
+}
+
+Vector6d ImpedanceController::toolFrameTwist(const RobotState& state,
+                                             const Vector6d& wrench) const {
+  const Eigen::Matrix3d R = state.tool.linear();
+  const Eigen::Vector3d dir = cmd_.speed > 0.0 ? cmd_.motion_direction.normalized()
+                                               : Eigen::Vector3d::Zero().eval();
+  // Errors of the anchor pose seen from the current tool frame; the anchor slides along the
+  // motion direction, so its component there is not an error.
+  Eigen::Vector3d e_pos = R.transpose() * (anchor_.translation() - state.tool.translation());
+  e_pos -= e_pos.dot(dir) * dir;
+  const Eigen::Vector3d e_rot = rotationVector(R.transpose() * anchor_.linear());
+  const Eigen::Vector3d motion = cmd_.speed * dir;
+  Vector6d twist;
+  for (int i = 0; i < 6; ++i) {
+    const bool linear = i < 3;
+    const double error = linear ? e_pos[i] : e_rot[i - 3];
+    if (cmd_.wrench_servo_axes[i]) {
+      twist[i] = (linear ? params_.force_gain : params_.torque_gain) *
+                 (wrench[i] - cmd_.desired_wrench[i]);
+    } else {
+      const double load =
+          deadband(wrench[i], linear ? params_.force_deadband : params_.torque_deadband);
+      twist[i] = (stiffness_[i] * error + load) /
+                 (linear ? params_.linear_damping : params_.angular_damping);
+      if (linear) twist[i] += motion[i];
+    }
+  }
+  return twist;
+}
+
+ControlResult ImpedanceController::compute(const RobotState& state,
+                                           const Vector6d& wrench) const {
+  ControlResult out;
+  out.twist = toBaseAxes(state.tool.linear(), toolFrameTwist(state, wrench));
+  double force_error = 0.0;
+  bool any_servo = false;
+  for (int i = 0; i < 3; ++i) {
+    if (!cmd_.wrench_servo_axes[i]) continue;
+    any_servo = true;
+    force_error += std::pow(wrench[i] - cmd_.desired_wrench[i], 2);
+  }
+  if (any_servo) {
+    out.error_norm = std::sqrt(force_error);  // N
+  } else {
+    Eigen::Vector3d e = anchor_.translation() - state.tool.translation();
+    const Eigen::Vector3d dir_base = state.tool.linear() * cmd_.motion_direction;
+    if (cmd_.speed > 0.0) e -= e.dot(dir_base.normalized()) * dir_base.normalized();
+    out.error_norm = e.norm();  // m off the line
+  }
+  return out;
+}
+
+bool BallServoController::closestBall(const RobotState& state, const BallDetectionSet& balls,
+                                      const CameraIntrinsics* camera,
+                                      Eigen::Vector3d* p_base) const {
+  double best = INFINITY;
+  for (const auto& ball : balls.balls) {
+    Eigen::Vector3d p_cam = ball.p_camera;
+    if (!p_cam.allFinite() || p_cam.z() <= 0.0) {
+      if (!camera || !camera->valid() || !(ball.radius_px > 0.0)) continue;
+      // Apparent radius -> depth of a ball of known size (pinhole).
+      const double z = camera->fx * params_.ball_radius / ball.radius_px;
+      p_cam = Eigen::Vector3d((ball.u - camera->cx) / camera->fx * z,
+                              (ball.v - camera->cy) / camera->fy * z, z);
+    }
+    const Eigen::Vector3d p = state.camera * p_cam;
+    const double d = (p - state.tool.translation()).norm();
+    if (d < best) {
+      best = d;
+      *p_base = p;
+    }
+  }
+  return std::isfinite(best);
+}
+
+ControlResult BallServoController::compute(const RobotState& state, const Vector6d& wrench,
+                                           const BallDetectionSet* balls,
+                                           const CameraIntrinsics* camera, double now) const {
+  ControlResult out;
+  const Eigen::Matrix3d R = state.tool.linear();
+  const Eigen::Vector3d z_tool = R.col(2);
+  const Eigen::Vector3d z_goal(0.0, 0.0, -1.0);
+  Vector6d twist = Vector6d::Zero();
+  twist.tail<3>() = params_.orientation_gain * z_tool.cross(z_goal);
+
+  const bool guarded = wrench.head<3>().norm() > params_.force_guard;
+  if (!guarded) twist[2] = -cmd_.speed;
+
+  Eigen::Vector3d ball;
+  out.error_norm = NAN;
+  if (balls && now - balls->time <= params_.detection_timeout &&
+      closestBall(state, *balls, camera, &ball)) {
+    Eigen::Vector2d v_xy = params_.xy_gain * (ball - state.tool.translation()).head<2>();
+    if (v_xy.norm() > params_.max_xy_speed) v_xy *= params_.max_xy_speed / v_xy.norm();
+    twist.head<2>() = v_xy;
+    out.error_norm = (ball - state.tool.translation()).head<2>().norm();  // m, horizontal
+  }
+  // Force-servoed axes are tool-frame components: replace those.
+  Vector6d tool_twist;
+  tool_twist.head<3>() = R.transpose() * twist.head<3>();
+  tool_twist.tail<3>() = R.transpose() * twist.tail<3>();
+  for (int i = 0; i < 6; ++i) {
+    if (!cmd_.wrench_servo_axes[i]) continue;
+    tool_twist[i] = (i < 3 ? impedance_.force_gain : impedance_.torque_gain) *
+                    (wrench[i] - cmd_.desired_wrench[i]);
+  }
+  out.twist = toBaseAxes(R, tool_twist);
+  return out;
+}
+
+}  // namespace obs_controllers

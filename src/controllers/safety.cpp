@@ -1,0 +1,80 @@
+#include "online_behavior_selection/controllers/safety.h"
+
+#include <Eigen/Cholesky>
+#include <algorithm>
+#include <cmath>
+
+namespace obs_controllers {
+
+SafetyLimiter::SafetyLimiter(const JointLimits& limits, const SafetyParams& params)
+    : limits_(limits), params_(params) {
+  velocity_limits_ = limits_.velocity.cwiseMin(params_.max_joint_velocity);
+}
+
+Vector6d SafetyLimiter::capTwist(const Vector6d& twist, SaturationFlags* flags) const {
+  const double linear = twist.head<3>().norm();
+  const double angular = twist.tail<3>().norm();
+  double scale = 1.0;
+  if (linear > params_.max_linear_speed) scale = params_.max_linear_speed / linear;
+  if (angular > params_.max_angular_speed)
+    scale = std::min(scale, params_.max_angular_speed / angular);
+  if (scale < 1.0) flags->cartesian = true;
+  return twist * scale;
+}
+
+Eigen::VectorXd SafetyLimiter::dampedLeastSquares(const Matrix6Xd& jacobian,
+                                                  const Vector6d& twist) const {
+  Eigen::Matrix<double, 6, 6> jjt = jacobian * jacobian.transpose();
+  jjt.diagonal().array() += params_.dls_damping * params_.dls_damping;
+  return jacobian.transpose() * jjt.ldlt().solve(twist);
+}
+
+Eigen::VectorXd SafetyLimiter::limitJoints(const Eigen::VectorXd& q, const Eigen::VectorXd& qdot,
+                                           SaturationFlags* flags) const {
+  Eigen::VectorXd out = qdot;
+  const double margin = params_.joint_limit_margin;
+  for (int i = 0; i < out.size(); ++i) {
+    const double room = out[i] > 0.0 ? limits_.upper[i] - q[i] : q[i] - limits_.lower[i];
+    // allowed speed toward the limit: full beyond 2*margin, zero at (and inside) margin
+    const double ramp = margin > 0.0 ? std::clamp((room - margin) / margin, 0.0, 1.0)
+                                     : (room > 0.0 ? 1.0 : 0.0);
+    const double allowed = ramp * velocity_limits_[i];
+    if (std::abs(out[i]) > allowed) {
+      out[i] = std::copysign(allowed, out[i]);
+      flags->joint_limit = true;
+    }
+  }
+  double scale = 1.0;
+  for (int i = 0; i < out.size(); ++i) {
+    if (std::abs(out[i]) > velocity_limits_[i])
+      scale = std::min(scale, velocity_limits_[i] / std::abs(out[i]));
+  }
+  if (scale < 1.0) {
+    out *= scale;
+    flags->joint_velocity = true;
+  }
+  return out;
+}
+
+Eigen::VectorXd SafetyLimiter::toJointVelocities(const Eigen::VectorXd& q,
+                                                 const Matrix6Xd& jacobian, const Vector6d& twist,
+                                                 SaturationFlags* flags) const {
+  if (!twist.allFinite() || !q.allFinite()) return Eigen::VectorXd::Zero(q.size());
+  const Vector6d capped = capTwist(twist, flags);
+  Eigen::VectorXd qdot = dampedLeastSquares(jacobian, capped);
+  // Uniform scaling first so that the joint-limit ramp sees the speeds actually commanded.
+  double scale = 1.0;
+  for (int i = 0; i < qdot.size(); ++i) {
+    if (std::abs(qdot[i]) > velocity_limits_[i])
+      scale = std::min(scale, velocity_limits_[i] / std::abs(qdot[i]));
+  }
+  if (scale < 1.0) {
+    qdot *= scale;
+    flags->joint_velocity = true;
+  }
+  qdot = limitJoints(q, qdot, flags);
+  if (!qdot.allFinite()) return Eigen::VectorXd::Zero(q.size());
+  return qdot;
+}
+
+}  // namespace obs_controllers

@@ -1,0 +1,137 @@
+#include "online_behavior_selection/controllers/types.h"
+
+#include <cmath>
+#include <sstream>
+
+namespace obs_controllers {
+namespace {
+
+std::string num(double v) {
+  std::ostringstream s;
+  s << v;
+  return s.str();
+}
+
+}  // namespace
+
+const char* controllerTypeName(int type) {
+  switch (type) {
+    case kHold:
+      return "HOLD";
+    case kIbvs:
+      return "IBVS";
+    case kBallServo:
+      return "BALL_SERVO";
+    case kImpedance:
+      return "IMPEDANCE";
+    default:
+      return "UNKNOWN";
+  }
+}
+
+bool sameSelection(const CommandSpec& a, const CommandSpec& b) {
+  return a.sequence == b.sequence && a.type == b.type && a.controller == b.controller &&
+         a.state == b.state && a.target_view == b.target_view;
+}
+
+std::string validateCommand(const CommandSpec& cmd,
+                            const std::function<bool(const std::string&)>& known_view) {
+  if (cmd.type != kHold && cmd.type != kIbvs && cmd.type != kBallServo && cmd.type != kImpedance)
+    return "unknown controller type " + std::to_string(cmd.type);
+  if (!std::isfinite(cmd.hand_inflation) || cmd.hand_inflation < 0.0 || cmd.hand_inflation > 1.0)
+    return "hand_inflation " + num(cmd.hand_inflation) + " outside [0, 1]";
+  if (cmd.type == kIbvs) {
+    if (!std::isfinite(cmd.servo_gain) || cmd.servo_gain < 0.0)
+      return "servo_gain " + num(cmd.servo_gain) + " is not a finite value >= 0";
+    if (cmd.target_view.empty()) return "IBVS without target_view";
+    if (!known_view(cmd.target_view)) return "unknown target_view '" + cmd.target_view + "'";
+  }
+  if (cmd.type == kImpedance || cmd.type == kBallServo) {
+    if (!std::isfinite(cmd.speed) || cmd.speed < 0.0)
+      return "speed " + num(cmd.speed) + " is not a finite value >= 0";
+    if (!cmd.motion_direction.allFinite()) return "motion_direction has NaN/inf";
+    if (cmd.type == kImpedance && cmd.speed > 0.0 &&
+        std::abs(cmd.motion_direction.norm() - 1.0) > 1e-3)
+      return "motion_direction is not a unit vector (norm " + num(cmd.motion_direction.norm()) +
+             ")";
+    if (!cmd.desired_wrench.allFinite()) return "desired_wrench has NaN/inf";
+    if (!cmd.stiffness.allFinite() || (cmd.stiffness.array() < 0.0).any())
+      return "stiffness has NaN/inf or a negative entry";
+  }
+  return "";
+}
+
+std::string validateParams(const CoreParams& p) {
+  auto positive = [](const char* key, double v) -> std::string {
+    return std::isfinite(v) && v > 0.0 ? "" : std::string(key) + " = " + num(v) + ": must be > 0";
+  };
+  auto non_negative = [](const char* key, double v) -> std::string {
+    return std::isfinite(v) && v >= 0.0 ? ""
+                                        : std::string(key) + " = " + num(v) + ": must be >= 0";
+  };
+  const std::string checks[] = {
+      positive("max_joint_velocity", p.safety.max_joint_velocity),
+      positive("max_linear_speed", p.safety.max_linear_speed),
+      positive("max_angular_speed", p.safety.max_angular_speed),
+      non_negative("joint_limit_margin", p.safety.joint_limit_margin),
+      non_negative("dls_damping", p.safety.dls_damping),
+      positive("joint_state_timeout", p.joint_state_timeout),
+      positive("wrench_timeout", p.wrench_timeout),
+      positive("image_timeout", p.image_timeout),
+      non_negative("command_timeout", p.command_timeout),
+      positive("impedance/linear_damping", p.impedance.linear_damping),
+      positive("impedance/angular_damping", p.impedance.angular_damping),
+      non_negative("impedance/force_gain", p.impedance.force_gain),
+      non_negative("impedance/torque_gain", p.impedance.torque_gain),
+      non_negative("impedance/force_deadband", p.impedance.force_deadband),
+      non_negative("impedance/torque_deadband", p.impedance.torque_deadband),
+      non_negative("ball_servo/xy_gain", p.ball.xy_gain),
+      non_negative("ball_servo/orientation_gain", p.ball.orientation_gain),
+      positive("ball_servo/max_xy_speed", p.ball.max_xy_speed),
+      positive("ball_servo/force_guard", p.ball.force_guard),
+      positive("ball_servo/detection_timeout", p.ball.detection_timeout),
+      positive("ball_servo/ball_radius", p.ball.ball_radius),
+      positive("ibvs/default_gain", p.ibvs.default_gain),
+      positive("ibvs/image_scale", p.ibvs.image_scale),
+      positive("ibvs/memory_max_age", p.ibvs.memory_max_age),
+      non_negative("ibvs/min_depth", p.ibvs.min_depth),
+  };
+  for (const auto& c : checks)
+    if (!c.empty()) return c;
+  for (int i = 0; i < 6; ++i)
+    if (!std::isfinite(p.impedance.default_stiffness[i]) || p.impedance.default_stiffness[i] < 0)
+      return "impedance/default_stiffness[" + std::to_string(i) +
+             "] = " + num(p.impedance.default_stiffness[i]) + ": must be >= 0";
+  if (!(p.ibvs.ratio_test > 0.0 && p.ibvs.ratio_test <= 1.0))
+    return "ibvs/ratio_test = " + num(p.ibvs.ratio_test) + ": must be in (0, 1]";
+  if (p.ibvs.image_scale > 1.0)
+    return "ibvs/image_scale = " + num(p.ibvs.image_scale) + ": must be in (0, 1]";
+  if (p.ibvs.min_features < 3)
+    return "ibvs/min_features = " + std::to_string(p.ibvs.min_features) + ": must be >= 3";
+  if (p.ibvs.max_features < p.ibvs.min_features)
+    return "ibvs/max_features = " + std::to_string(p.ibvs.max_features) +
+           ": must be >= ibvs/min_features";
+  if (p.ibvs.sift_features < 0)
+    return "ibvs/sift_features = " + std::to_string(p.ibvs.sift_features) + ": must be >= 0";
+  return "";
+}
+
+std::string jointStateToChainOrder(const std::vector<std::string>& names,
+                                   const std::vector<double>& positions,
+                                   const std::vector<std::string>& chain_names,
+                                   Eigen::VectorXd* q) {
+  if (names.size() != positions.size())
+    return std::to_string(names.size()) + " names but " + std::to_string(positions.size()) +
+           " positions";
+  q->resize(chain_names.size());
+  for (size_t j = 0; j < chain_names.size(); ++j) {
+    size_t i = 0;
+    while (i < names.size() && names[i] != chain_names[j]) ++i;
+    if (i == names.size()) return "joint '" + chain_names[j] + "' missing";
+    if (!std::isfinite(positions[i])) return "joint '" + chain_names[j] + "' position not finite";
+    (*q)[j] = positions[i];
+  }
+  return "";
+}
+
+}  // namespace obs_controllers

@@ -1,0 +1,284 @@
+"""rospy wrapper around SupervisorCore: topics in, Belief and ControllerCommand out.
+
+Threads: rospy runs each subscription's callback on its own thread. The wrench callback owns
+the filter (one update per sample). The image callback classifies on its thread and hands the
+result over under `_lock`, which is held only for the hand-over and the filter update itself,
+never across the classification.
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+import threading
+
+import numpy as np
+import rospy
+from geometry_msgs.msg import PoseStamped, Wrench, WrenchStamped
+from sensor_msgs.msg import Image
+from std_msgs.msg import Header
+from std_srvs.srv import Trigger, TriggerResponse
+
+from online_behavior_selection.msg import Belief, ControllerCommand
+
+from .core import SupervisorCore, command_fields, hold_fields
+from .params import ParameterError, read_parameters, resolve_package_path
+from .task_spec import TaskFileError, load_task
+from .wrench_processing import WrenchPreprocessor, quaternion_to_matrix
+
+
+def image_to_bgr(msg: Image):
+    """sensor_msgs/Image -> HxWx3 uint8 BGR, or None with a reason for anything else."""
+    channels = {"bgr8": 3, "rgb8": 3, "bgra8": 4, "rgba8": 4, "mono8": 1}
+    n = channels.get(msg.encoding)
+    if n is None:
+        return None, f"unsupported encoding {msg.encoding!r}"
+    if msg.width == 0 or msg.height == 0 or msg.step < msg.width * n:
+        return None, f"bad size {msg.width}x{msg.height} step {msg.step}"
+    if len(msg.data) < msg.step * msg.height:
+        return None, f"{len(msg.data)} bytes for {msg.height} rows of {msg.step}"
+    buf = np.frombuffer(msg.data, dtype=np.uint8, count=msg.step * msg.height)
+    img = buf.reshape(msg.height, msg.step)[:, : msg.width * n].reshape(msg.height, msg.width, n)
+    if msg.encoding == "mono8":
+        return np.repeat(img, 3, axis=2), None
+    if msg.encoding.startswith("rgb"):
+        img = img[:, :, 2::-1]
+    return np.ascontiguousarray(img[:, :, :3]), None
+
+
+class SupervisorNode:
+    def __init__(self):
+        try:
+            self.params = read_parameters(rospy.get_param, rospy.get_name() + "/")
+            self.task = load_task(self.params.task_file)
+            self.vision = self._load_vision()
+        except (ParameterError, TaskFileError) as exc:
+            rospy.logfatal(str(exc))
+            raise SystemExit(1) from None
+        p = self.params
+        self.core = SupervisorCore(
+            self.task,
+            p.method,
+            vision_classes=self.vision.classes if self.vision else None,
+            margin=p.reactive_margin,
+            min_dwell=p.reactive_min_dwell,
+            confirmations=p.linear_confirmations,
+        )
+        self.wrench_proc = WrenchPreprocessor(
+            p.tool_mass, p.tool_com, p.sensor_to_tool, p.lowpass_cutoff_hz, p.tare_samples
+        )
+        self._lock = threading.Lock()
+        self._R_base_tool = None
+        self._last = {"wrench": None, "pose": None, "image": None}
+        self._rejected = {"wrench": 0, "pose": 0, "image": 0}
+        self._image_pending_stamp = None  # stamp of a received image not yet classified
+        self._wrench_done_stamp = None
+        self._last_decision = None
+        self._hold_reason = "waiting for wrench and pose"
+        self._command_msg = None
+
+        self.pub_belief = rospy.Publisher("~belief", Belief, queue_size=20)
+        self.pub_command = rospy.Publisher("~command", ControllerCommand, queue_size=5, latch=True)
+        self.pub_wrench = rospy.Publisher("~wrench", WrenchStamped, queue_size=20)
+        self.pub_ack = (
+            rospy.Publisher("/lockstep/ack", Header, queue_size=20) if p.lockstep else None
+        )
+        rospy.Service("~tare", Trigger, self._on_tare)
+        self._publish_hold(self._hold_reason)
+
+        rospy.Subscriber(p.pose_topic, PoseStamped, self._on_pose, queue_size=5, tcp_nodelay=True)
+        wrench_type = WrenchStamped if p.wrench_type == "stamped" else Wrench
+        rospy.Subscriber(
+            p.wrench_topic, wrench_type, self._on_wrench, queue_size=50, tcp_nodelay=True
+        )
+        if self.vision is not None:
+            # queue 1 + big buffer: always classify the newest image, drop the backlog
+            rospy.Subscriber(
+                p.image_topic,
+                Image,
+                self._on_image,
+                queue_size=1,
+                buff_size=2**24,
+                tcp_nodelay=True,
+            )
+        rospy.Timer(rospy.Duration(1.0 / p.command_rate), self._on_timer)
+        rospy.loginfo(
+            "supervisor: task %s (%d states), method %s, vision %s",
+            self.task.task,
+            len(self.task.states),
+            p.method,
+            "on" if self.vision else "off (FT only)",
+        )
+
+    def _load_vision(self):
+        path = self.params.vision_model or self.task.vision_model
+        if not path:
+            return None
+        from online_behavior_selection.vision.classifier import VisionModel, VisionModelError
+
+        try:
+            model = VisionModel.load(str(resolve_package_path(path)))
+            model.check_classes(self.task.vision_classes, self.task.path)
+        except VisionModelError as exc:
+            raise TaskFileError(str(exc)) from None
+        return model
+
+    # -- inputs -------------------------------------------------------------------------------
+    def _on_pose(self, msg: PoseStamped):
+        q = msg.pose.orientation
+        try:
+            R = quaternion_to_matrix(q.x, q.y, q.z, q.w)
+        except ValueError as exc:
+            self._reject("pose", f"{self.params.pose_topic}: {exc}")
+            return
+        self._R_base_tool = R
+        self._last["pose"] = rospy.get_time()
+
+    def _on_wrench(self, msg):
+        now = rospy.get_time()
+        if self.params.wrench_type == "stamped":
+            stamp = msg.header.stamp.to_sec() or now
+            w = msg.wrench
+        else:
+            stamp, w = now, msg
+        raw = [w.force.x, w.force.y, w.force.z, w.torque.x, w.torque.y, w.torque.z]
+        if not all(math.isfinite(v) for v in raw):
+            self._reject("wrench", f"{self.params.wrench_topic}: non-finite wrench {raw}")
+            return
+        self._last["wrench"] = now
+        R = self._R_base_tool
+        if R is None:
+            self._ack_wrench(stamp)
+            return
+        with self._lock:
+            env = self.wrench_proc.process(raw, R, stamp)
+            if env is None:
+                self._hold_reason = "taring the FT sensor"
+                decision = None
+            else:
+                decision = self.core.update(env, stamp)
+                self._last_decision = decision
+        if env is not None:
+            self._publish_wrench(env, stamp)
+            self._publish_decision(decision, stamp)
+        else:
+            self._publish_hold(self._hold_reason)
+        self._ack_wrench(stamp)
+
+    def _on_image(self, msg: Image):
+        stamp = msg.header.stamp.to_sec() or rospy.get_time()
+        self._image_pending_stamp = stamp
+        img, problem = image_to_bgr(msg)
+        log_proba = None
+        if problem is None:
+            log_proba = self.vision.predict_log_proba(img)
+            problem = None if log_proba is not None else self.vision.last_rejection
+        if problem is not None:
+            self._reject("image", f"{self.params.image_topic}: {problem}")
+        else:
+            self._last["image"] = rospy.get_time()
+        with self._lock:
+            self.core.add_vision_evidence(log_proba)
+        self._image_pending_stamp = None
+        if self._wrench_done_stamp is not None:
+            self._ack(self._wrench_done_stamp)
+
+    def _reject(self, what, text):
+        self._rejected[what] += 1
+        rospy.logwarn_throttle(2.0, f"supervisor: rejected ({self._rejected[what]} so far): {text}")
+
+    def _on_tare(self, _req):
+        with self._lock:
+            self.wrench_proc.request_tare()
+        return TriggerResponse(
+            success=True, message=f"taring over {self.params.tare_samples} samples"
+        )
+
+    # -- outputs ------------------------------------------------------------------------------
+    def stale_inputs(self):
+        now = rospy.get_time()
+        p = self.params
+        limits = {"wrench": p.wrench_timeout, "pose": p.pose_timeout}
+        if self.vision is not None:
+            limits["image"] = p.image_timeout
+        return [
+            k for k, lim in limits.items() if self._last[k] is None or now - self._last[k] > lim
+        ]
+
+    def _publish_decision(self, d, stamp):
+        stale = self.stale_inputs()
+        stale = [s for s in stale if s != "wrench"]  # this sample is fresh by definition
+        names = self.core.state_names
+        b = Belief()
+        b.header.stamp = rospy.Time.from_sec(stamp)
+        b.task, b.method, b.states = self.task.task, self.params.method, names
+        b.probabilities = d.belief.tolist()
+        b.ft_log_likelihood = d.ft_log_likelihood.tolist()
+        b.vision_log_likelihood = d.vision_log_likelihood.tolist()
+        b.map_state = names[d.map_index]
+        hard_stale = [s for s in stale if s != "image"]
+        spec = self.task.states[d.selected_index].controller
+        b.active_controller = "hold" if hard_stale else spec.name
+        b.stale_inputs = stale
+        self.pub_belief.publish(b)
+        if hard_stale:
+            self._publish_hold(f"stale input: {', '.join(hard_stale)}")
+        elif d.changed or self._command_msg is None or self._command_msg.type == 0:
+            self._publish_command(command_fields(spec, names[d.selected_index]), d.sequence)
+
+    def _publish_wrench(self, env, stamp):
+        m = WrenchStamped()
+        m.header.stamp = rospy.Time.from_sec(stamp)
+        m.header.frame_id = self.params.tool_frame
+        f, t = m.wrench.force, m.wrench.torque
+        f.x, f.y, f.z, t.x, t.y, t.z = (float(v) for v in env)
+        self.pub_wrench.publish(m)
+
+    def _publish_hold(self, reason):
+        if self._command_msg is not None and self._command_msg.type == 0:
+            if self._command_msg.reason == reason:
+                return
+        self._publish_command(hold_fields(reason), self.core.sequence + 1)
+        self.core.sequence += 1
+        self.core.selected = None  # the next valid decision counts as a change
+
+    def _publish_command(self, fields, sequence):
+        m = ControllerCommand()
+        m.header.stamp = rospy.Time.now()
+        m.sequence = sequence
+        for key, value in fields.items():
+            if key == "motion_direction":
+                m.motion_direction.x, m.motion_direction.y, m.motion_direction.z = value
+            else:
+                setattr(m, key, list(value) if isinstance(value, tuple) else value)
+        self._command_msg = m
+        self.pub_command.publish(m)
+
+    def _on_timer(self, _event):
+        # Steady low-rate repeat for late joiners and watchdogs; also where stale FT is noticed,
+        # since a silent wrench topic produces no callbacks.
+        stale = [s for s in self.stale_inputs() if s != "image"]
+        if stale:
+            self._publish_hold(f"stale input: {', '.join(stale)}")
+        elif self._command_msg is not None:
+            self._command_msg.header.stamp = rospy.Time.now()
+            self.pub_command.publish(self._command_msg)
+
+    def _ack_wrench(self, stamp):
+        self._wrench_done_stamp = stamp
+        self._ack(stamp)
+
+    def _ack(self, stamp):
+        if self.pub_ack is None:
+            return
+        pending = self._image_pending_stamp
+        if pending is not None and pending <= stamp:
+            return  # an image of this time is still being classified
+        h = Header(stamp=rospy.Time.from_sec(stamp), frame_id=rospy.get_name())
+        self.pub_ack.publish(h)
+
+
+def main(argv=None):
+    rospy.init_node("supervisor", argv=argv if argv is not None else sys.argv)
+    SupervisorNode()
+    rospy.spin()

@@ -1,0 +1,128 @@
+"""The supervisor node's parameters: read and validated in one place.
+
+`read_parameters(get, namespace)` takes a getter (rospy.get_param in the node, a dict in tests)
+and returns a frozen SupervisorParams or raises ParameterError naming the parameter.
+"""
+
+from __future__ import annotations
+
+import math
+import pathlib
+from dataclasses import dataclass
+
+PACKAGE_ROOT = pathlib.Path(__file__).resolve().parents[3]
+TASK_DIR = PACKAGE_ROOT / "config" / "tasks"
+
+
+class ParameterError(ValueError):
+    pass
+
+
+@dataclass(frozen=True)
+class SupervisorParams:
+    task_file: str
+    method: str
+    wrench_topic: str
+    wrench_type: str  # "wrench" (geometry_msgs/Wrench, unstamped) | "stamped" (WrenchStamped)
+    image_topic: str
+    pose_topic: str
+    vision_model: str | None
+    tool_mass: float
+    tool_com: tuple
+    sensor_to_tool: tuple
+    lowpass_cutoff_hz: float
+    tare_samples: int
+    wrench_timeout: float
+    pose_timeout: float
+    image_timeout: float
+    command_rate: float
+    reactive_margin: float
+    reactive_min_dwell: float
+    linear_confirmations: int
+    lockstep: bool
+    tool_frame: str
+
+
+def resolve_task_file(value: str) -> pathlib.Path:
+    """A task name (config/tasks/<name>.yaml) or a path to a task file."""
+    p = pathlib.Path(value)
+    if p.suffix in (".yaml", ".yml"):
+        return p if p.is_absolute() else (pathlib.Path.cwd() / p)
+    return TASK_DIR / f"{value}.yaml"
+
+
+def resolve_package_path(value: str) -> pathlib.Path:
+    """Relative paths in task files are relative to the package root."""
+    p = pathlib.Path(value)
+    return p if p.is_absolute() else PACKAGE_ROOT / p
+
+
+def read_parameters(get, namespace: str = "~") -> SupervisorParams:
+    def fail(name, value, problem):
+        raise ParameterError(f"{namespace}{name}: {problem} (got {value!r})")
+
+    def text(name, default, choices=None):
+        v = get(name, default)
+        if not isinstance(v, str) or not v:
+            fail(name, v, "must be a non-empty string")
+        if choices and v not in choices:
+            fail(name, v, f"must be one of {list(choices)}")
+        return v
+
+    def number(name, default, lo=-math.inf, hi=math.inf, integer=False):
+        v = get(name, default)
+        if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+            fail(name, v, "must be a finite number")
+        if integer and int(v) != v:
+            fail(name, v, "must be an integer")
+        if not lo <= v <= hi:
+            fail(name, v, f"must be in [{lo}, {hi}]")
+        return int(v) if integer else float(v)
+
+    def vector3(name, default):
+        v = get(name, default)
+        if (
+            not isinstance(v, (list, tuple))
+            or len(v) != 3
+            or any(isinstance(x, bool) or not isinstance(x, (int, float)) for x in v)
+            or not all(math.isfinite(x) for x in v)
+        ):
+            fail(name, v, "must be a list of 3 finite numbers")
+        return tuple(float(x) for x in v)
+
+    def flag(name, default):
+        v = get(name, default)
+        if not isinstance(v, bool):
+            fail(name, v, "must be true or false")
+        return v
+
+    task_value = text("task", "drawer_opening")
+    task_file = resolve_task_file(task_value)
+    if not task_file.is_file():
+        fail("task", task_value, f"no task file {task_file}")
+    vision_model = get("vision_model", "")
+    if not isinstance(vision_model, str):
+        fail("vision_model", vision_model, "must be a path string ('' = as the task file says)")
+    return SupervisorParams(
+        task_file=str(task_file),
+        method=text("method", "reactive", ("reactive", "linear")),
+        wrench_topic=text("wrench_topic", "/fts/fts_states"),
+        wrench_type=text("wrench_type", "wrench", ("wrench", "stamped")),
+        image_topic=text("image_topic", "/camera/color/image_raw"),
+        pose_topic=text("pose_topic", "/wam/pose"),
+        vision_model=vision_model or None,
+        tool_mass=number("tool_mass", 0.0, 0.0, 20.0),
+        tool_com=vector3("tool_com", [0.0, 0.0, 0.0]),
+        sensor_to_tool=vector3("sensor_to_tool", [0.0, 0.0, 0.0]),
+        lowpass_cutoff_hz=number("lowpass_cutoff_hz", 25.0, 0.0, 1000.0),
+        tare_samples=number("tare_samples", 50, 1, 100000, integer=True),
+        wrench_timeout=number("wrench_timeout", 0.1, 1e-3, 10.0),
+        pose_timeout=number("pose_timeout", 0.2, 1e-3, 10.0),
+        image_timeout=number("image_timeout", 0.5, 1e-3, 10.0),
+        command_rate=number("command_rate", 10.0, 0.1, 1000.0),
+        reactive_margin=number("reactive_margin", 0.0, 0.0, 0.99),
+        reactive_min_dwell=number("reactive_min_dwell", 0.0, 0.0, 60.0),
+        linear_confirmations=number("linear_confirmations", 1, 1, 10000, integer=True),
+        lockstep=flag("lockstep", False),
+        tool_frame=text("tool_frame", "wam/tool"),
+    )

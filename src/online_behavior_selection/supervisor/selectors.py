@@ -1,0 +1,98 @@
+"""Which state's controller runs: the reactive MAP selector and the paper's linear baseline."""
+
+from __future__ import annotations
+
+import numpy as np
+
+
+def combined_log_likelihood(ft_ll, vision_ll) -> np.ndarray:
+    """log of the Hadamard product of the modalities' likelihoods; a missing modality is 1.
+
+    NaN entries mean "no evidence from this modality this step" and contribute log 1 = 0.
+    """
+    ft = np.nan_to_num(np.asarray(ft_ll, dtype=float), nan=0.0, neginf=-np.inf)
+    vis = np.nan_to_num(np.asarray(vision_ll, dtype=float), nan=0.0, neginf=-np.inf)
+    return ft + vis
+
+
+class ReactiveSelector:
+    """The MAP state of the filtered belief, every update (the paper's method).
+
+    Optional hysteresis, off by default as in the paper: a new state must beat the current one
+    by `margin` in probability and the current one must have run for `min_dwell` seconds.
+    """
+
+    name = "reactive"
+
+    def __init__(self, n_states: int, margin: float = 0.0, min_dwell: float = 0.0):
+        if not 0.0 <= margin < 1.0:
+            raise ValueError(f"margin must be in [0, 1), got {margin}")
+        if min_dwell < 0.0:
+            raise ValueError(f"min_dwell must be >= 0, got {min_dwell}")
+        self.n_states = n_states
+        self.margin = margin
+        self.min_dwell = min_dwell
+        self.reset()
+
+    def reset(self) -> None:
+        self.current = None
+        self._since = None
+
+    def select(self, belief, ft_ll, vision_ll, stamp: float) -> int:
+        best = int(np.argmax(belief))
+        if self.current is None:
+            self.current, self._since = best, stamp
+        elif best != self.current:
+            beats = belief[best] > belief[self.current] + self.margin
+            dwelt = stamp - self._since >= self.min_dwell
+            if beats and dwelt:
+                self.current, self._since = best, stamp
+        return self.current
+
+
+class LinearSelector:
+    """The paper's baseline: a sequential hybrid automaton over the task file's state order.
+
+    It starts at the first node and advances to the next node when that node's combined
+    (FT x vision) likelihood exceeds the current node's; it never goes back. It does not use the
+    filtered belief. `confirmations` > 1 requires that many consecutive updates to advance
+    (1 = the paper's rule).
+    """
+
+    name = "linear"
+
+    def __init__(self, n_states: int, confirmations: int = 1):
+        if confirmations < 1:
+            raise ValueError(f"confirmations must be >= 1, got {confirmations}")
+        self.n_states = n_states
+        self.confirmations = confirmations
+        self.reset()
+
+    def reset(self) -> None:
+        self.current = 0
+        self._streak = 0
+
+    def select(self, belief, ft_ll, vision_ll, stamp: float) -> int:
+        if self.current + 1 >= self.n_states:
+            return self.current
+        ll = combined_log_likelihood(ft_ll, vision_ll)
+        nxt, cur = ll[self.current + 1], ll[self.current]
+        has_evidence = not (np.all(np.isnan(ft_ll)) and np.all(np.isnan(vision_ll)))
+        if has_evidence and nxt > cur:
+            self._streak += 1
+            if self._streak >= self.confirmations:
+                self.current += 1
+                self._streak = 0
+        else:
+            self._streak = 0
+        return self.current
+
+
+def make_selector(method: str, n_states: int, **options):
+    if method == "reactive":
+        return ReactiveSelector(
+            n_states, margin=options.get("margin", 0.0), min_dwell=options.get("min_dwell", 0.0)
+        )
+    if method == "linear":
+        return LinearSelector(n_states, confirmations=options.get("confirmations", 1))
+    raise ValueError(f"unknown method {method!r}; known: reactive, linear")

@@ -1,0 +1,105 @@
+"""FT preprocessing: tare, tool gravity compensation, shift to the tool origin, low-pass.
+
+The raw reading is the load the tool applies to the sensor (doc/interfaces.md): in static
+equilibrium reading = F_env + m g + bias, in the sensor frame. With the tool pose R (sensor axes
+= tool axes) the weight in the sensor frame is f_g(R) = m R^T g and its torque c x f_g. Taring
+at pose R0 without contact gives bias = reading0 - w_g(R0), hence
+    F_env = reading - reading0 + w_g(R0) - w_g(R).
+The torque is then moved from the sensor origin to the tool origin r: tau_tool = tau - r x F.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+GRAVITY_BASE = np.array([0.0, 0.0, -9.81])  # wam/base_link z is up
+
+
+def quaternion_to_matrix(x, y, z, w) -> np.ndarray:
+    n = math.sqrt(x * x + y * y + z * z + w * w)
+    if not math.isfinite(n) or n < 1e-9:
+        raise ValueError(f"invalid quaternion ({x}, {y}, {z}, {w})")
+    x, y, z, w = x / n, y / n, z / n, w / n
+    return np.array(
+        [
+            [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+            [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+            [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
+        ]
+    )
+
+
+class WrenchPreprocessor:
+    def __init__(
+        self,
+        tool_mass: float = 0.0,
+        tool_com=(0.0, 0.0, 0.0),
+        sensor_to_tool=(0.0, 0.0, 0.0),
+        lowpass_cutoff_hz: float = 0.0,
+        tare_samples: int = 50,
+    ):
+        if tool_mass < 0 or not math.isfinite(tool_mass):
+            raise ValueError(f"tool_mass must be >= 0, got {tool_mass}")
+        if lowpass_cutoff_hz < 0 or not math.isfinite(lowpass_cutoff_hz):
+            raise ValueError(f"lowpass_cutoff_hz must be >= 0, got {lowpass_cutoff_hz}")
+        if tare_samples < 1:
+            raise ValueError(f"tare_samples must be >= 1, got {tare_samples}")
+        self.tool_mass = float(tool_mass)
+        self.tool_com = np.asarray(tool_com, dtype=float).reshape(3)
+        self.sensor_to_tool = np.asarray(sensor_to_tool, dtype=float).reshape(3)
+        self.lowpass_cutoff_hz = float(lowpass_cutoff_hz)
+        self.tare_samples = int(tare_samples)
+        self.request_tare()
+
+    # -- tare ---------------------------------------------------------------------------------
+    def request_tare(self) -> None:
+        """Start (re-)taring: the next `tare_samples` samples are averaged."""
+        self._tare_sum = np.zeros(6)
+        self._tare_weight_sum = np.zeros(6)
+        self._tare_count = 0
+        self._offset = None
+        self._filtered = None
+        self._last_stamp = None
+
+    @property
+    def tared(self) -> bool:
+        return self._offset is not None
+
+    def gravity_wrench(self, R_base_tool: np.ndarray) -> np.ndarray:
+        f = self.tool_mass * (R_base_tool.T @ GRAVITY_BASE)
+        return np.concatenate([f, np.cross(self.tool_com, f)])
+
+    # -- processing ---------------------------------------------------------------------------
+    def process(self, raw, R_base_tool: np.ndarray, stamp: float):
+        """Return the environment's wrench on the tool at the tool origin, or None while taring
+        (or if the sample is not finite, which is then not used for anything)."""
+        raw = np.asarray(raw, dtype=float).reshape(6)
+        if not np.all(np.isfinite(raw)) or not np.all(np.isfinite(R_base_tool)):
+            return None
+        w_g = self.gravity_wrench(R_base_tool)
+        if self._offset is None:
+            self._tare_sum += raw
+            self._tare_weight_sum += w_g
+            self._tare_count += 1
+            if self._tare_count >= self.tare_samples:
+                # offset = mean(reading0 - w_g(R0)) : the sensor bias
+                self._offset = (self._tare_sum - self._tare_weight_sum) / self._tare_count
+            return None
+        env = raw - self._offset - w_g
+        env[3:] = env[3:] - np.cross(self.sensor_to_tool, env[:3])
+        return self._lowpass(env, stamp)
+
+    def _lowpass(self, w: np.ndarray, stamp: float) -> np.ndarray:
+        if self.lowpass_cutoff_hz <= 0.0 or self._filtered is None or self._last_stamp is None:
+            self._filtered, self._last_stamp = w, stamp
+            return w
+        dt = stamp - self._last_stamp
+        self._last_stamp = stamp
+        if dt <= 0.0:  # repeated or reordered stamp: keep the filter state
+            return self._filtered
+        tau = 1.0 / (2.0 * math.pi * self.lowpass_cutoff_hz)
+        alpha = dt / (dt + tau)
+        self._filtered = self._filtered + alpha * (w - self._filtered)
+        return self._filtered

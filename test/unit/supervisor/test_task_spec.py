@@ -1,0 +1,194 @@
+"""Task files: the shipped ones load; every class of error is refused with one named line."""
+
+import copy
+import pathlib
+
+import numpy as np
+import pytest
+import yaml
+
+from online_behavior_selection.supervisor.task_spec import TaskFileError, load_task
+
+TASKS = pathlib.Path(__file__).resolve().parents[3] / "config" / "tasks"
+
+
+@pytest.mark.parametrize("name", ["drawer_opening", "ball_grasping"])
+def test_shipped_tasks_load(name):
+    task = load_task(TASKS / f"{name}.yaml")
+    assert task.task == name
+    assert np.allclose(task.transition.sum(axis=0), 1)
+    assert np.allclose(np.diag(task.transition), 0.95)
+    assert all(s.controller.name for s in task.states)
+
+
+def test_drawer_task_has_the_papers_states_and_forces():
+    task = load_task(TASKS / "drawer_opening.yaml")
+    assert task.state_names == [
+        "free_space",
+        "pregrasp",
+        "front_plate_contact",
+        "handle_grasped",
+        "drawer_open",
+    ]
+    by = {s.name: s for s in task.states}
+    assert np.allclose(by["front_plate_contact"].ft_mean, [0, 0, -5, 0, 0, 0])
+    assert np.allclose(by["handle_grasped"].ft_mean, [-5, 0, 0, 0, -0.1, 0])
+    assert np.allclose(by["drawer_open"].ft_mean, [-5, 0, 5, 0, -0.1, 0])
+    assert np.allclose(np.diag(by["free_space"].ft_covariance), [0.2] * 3 + [0.05] * 3)
+    assert by["free_space"].controller.type == "ibvs"
+    assert by["front_plate_contact"].controller.servo_axes == (
+        False,
+        False,
+        True,
+        False,
+        False,
+        False,
+    )
+
+
+def test_grasp_task_front_plate_covariance():
+    task = load_task(TASKS / "ball_grasping.yaml")
+    by = {s.name: s for s in task.states}
+    assert np.allclose(np.diag(by["pushing_front_plate"].ft_covariance), [2, 2, 150, 0.5, 0.5, 0.5])
+    assert np.allclose(np.diag(by["view_front"].ft_covariance), [2, 2, 2, 0.5, 0.5, 0.5])
+
+
+def _base():
+    return yaml.safe_load((TASKS / "drawer_opening.yaml").read_text())
+
+
+def _refused(tmp_path, mutate, *expected):
+    data = copy.deepcopy(_base())
+    mutate(data)
+    path = tmp_path / "bad_task.yaml"
+    path.write_text(yaml.safe_dump(data))
+    with pytest.raises(TaskFileError) as info:
+        load_task(path)
+    message = str(info.value)
+    assert "\n" not in message
+    assert str(path) in message
+    for part in expected:
+        assert part in message, message
+    return message
+
+
+def _set(path, value):
+    def mutate(data):
+        node = data
+        for key in path[:-1]:
+            node = node[key]
+        node[path[-1]] = value
+
+    return mutate
+
+
+CASES = [
+    ("unknown top key", _set(["colour"], "red"), "colour", "unknown key"),
+    ("unknown state key", _set(["states", 0, "ft", "meen"], [0] * 6), "meen", "unknown key"),
+    ("missing states", lambda d: d.pop("states"), "states", "missing required key"),
+    ("mean wrong shape", _set(["states", 1, "ft", "mean"], [0, 0, 0]), "states.pregrasp.ft.mean"),
+    (
+        "mean not numbers",
+        _set(["states", 1, "ft", "mean"], ["a"] * 6),
+        "states.pregrasp.ft.mean[0]",
+    ),
+    (
+        "covariance not SPD",
+        _set(["states", 2, "ft", "covariance_diagonal"], [1, 1, -1, 1, 1, 1]),
+        "front_plate_contact.ft.covariance",
+        "positive definite",
+    ),
+    (
+        "covariance not symmetric",
+        _set(
+            ["states", 2, "ft", "covariance"],
+            [[1 if i == j else (0.5 if i < j else 0) for j in range(6)] for i in range(6)],
+        ),
+        "symmetric positive definite",
+    ),
+    ("covariance wrong shape", _set(["states", 2, "ft", "covariance"], [[1, 0], [0, 1]]), "6 rows"),
+    (
+        "state without controller",
+        lambda d: d["states"][3].pop("controller"),
+        "handle_grasped.controller",
+        "needs a controller",
+    ),
+    (
+        "unknown controller type",
+        _set(["states", 0, "controller", "type"], "teleport"),
+        "teleport",
+        "unknown controller type",
+    ),
+    (
+        "unknown controller key",
+        _set(["states", 1, "controller", "target_view"], "x"),
+        "target_view",
+        "unknown key",
+    ),
+    (
+        "ibvs without view",
+        lambda d: d["states"][0]["controller"].pop("target_view"),
+        "target_view",
+        "missing required key",
+    ),
+    (
+        "non-unit direction",
+        _set(["states", 1, "controller", "motion_direction"], [0, 0, 2]),
+        "unit vector",
+    ),
+    ("bad servo axis", _set(["states", 2, "controller", "servo_axes"], ["fq"]), "servo_axes", "fq"),
+    (
+        "inflation out of range",
+        _set(["states", 3, "controller", "hand_inflation"], 1.5),
+        "hand_inflation",
+        "1.5",
+    ),
+    ("duplicate state", _set(["states", 1, "name"], "free_space"), "duplicate state name"),
+    ("bad self probability", _set(["transition"], {"self_probability": 1.5}), "self_probability"),
+    (
+        "both transition forms",
+        _set(["transition"], {"self_probability": 0.9, "matrix": [[1]]}),
+        "exactly one",
+    ),
+    (
+        "matrix wrong size",
+        _set(["transition"], {"matrix": [[1, 0], [0, 1]]}),
+        "transition.matrix",
+        "5 rows",
+    ),
+    ("matrix columns", _set(["transition"], {"matrix": [[0.5] * 5] * 5}), "columns must sum to 1"),
+    ("unknown initial state", _set(["initial_state"], "nowhere"), "initial_state", "nowhere"),
+    (
+        "class not declared",
+        _set(["states", 0, "vision_class"], "kitchen"),
+        "kitchen",
+        "not in vision.classes",
+    ),
+    ("too few states", _set(["states"], []), "states", "at least 2"),
+]
+
+
+@pytest.mark.parametrize("case", CASES, ids=[c[0] for c in CASES])
+def test_refuses(tmp_path, case):
+    _label, mutate, *expected = case
+    _refused(tmp_path, mutate, *expected)
+
+
+def test_full_matrix_accepted(tmp_path):
+    data = _base()
+    k = len(data["states"])
+    A = np.full((k, k), 0.1 / (k - 1))
+    np.fill_diagonal(A, 0.9)
+    data["transition"] = {"matrix": A.tolist()}
+    path = tmp_path / "task.yaml"
+    path.write_text(yaml.safe_dump(data))
+    assert np.allclose(load_task(path).transition, A)
+
+
+def test_unreadable_and_invalid_yaml(tmp_path):
+    with pytest.raises(TaskFileError, match="cannot read task file"):
+        load_task(tmp_path / "missing.yaml")
+    bad = tmp_path / "broken.yaml"
+    bad.write_text("task: [unclosed\n")
+    with pytest.raises(TaskFileError, match="not valid YAML"):
+        load_task(bad)

@@ -1,0 +1,90 @@
+"""Tare, tool gravity compensation, torque shift to the tool origin, low-pass."""
+
+import math
+
+import numpy as np
+import pytest
+
+from online_behavior_selection.supervisor.wrench_processing import (
+    WrenchPreprocessor,
+    quaternion_to_matrix,
+)
+
+
+def rot_x(a):
+    c, s = math.cos(a), math.sin(a)
+    return np.array([[1, 0, 0], [0, c, -s], [0, s, c]])
+
+
+def sensor_reading(mass, com, R, env=None, bias=None):
+    """What an ideal sensor reads: environment load + tool weight + bias (sensor frame)."""
+    env = np.zeros(6) if env is None else env
+    bias = np.zeros(6) if bias is None else bias
+    f_g = mass * R.T @ np.array([0, 0, -9.81])
+    return env + np.concatenate([f_g, np.cross(com, f_g)]) + bias
+
+
+def test_gravity_compensated_after_reorientation():
+    mass, com = 0.8, np.array([0.0, 0.01, 0.06])
+    bias = np.array([1.0, -2.0, 0.5, 0.01, 0.02, -0.03])
+    p = WrenchPreprocessor(mass, com, tare_samples=3)
+    R0 = rot_x(0.3)
+    for i in range(3):
+        assert p.process(sensor_reading(mass, com, R0, bias=bias), R0, i * 0.002) is None
+    assert p.tared
+    R1 = rot_x(1.4)  # tool turned: the weight now loads other axes
+    env = np.array([0, 0, -5.0, 0, 0, 0])
+    out = p.process(sensor_reading(mass, com, R1, env, bias), R1, 0.01)
+    assert np.allclose(out, env, atol=1e-9)
+
+
+def test_torque_shifted_to_tool_origin():
+    # a force Fx = -5 N applied 0.02 m ahead of the sensor along z gives Ty = -0.1 at the
+    # sensor; at a tool origin 0.02 m ahead the torque is zero
+    r = np.array([0.0, 0.0, 0.02])
+    force = np.array([-5.0, 0, 0])
+    at_sensor = np.concatenate([force, np.cross(r, force)])
+    assert np.isclose(at_sensor[4], -0.1)
+    p = WrenchPreprocessor(sensor_to_tool=r, tare_samples=1)
+    p.process(np.zeros(6), np.eye(3), 0.0)
+    assert np.allclose(p.process(at_sensor, np.eye(3), 0.002), [-5, 0, 0, 0, 0, 0])
+
+
+def test_lowpass_reduces_chatter_and_keeps_mean():
+    p = WrenchPreprocessor(lowpass_cutoff_hz=20.0, tare_samples=1)
+    p.process(np.zeros(6), np.eye(3), 0.0)
+    rng = np.random.default_rng(1)
+    outs = []
+    for i in range(1, 2001):
+        raw = np.array([0, 0, -5 + 3.5 * math.sin(2 * math.pi * 170 * i * 0.002), 0, 0, 0])
+        raw[2] += rng.normal(0, 0.5)
+        outs.append(p.process(raw, np.eye(3), i * 0.002)[2])
+    settled = np.array(outs[500:])
+    assert abs(settled.mean() + 5) < 0.1
+    assert settled.std() < 0.6
+
+
+def test_retare_and_nonfinite():
+    p = WrenchPreprocessor(tare_samples=1)
+    p.process(np.ones(6), np.eye(3), 0.0)
+    assert np.allclose(p.process(np.ones(6) * 3, np.eye(3), 0.002), 2)
+    p.request_tare()
+    assert not p.tared
+    assert p.process(np.ones(6) * 3, np.eye(3), 0.004) is None
+    assert np.allclose(p.process(np.ones(6) * 3, np.eye(3), 0.006), 0)
+    assert p.process([np.nan, 0, 0, 0, 0, 0], np.eye(3), 0.008) is None
+
+
+def test_quaternion():
+    assert np.allclose(quaternion_to_matrix(0, 0, 0, 1), np.eye(3))
+    s = math.sin(0.3 / 2)
+    assert np.allclose(quaternion_to_matrix(s, 0, 0, math.cos(0.3 / 2)), rot_x(0.3))
+    with pytest.raises(ValueError):
+        quaternion_to_matrix(0, 0, 0, 0)
+
+
+def test_rejects_bad_configuration():
+    with pytest.raises(ValueError, match="tool_mass"):
+        WrenchPreprocessor(tool_mass=-1)
+    with pytest.raises(ValueError, match="tare_samples"):
+        WrenchPreprocessor(tare_samples=0)
