@@ -378,3 +378,216 @@ def _add_world(spec, params, layout):
             contype=WORLD_BITS[0],
             conaffinity=WORLD_BITS[1],
         )
+
+
+class World:
+    """The running simulation: arm joint servo, hand inflation, sensors, contact queries.
+
+    Controllers see only what a real robot would: joint states, tool pose, the FT load and the
+    camera. Everything else here (drawer opening, contacts, ball poses) is ground truth for
+    judging outcomes and for triggering scripted disturbances.
+    """
+
+    def __init__(self, params, task="drawer", seed=0, urdf_path=DEFAULT_URDF_FILE):
+        self.params = params
+        self.task = task
+        self.layout = WorldLayout(params, task, seed)
+        self.model, self.info = build_model(params, self.layout, urdf_path)
+        self.data = mujoco.MjData(self.model)
+        m = self.model
+        jid = [mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, n) for n in ARM_JOINT_NAMES]
+        self.arm_qpos = np.array([m.jnt_qposadr[j] for j in jid])
+        self.arm_dof = np.array([m.jnt_dofadr[j] for j in jid])
+        self.arm_body = np.array([m.jnt_bodyid[j] for j in jid])
+        self.arm_joint = np.array(jid)
+        self.arm_act = np.array(
+            [mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_ACTUATOR, f"{n}_servo") for n in ARM_JOINT_NAMES]
+        )
+        self.arm_kd = np.array(params.robot.kd)
+        self.arm_range = m.jnt_range[self.arm_joint].copy()
+        self.finger_act = np.array(
+            [i for i in range(m.nu) if m.actuator(i).name.startswith("hand/finger")]
+        )
+        self.body_id = lambda name: mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, name)
+        self.geom_id = lambda name: mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, name)
+        self.base_body = self.body_id(BASE_BODY)
+        self.tool_body = self.body_id(TOOL_BODY)
+        self.palm_body = self.body_id(PALM_BODY)
+        self.wrist_body = self.body_id(WRIST_BODY)
+        self.drawer_body = self.body_id("drawer")
+        self.cabinet_body = self.body_id("cabinet")
+        self.ft_site = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SITE, "ft_site")
+        self.drawer_joint = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, "drawer_slide")
+        self.drawer_qpos = m.jnt_qposadr[self.drawer_joint]
+        self.drawer_dof = m.jnt_dofadr[self.drawer_joint]
+        self.ball_bodies = [self.body_id(f"ball{i}") for i in range(params.balls.count)]
+        self.ball_geoms = [self.geom_id(f"ball{i}_geom") for i in range(params.balls.count)]
+        hand_bodies = {self.body_id(n) for n in (FT_BODY, PALM_BODY, CAMERA_BODY)}
+        hand_bodies |= {b for b in range(m.nbody) if m.body(b).name.startswith("hand/finger")}
+        self.hand_geoms = {g for g in range(m.ngeom) if m.geom_bodyid[g] in hand_bodies}
+        self.finger_geoms = {
+            g for g in range(m.ngeom) if m.geom(g).name.startswith("hand/finger")
+        }
+        self.handle_geoms = {self.geom_id(n) for n in ("handle_bar", "handle_post_l", "handle_post_r")}
+        self.front_geom = self.geom_id("drawer_front")
+        self.drawer_geoms = {g for g in range(m.ngeom) if m.geom_bodyid[g] == self.drawer_body}
+        self.arm_geoms = {
+            g for g in range(m.ngeom) if m.geom_bodyid[g] in set(self.arm_body) | {self.base_body}
+        }
+        self.inflation_target = 0.0
+        self.inflation = 0.0
+        self.q_ref = np.zeros(ARM_JOINTS)
+        self.qd_ref = np.zeros(ARM_JOINTS)
+        self.arm_free = False
+        self.reset()
+
+    # -- state ---------------------------------------------------------------------------
+    def reset(self):
+        m, d = self.model, self.data
+        mujoco.mj_resetData(m, d)
+        q = np.clip(self.layout.arm_q, self.arm_range[:, 0], self.arm_range[:, 1])
+        d.qpos[self.arm_qpos] = q
+        d.qpos[self.drawer_qpos] = self.layout.drawer_opening
+        self.q_ref = q.copy()
+        self.qd_ref[:] = 0.0
+        d.ctrl[self.arm_act] = q
+        mujoco.mj_forward(m, d)
+
+    @property
+    def time(self):
+        return self.data.time
+
+    def set_arm_reference(self, q_ref, qd_ref, free=False):
+        """Joint position/velocity the servo tracks; free=True: gravity compensation only."""
+        self.q_ref = np.clip(np.asarray(q_ref, float), self.arm_range[:, 0], self.arm_range[:, 1])
+        self.qd_ref = np.asarray(qd_ref, float)
+        self.arm_free = free
+
+    def set_inflation(self, value):
+        self.inflation_target = float(np.clip(value, 0.0, 1.0))
+
+    def gravity_torque(self):
+        """Joint torques that cancel gravity on everything the arm carries (calibrated model)."""
+        m, d = self.model, self.data
+        tau = np.empty(ARM_JOINTS)
+        for k, (j, b) in enumerate(zip(self.arm_joint, self.arm_body, strict=True)):
+            arm = d.subtree_com[b] - d.xanchor[j]
+            tau[k] = -d.xaxis[j] @ np.cross(arm, m.body_subtreemass[b] * m.opt.gravity)
+        return tau
+
+    def step(self, external=()):
+        """Advance one timestep. external: (body id, force[3], torque[3]) in world, this step."""
+        m, d = self.model, self.data
+        dt = m.opt.timestep
+        if self.arm_free:
+            d.ctrl[self.arm_act] = d.qpos[self.arm_qpos]
+            qd_ff = np.zeros(ARM_JOINTS)
+        else:
+            d.ctrl[self.arm_act] = self.q_ref
+            qd_ff = self.qd_ref
+        d.qfrc_applied[:] = 0.0
+        d.qfrc_applied[self.arm_dof] = self.gravity_torque() + self.arm_kd * qd_ff
+        step = self.params.hand.inflation_rate * dt
+        self.inflation += float(np.clip(self.inflation_target - self.inflation, -step, step))
+        d.ctrl[self.finger_act] = self.inflation * self.params.hand.curl_at_full_inflation
+        d.xfrc_applied[:] = 0.0
+        for body, force, torque in external:
+            d.xfrc_applied[body, :3] += force
+            d.xfrc_applied[body, 3:] += torque
+        mujoco.mj_step(m, d)
+
+    # -- what a robot senses -------------------------------------------------------------
+    def arm_q(self):
+        return self.data.qpos[self.arm_qpos].copy()
+
+    def arm_qd(self):
+        return self.data.qvel[self.arm_dof].copy()
+
+    def arm_effort(self):
+        d = self.data
+        return d.actuator_force[self.arm_act] + d.qfrc_applied[self.arm_dof]
+
+    def body_pose_in_base(self, body):
+        """(position[3], quaternion wxyz[4]) of a body in wam/base_link."""
+        d = self.data
+        Rb = d.xmat[self.base_body].reshape(3, 3)
+        pos = Rb.T @ (d.xpos[body] - d.xpos[self.base_body])
+        R = Rb.T @ d.xmat[body].reshape(3, 3)
+        quat = np.empty(4)
+        mujoco.mju_mat2Quat(quat, R.reshape(-1))
+        return pos, quat
+
+    def tool_pose_in_base(self):
+        return self.body_pose_in_base(self.tool_body)
+
+    def ft_load(self):
+        """Noise-free (force, torque) the tool applies to the sensor, in the sensor frame.
+
+        MuJoCo's force/torque sensors give what the arm side exerts on the hand side; the ATI
+        convention of doc/interfaces.md is the opposite, the hand's load on the sensor.
+        """
+        s = self.data.sensordata
+        return -s[0:3].copy(), -s[3:6].copy()
+
+    # -- ground truth --------------------------------------------------------------------
+    def drawer_opening(self):
+        return float(self.data.qpos[self.drawer_qpos])
+
+    def drawer_velocity(self):
+        return float(self.data.qvel[self.drawer_dof])
+
+    def ball_positions(self):
+        return np.array([self.data.xpos[b] for b in self.ball_bodies]).reshape(-1, 3)
+
+    def ball_quats(self):
+        return np.array([self.data.xquat[b] for b in self.ball_bodies]).reshape(-1, 4)
+
+    def contacts(self):
+        """[(geom1, geom2, force on geom2 from geom1 in world[3])] of the active contacts."""
+        m, d = self.model, self.data
+        out = []
+        f6 = np.zeros(6)
+        for i in range(d.ncon):
+            c = d.contact[i]
+            mujoco.mj_contactForce(m, d, i, f6)
+            frame = c.frame.reshape(3, 3)  # rows: normal, tangent1, tangent2 (geom1 -> geom2)
+            out.append((c.geom1, c.geom2, frame.T @ f6[:3]))
+        return out
+
+    def force_between(self, geoms_a, geoms_b):
+        """Total contact force on set B from set A (world) and the number of contacts."""
+        total, count = np.zeros(3), 0
+        for g1, g2, f in self.contacts():
+            if g1 in geoms_a and g2 in geoms_b:
+                total += f
+                count += 1
+            elif g2 in geoms_a and g1 in geoms_b:
+                total -= f
+                count += 1
+        return total, count
+
+    def drawer_axis_world(self):
+        """Unit vector (world) along which the drawer opens."""
+        return self.data.xmat[self.drawer_body].reshape(3, 3)[:, 0].copy()
+
+    def drawer_front_distance(self, point):
+        """Signed distance (m) of a world point in front of the drawer plate's face."""
+        d = self.data
+        return float((point - d.xpos[self.drawer_body]) @ self.drawer_axis_world())
+
+    def tool_position_world(self):
+        return self.data.xpos[self.tool_body].copy()
+
+    def tool_axes_world(self):
+        return self.data.xmat[self.tool_body].reshape(3, 3).copy()
+
+    def ball_in_drawer(self, index):
+        """Whether ball `index` is inside the drawer's box (drawer frame, up to the wall tops)."""
+        d = self.data
+        R = d.xmat[self.drawer_body].reshape(3, 3)
+        p = R.T @ (d.xpos[self.ball_bodies[index]] - d.xpos[self.drawer_body])
+        return bool(
+            -Drawer.INNER_DEPTH <= p[0] <= 0.0
+            and abs(p[1]) <= Drawer.INNER_HALF_WIDTH
+            and Drawer.FLOOR_Z - 0.01 <= p[2] <= Drawer.WALL_TOP_Z + 0.02
+        )

@@ -1,0 +1,82 @@
+// The controller core: one tick = pick up a new command (the old controller stops first), check
+// input freshness, run exactly one controller, make its twist safe. Single-threaded: the caller
+// passes snapshots of the latest inputs; times are seconds on one clock of the caller's choice.
+#pragma once
+
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "online_behavior_selection/controllers/ibvs.h"
+#include "online_behavior_selection/controllers/motion_controllers.h"
+#include "online_behavior_selection/controllers/safety.h"
+#include "online_behavior_selection/controllers/types.h"
+
+namespace obs_controllers {
+
+// Latest inputs; a null pointer means "never received" (or rejected since start).
+struct TickInputs {
+  double now = 0;
+  const Eigen::VectorXd* q = nullptr;  // chain order
+  double joint_time = 0;
+  const Vector6d* wrench = nullptr;  // tool frame, environment on tool
+  double wrench_time = 0;
+  const CommandSpec* command = nullptr;
+  double command_time = 0;
+  const BallDetectionSet* balls = nullptr;
+  const FeatureSnapshot* features = nullptr;
+  const CameraIntrinsics* camera = nullptr;  // from camera_info
+  bool have_image = false;                   // a valid colour+depth pair was received
+  double image_time = 0;
+};
+
+struct TickOutput {
+  Eigen::VectorXd qdot;
+  double hand_inflation = 0.0;
+  bool holding = true;
+  std::string hold_reason;
+  SaturationFlags saturation;
+  double error_norm = 0.0;
+  int type = kHold;             // the selected controller (HOLD if none valid)
+  uint32_t sequence = 0;
+  std::string controller;
+  bool switched = false;        // this tick started a new controller
+};
+
+class ControllerCore {
+ public:
+  ControllerCore(const ArmKinematics& kinematics, const CoreParams& params,
+                 std::vector<std::shared_ptr<const GoalView>> views);
+
+  TickOutput tick(const TickInputs& in);
+
+  // View the image thread should track (-1: none); set when IBVS is selected.
+  int activeViewIndex() const { return selected_type_ == kIbvs ? ibvs_.viewIndex() : -1; }
+  int viewIndex(const std::string& view_id) const;
+  const std::vector<std::shared_ptr<const GoalView>>& views() const { return views_; }
+  int dof() const { return kinematics_.dof(); }
+  ArmKinematics& kinematics() { return kinematics_; }
+
+ private:
+  void select(const CommandSpec& cmd);
+  std::string staleReason(const TickInputs& in) const;
+  TickOutput holdOutput(const std::string& reason);
+
+  ArmKinematics kinematics_;
+  CoreParams params_;
+  SafetyLimiter safety_;
+  std::vector<std::shared_ptr<const GoalView>> views_;
+  ImpedanceController impedance_;
+  BallServoController ball_;
+  IbvsController ibvs_;
+
+  bool have_command_ = false;
+  CommandSpec command_;           // last command received (valid or not)
+  int selected_type_ = kHold;     // controller chosen for command_ (HOLD if invalid)
+  std::string command_problem_;   // why command_ cannot run, empty if it can
+  bool activation_pending_ = false;  // selected but not yet anchored (needs a fresh state)
+  double hand_inflation_ = 0.0;
+  RobotState state_;
+};
+
+}  // namespace obs_controllers

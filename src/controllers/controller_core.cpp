@@ -1,0 +1,135 @@
+#include "online_behavior_selection/controllers/controller_core.h"
+
+#include <cmath>
+#include <sstream>
+
+namespace obs_controllers {
+namespace {
+
+std::string age(const char* what, double seconds) {
+  std::ostringstream s;
+  s.precision(3);
+  s << what << " stale (" << seconds << " s old)";
+  return s.str();
+}
+
+}  // namespace
+
+ControllerCore::ControllerCore(const ArmKinematics& kinematics, const CoreParams& params,
+                               std::vector<std::shared_ptr<const GoalView>> views)
+    : kinematics_(kinematics),
+      params_(params),
+      safety_(kinematics.limits(), params.safety),
+      views_(std::move(views)),
+      impedance_(params.impedance),
+      ball_(params.ball, params.impedance),
+      ibvs_(params.ibvs) {}
+
+int ControllerCore::viewIndex(const std::string& view_id) const {
+  for (size_t i = 0; i < views_.size(); ++i)
+    if (views_[i]->id == view_id) return static_cast<int>(i);
+  return -1;
+}
+
+void ControllerCore::select(const CommandSpec& cmd) {
+  // The old controller is stopped here, before anything of the new one runs.
+  selected_type_ = kHold;
+  activation_pending_ = false;
+  command_ = cmd;
+  have_command_ = true;
+  command_problem_ =
+      validateCommand(cmd, [this](const std::string& id) { return viewIndex(id) >= 0; });
+  if (!command_problem_.empty()) {
+    command_problem_ = "bad command: " + command_problem_;
+    return;
+  }
+  if (cmd.type == kHold) {
+    command_problem_ = "HOLD selected" + (cmd.reason.empty() ? "" : ": " + cmd.reason);
+    return;
+  }
+  selected_type_ = cmd.type;
+  activation_pending_ = true;
+}
+
+std::string ControllerCore::staleReason(const TickInputs& in) const {
+  if (!in.q) return "no valid joint_states yet";
+  if (in.now - in.joint_time > params_.joint_state_timeout)
+    return age("joint_states", in.now - in.joint_time);
+  if (params_.command_timeout > 0.0 && in.now - in.command_time > params_.command_timeout)
+    return age("command", in.now - in.command_time);
+  if (selected_type_ == kImpedance || selected_type_ == kBallServo) {
+    if (!in.wrench) return "no valid wrench yet";
+    if (in.now - in.wrench_time > params_.wrench_timeout)
+      return age("wrench", in.now - in.wrench_time);
+  }
+  if (selected_type_ == kIbvs) {
+    if (!in.camera) return "no camera_info";
+    if (!in.have_image) return "no valid colour+depth images yet";
+    if (in.now - in.image_time > params_.image_timeout)
+      return age("images", in.now - in.image_time);
+  }
+  return "";
+}
+
+TickOutput ControllerCore::holdOutput(const std::string& reason) {
+  TickOutput out;
+  out.qdot = Eigen::VectorXd::Zero(kinematics_.dof());
+  out.hand_inflation = hand_inflation_;  // holding never drops what the hand holds
+  out.holding = true;
+  out.hold_reason = reason;
+  out.type = selected_type_;
+  out.sequence = command_.sequence;
+  out.controller = command_.controller;
+  return out;
+}
+
+TickOutput ControllerCore::tick(const TickInputs& in) {
+  bool switched = false;
+  if (in.command && (!have_command_ || !sameSelection(*in.command, command_))) {
+    select(*in.command);
+    switched = true;
+  }
+  TickOutput out;
+  if (!have_command_) {
+    out = holdOutput("no command yet");
+  } else if (!command_problem_.empty()) {
+    out = holdOutput(command_problem_);
+  } else if (const std::string stale = staleReason(in); !stale.empty()) {
+    out = holdOutput(stale);
+  } else {
+    state_.q = *in.q;
+    state_.tool = kinematics_.toolPose(state_.q);
+    state_.camera = state_.tool * kinematics_.toolToCamera();
+    if (activation_pending_) {
+      if (selected_type_ == kImpedance) impedance_.activate(command_, state_);
+      if (selected_type_ == kBallServo) ball_.activate(command_);
+      if (selected_type_ == kIbvs) {
+        const int index = viewIndex(command_.target_view);
+        ibvs_.activate(command_, index, views_[index]);
+      }
+      activation_pending_ = false;
+    }
+    ControlResult result;
+    if (selected_type_ == kImpedance) result = impedance_.compute(state_, *in.wrench);
+    if (selected_type_ == kBallServo)
+      result = ball_.compute(state_, *in.wrench, in.balls, in.camera, in.now);
+    if (selected_type_ == kIbvs) result = ibvs_.compute(state_, in.features, in.now);
+    if (!result.hold_reason.empty()) {
+      out = holdOutput(result.hold_reason);
+    } else {
+      hand_inflation_ = command_.hand_inflation;
+      out.holding = false;
+      out.type = selected_type_;
+      out.sequence = command_.sequence;
+      out.controller = command_.controller;
+      out.hand_inflation = hand_inflation_;
+      out.error_norm = result.error_norm;
+      out.qdot = safety_.toJointVelocities(state_.q, kinematics_.toolJacobian(state_.q),
+                                           result.twist, &out.saturation);
+    }
+  }
+  out.switched = switched;
+  return out;
+}
+
+}  // namespace obs_controllers

@@ -1,0 +1,120 @@
+#!/usr/bin/env python3
+"""Publishes tool-frame FT signatures of the drawer states through /fts/fts_states (raw, with
+the tool's weight, as wam_node would) and checks the supervisor's Belief and commands."""
+
+import threading
+import unittest
+
+import numpy as np
+import rospy
+import rostest
+from geometry_msgs.msg import PoseStamped, Wrench
+
+from online_behavior_selection.msg import Belief, ControllerCommand
+
+MASS, COM = 0.48, np.array([0.0, 0.0, 0.08])  # as config/supervisor.yaml
+SENSOR_TO_TOOL = np.array([0.0, 0.0, 0.125])
+SEQUENCE = [  # (state, tool-frame wrench of the environment at the tool origin)
+    ("free_space", [0, 0, 0, 0, 0, 0]),
+    ("front_plate_contact", [0, 0, -5, 0, 0, 0]),
+    ("handle_grasped", [-5, 0, 0, 0, -0.1, 0]),
+    ("drawer_open", [-5, 0, 5, 0, -0.1, 0]),
+    ("front_plate_contact", [0, 0, -5, 0, 0, 0]),
+]
+CONTROLLERS = {
+    "free_space": "ibvs_to_pregrasp",
+    "front_plate_contact": "slide_down_to_handle",
+    "handle_grasped": "grasp_and_pull",
+    "drawer_open": "release_and_retreat",
+}
+
+
+def raw_reading(env_at_tool, R):
+    """Sensor reading (sensor frame, at the sensor origin) for an environment wrench."""
+    f = np.asarray(env_at_tool[:3], float)
+    tau_sensor = np.asarray(env_at_tool[3:], float) + np.cross(SENSOR_TO_TOOL, f)
+    f_g = MASS * R.T @ np.array([0, 0, -9.81])
+    return np.concatenate([f + f_g, tau_sensor + np.cross(COM, f_g)])
+
+
+class SupervisorFtSequence(unittest.TestCase):
+    def setUp(self):
+        self.beliefs, self.commands = [], []
+        self.lock = threading.Lock()
+        rospy.Subscriber("/supervisor/belief", Belief, self._on_belief, queue_size=1000)
+        rospy.Subscriber("/supervisor/command", ControllerCommand, self._on_command, queue_size=100)
+        self.pub_w = rospy.Publisher("/fts/fts_states", Wrench, queue_size=100)
+        self.pub_p = rospy.Publisher("/wam/pose", PoseStamped, queue_size=10)
+        self.n = rospy.get_param("~samples_per_state", 150)
+        self.noise = rospy.get_param("~noise_std", 0.2)
+        deadline = rospy.Time.now() + rospy.Duration(20)
+        while self.pub_w.get_num_connections() == 0 and rospy.Time.now() < deadline:
+            rospy.sleep(0.1)
+
+    def _on_belief(self, msg):
+        with self.lock:
+            self.beliefs.append(msg)
+
+    def _on_command(self, msg):
+        with self.lock:
+            self.commands.append(msg)
+
+    def _publish(self, env, n, R, rng):
+        pose = PoseStamped()
+        # tool pointing along base x, x down: a rotation of -90 deg about y (quaternion)
+        pose.pose.orientation.y, pose.pose.orientation.w = -np.sqrt(0.5), np.sqrt(0.5)
+        rate = rospy.Rate(500)
+        for _ in range(n):
+            pose.header.stamp = rospy.Time.now()
+            self.pub_p.publish(pose)
+            v = raw_reading(env, R) + rng.normal(0, self.noise, 6) * [1, 1, 1, 0.1, 0.1, 0.1]
+            w = Wrench()
+            w.force.x, w.force.y, w.force.z, w.torque.x, w.torque.y, w.torque.z = v
+            self.pub_w.publish(w)
+            rate.sleep()
+
+    def test_map_follows_ft_sequence_and_commands_match(self):
+        rng = np.random.default_rng(3)
+        c, s = np.sqrt(0.5), -np.sqrt(0.5)
+        # rotation matrix of the quaternion (0, s, 0, c): -90 deg about y
+        R = np.array([[0, 0, -1], [0, 1, 0], [1, 0, 0]], float)
+        assert np.isclose(c * c - s * s, 0)
+        self._publish(np.zeros(6), 100, R, rng)  # tare
+        marks = []
+        for state, env in SEQUENCE:
+            with self.lock:
+                start = len(self.beliefs)
+            self._publish(env, self.n, R, rng)
+            rospy.sleep(0.2)
+            with self.lock:
+                marks.append((state, self.beliefs[start:]))
+        for state, beliefs in marks:
+            self.assertGreater(len(beliefs), self.n // 2, f"too few beliefs during {state}")
+            tail = beliefs[-self.n // 3 :]
+            maps = {b.map_state for b in tail}
+            self.assertEqual(maps, {state}, f"during {state} MAP was {maps}")
+            for b in tail:
+                self.assertAlmostEqual(sum(b.probabilities), 1.0, places=6)
+                self.assertEqual(b.active_controller, CONTROLLERS[state])
+        with self.lock:
+            names = [m.controller for m in self.commands if m.type != ControllerCommand.HOLD]
+            seqs = [m.sequence for m in self.commands]
+        # the selection changes produce commands in the same order
+        changes = [n for i, n in enumerate(names) if i == 0 or n != names[i - 1]]
+        self.assertEqual(changes, [CONTROLLERS[s] for s, _ in SEQUENCE])
+        self.assertEqual(seqs, sorted(seqs))
+
+    def test_stale_wrench_gives_hold(self):
+        rng = np.random.default_rng(4)
+        R = np.array([[0, 0, -1], [0, 1, 0], [1, 0, 0]], float)
+        self._publish(np.zeros(6), 100, R, rng)
+        rospy.sleep(0.6)  # wrench_timeout 0.1 s, command timer 10 Hz
+        with self.lock:
+            last = self.commands[-1]
+        self.assertEqual(last.type, ControllerCommand.HOLD)
+        self.assertIn("wrench", last.reason)
+
+
+if __name__ == "__main__":
+    rospy.init_node("supervisor_ft_sequence_tester")
+    rostest.rosrun("online_behavior_selection", "supervisor_ft_sequence", SupervisorFtSequence)
