@@ -1,12 +1,15 @@
 #!/usr/bin/env bash
 # Idempotent set-up on Debian 12: Debian packages, the PyPI-only venv, and the catkin workspace
-# (outside the tracked tree, in .ws/). Safe to run again; every step checks before it acts.
+# (outside the tracked tree, under ~/.cache/online_behavior_selection/). Safe to run again; every step checks before it acts.
 # Environment: OBS_WS (workspace dir), OBS_VENV (venv dir), OBS_SKIP_BUILD=1 (no catkin_make).
 set -euo pipefail
 
 REPO="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
-WS="${OBS_WS:-$REPO/.ws}"
-VENV="${OBS_VENV:-$REPO/.venv}"
+# Build products live outside the repository: inside it, rosrun's `find -L` over the package
+# would walk the workspace (which links back to the package) and the venv.
+OBS_BUILD_ROOT="${OBS_BUILD_ROOT:-${XDG_CACHE_HOME:-$HOME/.cache}/online_behavior_selection/$(printf %s "$REPO" | sha1sum | cut -c1-12)}"
+WS="${OBS_WS:-$OBS_BUILD_ROOT/ws}"
+VENV="${OBS_VENV:-$OBS_BUILD_ROOT/venv}"
 SYS_PY=/usr/bin/python3
 
 die() { echo "setup.sh: error: $*" >&2; exit 1; }

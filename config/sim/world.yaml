@@ -17,11 +17,11 @@ robot:
   kp: [900.0, 2500.0, 600.0, 500.0, 50.0, 50.0, 8.0]
   kd: [10.0, 20.0, 5.0, 2.0, 0.5, 0.5, 0.05]
   home: [0.0, -2.0, 0.0, 3.13, 0.0, 0.0, 0.0]
-  # Nominal start pose of the drawer task: wrist camera sees the cabinet front from ~0.8 m,
+  # Nominal start pose of the drawer task: wrist camera sees the cabinet front from ~0.55 m,
   # tool z toward the cabinet, tool x down. Each joint is jittered uniformly by ±start_jitter.
-  start_drawer: [0.0, -0.35, 0.0, 1.75, 0.0, 0.17, 0.0]
+  start_drawer: [0.0, 0.36, 0.0, 2.63, 0.0, -0.86, 0.0]
   # Nominal start pose of the ball task: camera looks down at the open drawer from the front.
-  start_balls: [0.0, -0.25, 0.0, 1.85, 0.0, 0.55, 0.0]
+  start_balls: [0.0, 0.14, 0.0, 2.50, 0.0, -0.27, 0.0]
   start_jitter: 0.04
   joint_move_speed: 0.5    # rad/s of /wam/joint_move and /wam/go_home (largest joint)
   velocity_limit: 1.5      # rad/s, commands are clamped to it (counted)
@@ -45,7 +45,7 @@ ft_sensor:
   saturation: 99.99        # N, like wam_node's FT
 cabinet:
   # Cabinet front face centre (at floor height) in the world; its outward normal faces the robot.
-  front_xy: [0.80, 0.0]
+  front_xy: [0.98, 0.0]
   yaw: 0.0                 # extra rotation about z (0: front faces -x, toward the robot)
   jitter_xy: 0.02          # uniform ± by seed
   jitter_yaw: 0.05
@@ -56,11 +56,11 @@ drawer:
   mass: 2.0
   slide_friction: 5.0      # N, frictionloss of the prismatic joint
   slide_damping: 5.0       # N·s/m
-  travel: 0.35             # m, joint limit
+  travel: 0.30             # m, joint limit
   handle_radius: 0.010
   handle_length: 0.150
   handle_proud: 0.035      # plate face to bar axis
-  start_opening_balls: 0.30  # ball task starts with the drawer open this far
+  start_opening_balls: 0.25  # ball task starts with the drawer open this far
 balls:
   count: 3
   radius: 0.0335

@@ -31,7 +31,14 @@ Eigen::VectorXd SafetyLimiter::dampedLeastSquares(const Matrix6Xd& jacobian,
 
 Eigen::VectorXd SafetyLimiter::limitJoints(const Eigen::VectorXd& q, const Eigen::VectorXd& qdot,
                                            SaturationFlags* flags) const {
-  Eigen::VectorXd out = qdot;
+  // One factor for all joints keeps the direction of motion.
+  double scale = 1.0;
+  for (int i = 0; i < qdot.size(); ++i) {
+    if (std::abs(qdot[i]) > velocity_limits_[i])
+      scale = std::min(scale, velocity_limits_[i] / std::abs(qdot[i]));
+  }
+  Eigen::VectorXd out = qdot * scale;
+  if (scale < 1.0) flags->joint_velocity = true;
   const double margin = params_.joint_limit_margin;
   for (int i = 0; i < out.size(); ++i) {
     const double room = out[i] > 0.0 ? limits_.upper[i] - q[i] : q[i] - limits_.lower[i];
@@ -44,15 +51,6 @@ Eigen::VectorXd SafetyLimiter::limitJoints(const Eigen::VectorXd& q, const Eigen
       flags->joint_limit = true;
     }
   }
-  double scale = 1.0;
-  for (int i = 0; i < out.size(); ++i) {
-    if (std::abs(out[i]) > velocity_limits_[i])
-      scale = std::min(scale, velocity_limits_[i] / std::abs(out[i]));
-  }
-  if (scale < 1.0) {
-    out *= scale;
-    flags->joint_velocity = true;
-  }
   return out;
 }
 
@@ -61,18 +59,7 @@ Eigen::VectorXd SafetyLimiter::toJointVelocities(const Eigen::VectorXd& q,
                                                  SaturationFlags* flags) const {
   if (!twist.allFinite() || !q.allFinite()) return Eigen::VectorXd::Zero(q.size());
   const Vector6d capped = capTwist(twist, flags);
-  Eigen::VectorXd qdot = dampedLeastSquares(jacobian, capped);
-  // Uniform scaling first so that the joint-limit ramp sees the speeds actually commanded.
-  double scale = 1.0;
-  for (int i = 0; i < qdot.size(); ++i) {
-    if (std::abs(qdot[i]) > velocity_limits_[i])
-      scale = std::min(scale, velocity_limits_[i] / std::abs(qdot[i]));
-  }
-  if (scale < 1.0) {
-    qdot *= scale;
-    flags->joint_velocity = true;
-  }
-  qdot = limitJoints(q, qdot, flags);
+  const Eigen::VectorXd qdot = limitJoints(q, dampedLeastSquares(jacobian, capped), flags);
   if (!qdot.allFinite()) return Eigen::VectorXd::Zero(q.size());
   return qdot;
 }

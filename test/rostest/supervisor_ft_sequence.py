@@ -9,7 +9,6 @@ import numpy as np
 import rospy
 import rostest
 from geometry_msgs.msg import PoseStamped, Wrench
-
 from online_behavior_selection.msg import Belief, ControllerCommand
 
 MASS, COM = 0.48, np.array([0.0, 0.0, 0.08])  # as config/supervisor.yaml

@@ -32,9 +32,9 @@ class SafetyLimiter {
   Vector6d capTwist(const Vector6d& twist, SaturationFlags* flags) const;
   // qdot = J^T (J J^T + lambda^2 I)^-1 twist.
   Eigen::VectorXd dampedLeastSquares(const Matrix6Xd& jacobian, const Vector6d& twist) const;
-  // Inside a band of 2*margin before a limit the speed toward it ramps to zero at limit - margin;
-  // beyond that it is zero (motion away from the limit stays allowed). Then all joints are scaled
-  // by one factor so that none exceeds its velocity limit (keeps the direction of motion).
+  // All joints are scaled by one factor so that none exceeds its velocity limit (keeps the
+  // direction of motion). Then, within 2*margin of a limit the speed toward it ramps down to zero
+  // at limit - margin and stays zero beyond (motion away from the limit stays allowed).
   Eigen::VectorXd limitJoints(const Eigen::VectorXd& q, const Eigen::VectorXd& qdot,
                               SaturationFlags* flags) const;
   // The whole chain: cap, DLS, limits. Non-finite input gives zeros.

@@ -21,7 +21,7 @@ def _colour(rng, value_lo=30, value_hi=235):
     return tuple(int(c) for c in cv2.cvtColor(hsv, cv2.COLOR_HSV2RGB)[0, 0])
 
 
-def feature_texture(seed, size=512, base_rgb=(140, 120, 100), shapes=260):
+def feature_texture(seed, size=256, base_rgb=(140, 120, 100), shapes=130):
     """An RGB uint8 (size, size, 3) image of random shapes on a wood-like base, fixed by seed."""
     rng = np.random.default_rng(seed)
     img = np.empty((size, size, 3), np.uint8)

@@ -108,6 +108,8 @@ def build_model(params, layout, urdf_path=DEFAULT_URDF_FILE):
         mj, "compiler", {"fusestatic": "false", "discardvisual": "true", "strippath": "false"}
     )
     spec = mujoco.MjSpec.from_string(ET.tostring(urdf_root, encoding="unicode"))
+    # the URDF's visual duplicates are gone now; keep the materials and textures added below
+    spec.compiler.discardvisual = False
     info = {
         "palm_to_tool": _urdf_origin(urdf_root, "wam_tool_joint")
         - _urdf_origin(urdf_root, "hand_palm_link_joint"),
@@ -123,6 +125,7 @@ def build_model(params, layout, urdf_path=DEFAULT_URDF_FILE):
     spec.visual.global_.offwidth = max(640, params.camera.width)
     spec.visual.global_.offheight = max(480, params.camera.height)
     spec.visual.quality.shadowsize = 0
+    spec.visual.quality.offsamples = 0  # no MSAA: software GL renders 4x faster without it
 
     for body in spec.bodies:
         for geom in body.geoms:
@@ -272,12 +275,11 @@ def _add_world(spec, params, layout):
     wb = spec.worldbody
     wb.add_light(name="ceiling", pos=[0.4, 0.0, 2.5], dir=[0, 0, -1], castshadow=False)
     wb.add_light(name="front", pos=[-0.5, 0.5, 1.5], dir=[0.6, -0.3, -0.5], castshadow=False)
-    floor_mat = _material(spec, "floor", 11, (90, 90, 95), repeat=(8, 8))
     wb.add_geom(
         name="floor",
         type=mujoco.mjtGeom.mjGEOM_PLANE,
         size=[3, 3, 0.1],
-        material=floor_mat,
+        rgba=[0.35, 0.35, 0.37, 1],
         contype=WORLD_BITS[0],
         conaffinity=WORLD_BITS[1],
     )

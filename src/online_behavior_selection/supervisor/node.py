@@ -49,7 +49,9 @@ def image_to_bgr(msg: Image):
 class SupervisorNode:
     def __init__(self):
         try:
-            self.params = read_parameters(rospy.get_param, rospy.get_name() + "/")
+            self.params = read_parameters(
+                lambda key, default: rospy.get_param("~" + key, default), rospy.get_name() + "/"
+            )
             self.task = load_task(self.params.task_file)
             self.vision = self._load_vision()
         except (ParameterError, TaskFileError) as exc:

@@ -348,3 +348,23 @@ def parse_controller(raw, key, ctx) -> ControllerSpec:
             ctx.fail(f"{key}.reason", raw["reason"], "must be text")
         fields["reason"] = raw["reason"]
     return ControllerSpec(**fields)
+
+
+def check_task_main(argv=None) -> int:
+    """`check_task FILE...`: validate task files without ROS; one line per file."""
+    import sys
+
+    files = sys.argv[1:] if argv is None else argv
+    if not files:
+        print("usage: check_task TASK_FILE [TASK_FILE ...]", file=sys.stderr)
+        return 2
+    status = 0
+    for f in files:
+        try:
+            t = load_task(f)
+        except TaskFileError as exc:
+            print(f"error: {exc}", file=sys.stderr)
+            status = 1
+        else:
+            print(f"{f}: ok, task {t.task}, states {', '.join(t.state_names)}")
+    return status

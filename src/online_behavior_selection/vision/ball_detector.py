@@ -22,7 +22,10 @@ SATURATION_RANGE = (0, 256)
 
 @dataclass(frozen=True)
 class BallDetectorParams:
-    backprojection_threshold: int = 40  # 0..255 on the back-projection (histogram max = 255)
+    # Hysteresis on the back-projection (0..255): blobs above the low threshold are kept only if
+    # they contain pixels above the seed threshold, so shaded ball sides count without the floor.
+    backprojection_threshold: int = 60
+    seed_threshold: int = 120
     smoothing_px: int = 5  # disc filter on the back-projection before thresholding (0: off)
     erode_iterations: int = 2
     dilate_iterations: int = 2
@@ -65,6 +68,8 @@ class BallDetectorParams:
 
         t = self.backprojection_threshold
         check("backprojection_threshold", isinstance(t, int) and 1 <= t <= 254, "need 1..254")
+        st = self.seed_threshold
+        check("seed_threshold", isinstance(st, int) and t <= st <= 254, "need threshold..254")
         for key in ("smoothing_px", "erode_iterations", "dilate_iterations"):
             v = getattr(self, key)
             check(key, isinstance(v, int) and 0 <= v <= 50, "need an integer 0..50")
@@ -116,6 +121,7 @@ def histogram_from_patches(
     patches: list[np.ndarray],
     hue_bins: int = 30,
     saturation_bins: int = 32,
+    compression: float = 0.5,
     params: BallDetectorParams | None = None,
     metadata: dict | None = None,
 ) -> BallHistogram:
@@ -133,8 +139,8 @@ def histogram_from_patches(
     if total.max() <= 0:
         raise VisionDataError("ball histogram: the patches hold no saturated pixels")
     # A raw histogram is dominated by the lit side's few bins; blurring over neighbouring bins
-    # and a square root let the shaded side and unseen lighting still vote.
-    total = np.sqrt(cv2.GaussianBlur(total, (3, 3), 0))
+    # and a power < 1 let the shaded side and unseen lighting still vote.
+    total = cv2.GaussianBlur(total, (3, 3), 0) ** compression
     cv2.normalize(total, total, 0, 255, cv2.NORM_MINMAX)
     meta = {
         "format_version": HISTOGRAM_FORMAT_VERSION,
@@ -248,6 +254,12 @@ class BallDetector:
         K = np.asarray(K, float)
         back = self.backprojection(image_bgr)
         _, mask = cv2.threshold(back, p.backprojection_threshold, 255, cv2.THRESH_BINARY)
+        if p.seed_threshold > p.backprojection_threshold:
+            count, labels = cv2.connectedComponents(mask, connectivity=8)
+            seeded = np.zeros(count, bool)
+            seeded[np.unique(labels[back > p.seed_threshold])] = True
+            seeded[0] = False
+            mask = np.where(seeded[labels], 255, 0).astype(np.uint8)
         if p.erode_iterations:
             mask = cv2.erode(mask, self._kernel, iterations=p.erode_iterations)
         if p.dilate_iterations:

@@ -151,7 +151,7 @@ def render_ball_scene(
 
     The camera looks straight down from `camera_height_m` (0.25..0.6 m if None). Balls are
     Lambert-shaded spheres with a seam and noise; occluders (gripper fingers, the drawer edge)
-    cover parts of some balls. Ground truth lists balls with >= 5 % of their disc visible.
+    reach in from the image borders and cover parts of some balls. Ground truth lists balls with >= 5 % of their disc visible.
     """
     K = intrinsics(width, height, 69.0)
     f = K[0, 0]
@@ -202,13 +202,21 @@ def render_ball_scene(
         depth[inside] = np.minimum(depth[inside], surface[inside])
         truths.append((uc, vc, rp, np.array([x, y, z]), inside))
     occluded = np.zeros((height, width), bool)
-    for _ in range(int(rng.integers(0, occluders + 1))):  # fingers / drawer edge: grey bars
-        x0, y0 = int(rng.integers(0, width)), int(rng.integers(0, height))
-        w_bar, h_bar = int(rng.integers(20, 70)), int(rng.integers(80, 250))
-        if rng.random() < 0.5:
-            w_bar, h_bar = h_bar, w_bar
+    for _ in range(int(rng.integers(0, occluders + 1))):
+        # fingers / the drawer edge: grey bars reaching in from an image border
+        length, thickness = int(rng.integers(60, 260)), int(rng.integers(20, 70))
+        side = int(rng.integers(0, 4))
+        along = int(rng.integers(0, width if side < 2 else height))
+        if side == 0:  # top
+            corners = (along, 0), (along + thickness, length)
+        elif side == 1:  # bottom
+            corners = (along, height - length), (along + thickness, height)
+        elif side == 2:  # left
+            corners = (0, along), (length, along + thickness)
+        else:  # right
+            corners = (width - length, along), (width, along + thickness)
         mask = np.zeros((height, width), np.uint8)
-        cv2.rectangle(mask, (x0, y0), (x0 + w_bar, y0 + h_bar), 255, -1)
+        cv2.rectangle(mask, *corners, 255, -1)
         bar = mask > 0
         image[bar] = rng.uniform(70, 160)
         depth[bar] = h * rng.uniform(0.4, 0.7)

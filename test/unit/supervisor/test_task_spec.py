@@ -192,3 +192,25 @@ def test_unreadable_and_invalid_yaml(tmp_path):
     bad.write_text("task: [unclosed\n")
     with pytest.raises(TaskFileError, match="not valid YAML"):
         load_task(bad)
+
+
+def test_check_task_cli_prints_one_line_per_file(tmp_path):
+    import subprocess
+    import sys
+
+    repo = TASKS.parents[1]
+    bad = tmp_path / "bad.yaml"
+    data = _base()
+    data["states"][2]["ft"]["covariance_diagonal"] = [1, 1, 0, 1, 1, 1]
+    bad.write_text(yaml.safe_dump(data))
+    good = TASKS / "drawer_opening.yaml"
+    r = subprocess.run(
+        [sys.executable, str(repo / "scripts" / "check_task"), str(good), str(bad)],
+        capture_output=True,
+        text=True,
+    )
+    assert r.returncode == 1
+    assert r.stdout.count("\n") == 1 and "ok, task drawer_opening" in r.stdout
+    err = r.stderr.strip().splitlines()
+    assert len(err) == 1
+    assert str(bad) in err[0] and "states.front_plate_contact.ft.covariance" in err[0]

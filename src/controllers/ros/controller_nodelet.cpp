@@ -1,0 +1,625 @@
+// Thin ROS 1 wrapper of the controller core: reads and validates parameters, converts messages,
+// runs the 500 Hz tick on its own thread (or one tick per joint state in lockstep), SIFT matching
+// on an image thread, and streams joint velocities to the Barrett driver.
+#include <atomic>
+#include <chrono>
+#include <condition_variable>
+#include <deque>
+#include <memory>
+#include <mutex>
+#include <stdexcept>
+#include <string>
+#include <thread>
+
+#include <cv_bridge/cv_bridge.h>
+#include <geometry_msgs/WrenchStamped.h>
+#include <nodelet/nodelet.h>
+#include <pluginlib/class_list_macros.hpp>
+#include <ros/ros.h>
+#include <sensor_msgs/CameraInfo.h>
+#include <sensor_msgs/Image.h>
+#include <sensor_msgs/JointState.h>
+#include <sensor_msgs/image_encodings.h>
+#include <std_msgs/Float64.h>
+#include <std_msgs/Float64MultiArray.h>
+#include <std_msgs/Header.h>
+
+#include "online_behavior_selection/BallDetections.h"
+#include "online_behavior_selection/ControllerCommand.h"
+#include "online_behavior_selection/ControllerState.h"
+#include "online_behavior_selection/controllers/controller_core.h"
+
+#ifdef OBS_HAVE_WAM_MSGS
+#include <wam_msgs/RTJointVel.h>
+using DriverJointVel = wam_msgs::RTJointVel;
+#else
+#include "wam_rt_joint_vel.h"
+using DriverJointVel = online_behavior_selection::WamRTJointVel;
+#endif
+
+namespace online_behavior_selection {
+
+namespace oc = obs_controllers;
+
+// Latest value of one input: written by a callback, read by the tick without blocking on it
+// (atomic shared_ptr swap; the tick keeps its copy alive for the duration of the tick).
+template <typename T>
+class LatestSlot {
+ public:
+  void put(std::shared_ptr<const T> value) { std::atomic_store(&value_, std::move(value)); }
+  std::shared_ptr<const T> get() const { return std::atomic_load(&value_); }
+
+ private:
+  std::shared_ptr<const T> value_;
+};
+
+template <typename T>
+struct Stamped {
+  T value;
+  double time;  // receipt time on the controller clock
+};
+
+struct NodeConfig {
+  oc::CoreParams core;
+  oc::KinematicsFrames frames;
+  double rate = 500.0;
+  double state_rate = 50.0;
+  bool lockstep = false;
+  std::string backend = "wam_driver";  // wam_driver | ros_control
+  std::string views_dir;
+  std::string robot_description = "robot_description";
+  std::string wrench_frame = "wam/tool";
+  double image_pair_tolerance = 0.02;  // s between colour and depth stamps
+};
+
+// Why a parameter is unusable: one line naming it and its value.
+struct ParamError : std::runtime_error {
+  using std::runtime_error::runtime_error;
+};
+
+class ParamReader {
+ public:
+  explicit ParamReader(const ros::NodeHandle& nh) : nh_(nh) {}
+  template <typename T>
+  void get(const std::string& key, T* value) const {
+    if (!nh_.hasParam(key)) return;  // keep the documented default
+    if (!nh_.getParam(key, *value))
+      throw ParamError("parameter " + nh_.resolveName(key) + " has the wrong type");
+  }
+  void get(const std::string& key, int* value) const { get<int>(key, value); }
+  void getVector6(const std::string& key, oc::Vector6d* value) const {
+    std::vector<double> v;
+    if (!nh_.hasParam(key)) return;
+    if (!nh_.getParam(key, v) || v.size() != 6)
+      throw ParamError("parameter " + nh_.resolveName(key) + " must be a list of 6 numbers");
+    for (int i = 0; i < 6; ++i) (*value)[i] = v[i];
+  }
+
+ private:
+  ros::NodeHandle nh_;
+};
+
+NodeConfig readConfig(const ros::NodeHandle& pnh) {
+  NodeConfig c;
+  const ParamReader p(pnh);
+  p.get("rate", &c.rate);
+  p.get("state_rate", &c.state_rate);
+  p.get("lockstep", &c.lockstep);
+  p.get("backend", &c.backend);
+  p.get("views_dir", &c.views_dir);
+  p.get("robot_description_param", &c.robot_description);
+  p.get("wrench_frame", &c.wrench_frame);
+  p.get("image_pair_tolerance", &c.image_pair_tolerance);
+  p.get("base_frame", &c.frames.base);
+  p.get("tool_frame", &c.frames.tool);
+  p.get("camera_frame", &c.frames.camera);
+  oc::CoreParams& k = c.core;
+  p.get("joint_state_timeout", &k.joint_state_timeout);
+  p.get("wrench_timeout", &k.wrench_timeout);
+  p.get("image_timeout", &k.image_timeout);
+  p.get("command_timeout", &k.command_timeout);
+  p.get("max_joint_velocity", &k.safety.max_joint_velocity);
+  p.get("max_linear_speed", &k.safety.max_linear_speed);
+  p.get("max_angular_speed", &k.safety.max_angular_speed);
+  p.get("joint_limit_margin", &k.safety.joint_limit_margin);
+  p.get("dls_damping", &k.safety.dls_damping);
+  p.getVector6("impedance/default_stiffness", &k.impedance.default_stiffness);
+  p.get("impedance/linear_damping", &k.impedance.linear_damping);
+  p.get("impedance/angular_damping", &k.impedance.angular_damping);
+  p.get("impedance/force_gain", &k.impedance.force_gain);
+  p.get("impedance/torque_gain", &k.impedance.torque_gain);
+  p.get("impedance/force_deadband", &k.impedance.force_deadband);
+  p.get("impedance/torque_deadband", &k.impedance.torque_deadband);
+  p.get("ball_servo/xy_gain", &k.ball.xy_gain);
+  p.get("ball_servo/orientation_gain", &k.ball.orientation_gain);
+  p.get("ball_servo/max_xy_speed", &k.ball.max_xy_speed);
+  p.get("ball_servo/force_guard", &k.ball.force_guard);
+  p.get("ball_servo/detection_timeout", &k.ball.detection_timeout);
+  p.get("ball_servo/ball_radius", &k.ball.ball_radius);
+  p.get("ibvs/default_gain", &k.ibvs.default_gain);
+  p.get("ibvs/ratio_test", &k.ibvs.ratio_test);
+  p.get("ibvs/image_scale", &k.ibvs.image_scale);
+  p.get("ibvs/sift_features", &k.ibvs.sift_features);
+  p.get("ibvs/max_features", &k.ibvs.max_features);
+  p.get("ibvs/min_features", &k.ibvs.min_features);
+  p.get("ibvs/memory_max_age", &k.ibvs.memory_max_age);
+  p.get("ibvs/min_depth", &k.ibvs.min_depth);
+
+  auto bad = [&pnh](const std::string& key, const std::string& value, const std::string& why) {
+    return ParamError("parameter " + pnh.resolveName(key) + " = " + value + ": " + why);
+  };
+  if (!(c.rate > 0.0 && c.rate <= 2000.0))
+    throw bad("rate", std::to_string(c.rate), "must be in (0, 2000] Hz");
+  if (!(c.state_rate > 0.0 && c.state_rate <= c.rate))
+    throw bad("state_rate", std::to_string(c.state_rate), "must be in (0, rate]");
+  if (c.backend != "wam_driver" && c.backend != "ros_control")
+    throw bad("backend", c.backend, "must be wam_driver or ros_control");
+  if (!(c.image_pair_tolerance > 0.0))
+    throw bad("image_pair_tolerance", std::to_string(c.image_pair_tolerance), "must be > 0");
+  const std::string core_error = oc::validateParams(c.core);
+  if (!core_error.empty()) throw ParamError("parameter " + pnh.resolveName("") + core_error);
+  return c;
+}
+
+class ControllerNodelet : public nodelet::Nodelet {
+ public:
+  ~ControllerNodelet() override { stop(); }
+
+ private:
+  struct Frame {
+    cv::Mat bgr, depth_m;
+    ros::Time stamp;
+    oc::CameraIntrinsics camera;
+    Eigen::VectorXd q;  // joint state nearest the image stamp
+  };
+
+  void onInit() override;
+  void stop();
+  double clockNow() const;
+  void loadViews();
+  void tickLoop();
+  void runTick(double now);
+  void publishVelocities(const Eigen::VectorXd& qdot);
+  void imageLoop();
+  bool nearestJoints(const ros::Time& stamp, Eigen::VectorXd* q);
+
+  void onJointState(const sensor_msgs::JointState::ConstPtr& msg);
+  void onWrench(const geometry_msgs::WrenchStamped::ConstPtr& msg);
+  void onCommand(const ControllerCommand::ConstPtr& msg);
+  void onBalls(const BallDetections::ConstPtr& msg);
+  void onCameraInfo(const sensor_msgs::CameraInfo::ConstPtr& msg);
+  void onColor(const sensor_msgs::Image::ConstPtr& msg);
+  void onDepth(const sensor_msgs::Image::ConstPtr& msg);
+  void reject(const char* input, std::atomic<uint64_t>* counter, const std::string& why);
+
+  NodeConfig config_;
+  std::unique_ptr<oc::ControllerCore> core_;
+  std::vector<std::string> joint_names_;
+  std::unique_ptr<oc::ArmKinematics> image_kinematics_;  // the image thread's own solvers
+  std::unique_ptr<oc::FeatureTracker> tracker_;
+  std::vector<std::shared_ptr<const oc::GoalView>> views_;
+
+  LatestSlot<Stamped<Eigen::VectorXd>> joints_;
+  LatestSlot<Stamped<oc::Vector6d>> wrench_;
+  LatestSlot<Stamped<oc::CommandSpec>> command_;
+  LatestSlot<oc::BallDetectionSet> balls_;
+  LatestSlot<oc::CameraIntrinsics> camera_;
+  LatestSlot<double> image_time_;
+  LatestSlot<oc::FeatureSnapshot> features_;
+  std::atomic<int> active_view_{-1};
+
+  std::atomic<uint64_t> bad_joint_states_{0}, bad_wrenches_{0}, bad_images_{0},
+      bad_camera_infos_{0}, bad_commands_{0};
+
+  // Joint-state history for the image thread (camera pose at the image time); not tick data.
+  std::mutex history_mutex_;
+  std::deque<std::pair<ros::Time, Eigen::VectorXd>> history_;
+
+  std::mutex depth_mutex_;  // callbacks only
+  std::deque<cv_bridge::CvImageConstPtr> depth_queue_;
+
+  std::mutex frame_mutex_;  // callbacks <-> image thread only
+  std::condition_variable frame_ready_;
+  std::shared_ptr<Frame> pending_frame_;
+
+  std::mutex tick_mutex_;  // serialises ticks (timer thread or lockstep callbacks)
+  uint64_t tick_count_ = 0;
+  int state_every_ = 10;
+  std::string last_reason_;
+  uint32_t last_sequence_ = 0;
+  double last_inflation_ = -1.0;
+
+  std::atomic<bool> running_{false};
+  std::thread tick_thread_, image_thread_;
+  std::chrono::steady_clock::time_point clock_zero_ = std::chrono::steady_clock::now();
+
+  ros::Subscriber joint_sub_, wrench_sub_, command_sub_, balls_sub_, info_sub_, color_sub_,
+      depth_sub_;
+  ros::Publisher velocity_pub_, hand_pub_, state_pub_, ack_pub_;
+  DriverJointVel velocity_msg_;
+  std_msgs::Float64MultiArray velocity_array_msg_;
+};
+
+void ControllerNodelet::onInit() {
+  ros::NodeHandle& nh = getNodeHandle();
+  ros::NodeHandle& pnh = getPrivateNodeHandle();
+  try {
+    config_ = readConfig(pnh);
+  } catch (const ParamError& e) {
+    NODELET_FATAL("%s", e.what());
+    throw;
+  }
+  std::string urdf;
+  if (!nh.getParam(config_.robot_description, urdf)) {
+    const std::string msg = "parameter " + nh.resolveName(config_.robot_description) +
+                            " (robot URDF) is not set or not a string";
+    NODELET_FATAL("%s", msg.c_str());
+    throw ParamError(msg);
+  }
+  std::string error;
+  auto kinematics = oc::ArmKinematics::fromUrdfString(urdf, config_.frames, &error);
+  if (!kinematics) {
+    const std::string msg = "parameter " + nh.resolveName(config_.robot_description) + ": " + error;
+    NODELET_FATAL("%s", msg.c_str());
+    throw ParamError(msg);
+  }
+  joint_names_ = kinematics->jointNames();
+  image_kinematics_ = std::make_unique<oc::ArmKinematics>(*kinematics);
+  loadViews();
+  // The core (tick) and the tracker (image thread) share the same immutable views.
+  core_ = std::make_unique<oc::ControllerCore>(*kinematics, config_.core, views_);
+  tracker_ = std::make_unique<oc::FeatureTracker>(views_, config_.core.ibvs);
+  state_every_ = std::max(1, static_cast<int>(std::lround(config_.rate / config_.state_rate)));
+
+  const ros::TransportHints fast = ros::TransportHints().tcpNoDelay();
+  if (config_.backend == "wam_driver") {
+    velocity_pub_ = nh.advertise<DriverJointVel>("jnt_vel_cmd", 10);
+  } else {
+    velocity_pub_ = nh.advertise<std_msgs::Float64MultiArray>("velocity_controller/command", 10);
+  }
+  hand_pub_ = nh.advertise<std_msgs::Float64>("hand_inflation", 5, true);
+  state_pub_ = pnh.advertise<ControllerState>("state", 5);
+  if (config_.lockstep) ack_pub_ = nh.advertise<std_msgs::Header>("lockstep_ack", 10);
+  velocity_msg_.velocities.assign(joint_names_.size(), 0.0f);
+  velocity_array_msg_.data.assign(joint_names_.size(), 0.0);
+
+  joint_sub_ = nh.subscribe("joint_states", 5, &ControllerNodelet::onJointState, this, fast);
+  wrench_sub_ = nh.subscribe("wrench", 10, &ControllerNodelet::onWrench, this, fast);
+  command_sub_ = nh.subscribe("command", 5, &ControllerNodelet::onCommand, this, fast);
+  balls_sub_ = nh.subscribe("balls", 2, &ControllerNodelet::onBalls, this, fast);
+  info_sub_ = nh.subscribe("camera_info", 2, &ControllerNodelet::onCameraInfo, this);
+  color_sub_ = nh.subscribe("color_image", 2, &ControllerNodelet::onColor, this);
+  depth_sub_ = nh.subscribe("depth_image", 2, &ControllerNodelet::onDepth, this);
+
+  running_ = true;
+  // The driver ignores the first message of a mode and holds after 0.3 s without one: stream
+  // zeros from the start so that the first real command is never the ignored one.
+  publishVelocities(Eigen::VectorXd::Zero(joint_names_.size()));
+  image_thread_ = std::thread(&ControllerNodelet::imageLoop, this);
+  if (!config_.lockstep) tick_thread_ = std::thread(&ControllerNodelet::tickLoop, this);
+  NODELET_INFO("controller: %zu joints, %zu goal views, %s at %.0f Hz, backend %s",
+               joint_names_.size(), views_.size(),
+               config_.lockstep ? "lockstep (one tick per joint state)" : "timer",
+               config_.rate, config_.backend.c_str());
+}
+
+void ControllerNodelet::stop() {
+  running_ = false;
+  frame_ready_.notify_all();
+  if (tick_thread_.joinable()) tick_thread_.join();
+  if (image_thread_.joinable()) image_thread_.join();
+}
+
+double ControllerNodelet::clockNow() const {
+  // Lockstep runs on sim time; otherwise a monotonic clock, immune to wall-clock jumps.
+  if (config_.lockstep) return ros::Time::now().toSec();
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - clock_zero_).count();
+}
+
+void ControllerNodelet::loadViews() {
+  if (config_.views_dir.empty()) return;
+  const std::vector<std::string> ids = oc::listGoalViews(config_.views_dir);
+  if (ids.empty())
+    NODELET_WARN("controller: ~views_dir %s holds no views (IBVS commands will hold)",
+                 config_.views_dir.c_str());
+  oc::SiftExtractor sift(config_.core.ibvs);
+  for (const auto& id : ids) {
+    auto view = std::make_shared<oc::GoalView>();
+    std::string error;
+    if (!oc::loadGoalView(config_.views_dir, id, view.get(), &error)) {
+      NODELET_FATAL("controller: goal view: %s", error.c_str());
+      throw ParamError(error);
+    }
+    oc::computeGoalFeatures(&sift, view.get());
+    NODELET_INFO("controller: goal view '%s': %zu SIFT features with depth", id.c_str(),
+                 view->features.size());
+    views_.push_back(view);
+  }
+}
+
+void ControllerNodelet::tickLoop() {
+  using clock = std::chrono::steady_clock;
+  const auto period = std::chrono::duration_cast<clock::duration>(
+      std::chrono::duration<double>(1.0 / config_.rate));
+  auto next = clock::now();
+  while (running_ && ros::ok()) {
+    runTick(clockNow());
+    next += period;
+    const auto now = clock::now();
+    if (now > next + 10 * period) next = now;  // fell far behind (suspend): do not burst
+    std::this_thread::sleep_until(next);
+  }
+}
+
+void ControllerNodelet::runTick(double now) {
+  std::lock_guard<std::mutex> lock(tick_mutex_);
+  const auto joints = joints_.get();
+  const auto wrench = wrench_.get();
+  const auto command = command_.get();
+  const auto balls = balls_.get();
+  const auto camera = camera_.get();
+  const auto image_time = image_time_.get();
+  const auto features = features_.get();
+  oc::TickInputs in;
+  in.now = now;
+  if (joints) in.q = &joints->value, in.joint_time = joints->time;
+  if (wrench) in.wrench = &wrench->value, in.wrench_time = wrench->time;
+  if (command) in.command = &command->value, in.command_time = command->time;
+  in.balls = balls.get();
+  in.camera = camera.get();
+  in.features = features.get();
+  if (image_time) in.have_image = true, in.image_time = *image_time;
+
+  const oc::TickOutput out = core_->tick(in);
+  active_view_.store(core_->activeViewIndex());
+  publishVelocities(out.qdot);
+
+  const bool log_change = out.switched || out.hold_reason != last_reason_;
+  if (log_change) {
+    if (out.holding)
+      NODELET_INFO("controller: holding (%s)", out.hold_reason.c_str());
+    else
+      NODELET_INFO("controller: running %s '%s' (sequence %u)", oc::controllerTypeName(out.type),
+                   out.controller.c_str(), out.sequence);
+    last_reason_ = out.hold_reason;
+  }
+  if (out.hand_inflation != last_inflation_ || tick_count_ % state_every_ == 0) {
+    std_msgs::Float64 hand;
+    hand.data = out.hand_inflation;
+    hand_pub_.publish(hand);
+    last_inflation_ = out.hand_inflation;
+  }
+  if (tick_count_ % state_every_ == 0 || log_change || out.sequence != last_sequence_) {
+    ControllerState state;
+    state.header.stamp = ros::Time::now();
+    state.command_sequence = out.sequence;
+    state.active_controller = out.controller;
+    state.type = static_cast<uint8_t>(out.type);
+    state.error_norm = out.error_norm;
+    state.joint_velocities.assign(out.qdot.data(), out.qdot.data() + out.qdot.size());
+    state.saturated = out.saturation.any();
+    state.holding = out.holding;
+    state.hold_reason = out.hold_reason;
+    state_pub_.publish(state);
+    last_sequence_ = out.sequence;
+  }
+  ++tick_count_;
+}
+
+void ControllerNodelet::publishVelocities(const Eigen::VectorXd& qdot) {
+  if (config_.backend == "wam_driver") {
+    for (int i = 0; i < qdot.size(); ++i) velocity_msg_.velocities[i] = static_cast<float>(qdot[i]);
+    velocity_pub_.publish(velocity_msg_);
+  } else {
+    for (int i = 0; i < qdot.size(); ++i) velocity_array_msg_.data[i] = qdot[i];
+    velocity_pub_.publish(velocity_array_msg_);
+  }
+}
+
+void ControllerNodelet::reject(const char* input, std::atomic<uint64_t>* counter,
+                               const std::string& why) {
+  const uint64_t n = ++*counter;
+  NODELET_WARN_THROTTLE(1.0, "controller: rejected %s (%lu so far): %s", input,
+                        static_cast<unsigned long>(n), why.c_str());
+}
+
+void ControllerNodelet::onJointState(const sensor_msgs::JointState::ConstPtr& msg) {
+  Eigen::VectorXd q;
+  const std::string why = oc::jointStateToChainOrder(msg->name, msg->position, joint_names_, &q);
+  if (!why.empty()) {
+    reject("joint_states", &bad_joint_states_, why);
+    return;
+  }
+  const double now = clockNow();
+  joints_.put(std::make_shared<const Stamped<Eigen::VectorXd>>(Stamped<Eigen::VectorXd>{q, now}));
+  {
+    std::lock_guard<std::mutex> lock(history_mutex_);
+    history_.emplace_back(msg->header.stamp, q);
+    while (history_.size() > 200) history_.pop_front();  // 0.4 s at 500 Hz
+  }
+  if (config_.lockstep) {
+    runTick(now);
+    std_msgs::Header ack;
+    ack.stamp = msg->header.stamp;
+    ack.frame_id = getName();
+    ack_pub_.publish(ack);
+  }
+}
+
+void ControllerNodelet::onWrench(const geometry_msgs::WrenchStamped::ConstPtr& msg) {
+  if (msg->header.frame_id != config_.wrench_frame) {
+    reject("wrench", &bad_wrenches_,
+           "frame_id '" + msg->header.frame_id + "', expected '" + config_.wrench_frame + "'");
+    return;
+  }
+  const auto& f = msg->wrench.force;
+  const auto& t = msg->wrench.torque;
+  oc::Vector6d w;
+  w << f.x, f.y, f.z, t.x, t.y, t.z;
+  if (!w.allFinite()) {
+    reject("wrench", &bad_wrenches_, "NaN/inf component");
+    return;
+  }
+  wrench_.put(std::make_shared<const Stamped<oc::Vector6d>>(Stamped<oc::Vector6d>{w, clockNow()}));
+}
+
+void ControllerNodelet::onCommand(const ControllerCommand::ConstPtr& msg) {
+  oc::CommandSpec c;
+  c.sequence = msg->sequence;
+  c.state = msg->state;
+  c.controller = msg->controller;
+  c.type = msg->type;
+  c.target_view = msg->target_view;
+  c.servo_gain = msg->servo_gain;
+  c.motion_direction << msg->motion_direction.x, msg->motion_direction.y, msg->motion_direction.z;
+  c.speed = msg->speed;
+  for (int i = 0; i < 6; ++i) {
+    c.desired_wrench[i] = msg->desired_wrench[i];
+    c.wrench_servo_axes[i] = msg->wrench_servo_axes[i];
+    c.stiffness[i] = msg->stiffness[i];
+  }
+  c.hand_inflation = msg->hand_inflation;
+  c.reason = msg->reason;
+  // Validity is judged by the core (a bad command selects HOLD with the reason in ~state).
+  command_.put(
+      std::make_shared<const Stamped<oc::CommandSpec>>(Stamped<oc::CommandSpec>{c, clockNow()}));
+}
+
+void ControllerNodelet::onBalls(const BallDetections::ConstPtr& msg) {
+  auto set = std::make_shared<oc::BallDetectionSet>();
+  set->time = clockNow();
+  for (const auto& b : msg->balls) {
+    oc::BallObservation o;
+    o.u = b.u;
+    o.v = b.v;
+    o.radius_px = b.radius_px;
+    o.p_camera = Eigen::Vector3d(b.position.x, b.position.y, b.position.z);
+    set->balls.push_back(o);
+  }
+  balls_.put(set);
+}
+
+void ControllerNodelet::onCameraInfo(const sensor_msgs::CameraInfo::ConstPtr& msg) {
+  auto c = std::make_shared<oc::CameraIntrinsics>();
+  c->fx = msg->K[0];
+  c->fy = msg->K[4];
+  c->cx = msg->K[2];
+  c->cy = msg->K[5];
+  c->width = static_cast<int>(msg->width);
+  c->height = static_cast<int>(msg->height);
+  if (!c->valid() || !std::isfinite(c->cx) || !std::isfinite(c->cy)) {
+    reject("camera_info", &bad_camera_infos_, "zero size or non-positive focal length");
+    return;
+  }
+  camera_.put(c);
+}
+
+void ControllerNodelet::onDepth(const sensor_msgs::Image::ConstPtr& msg) {
+  namespace enc = sensor_msgs::image_encodings;
+  if (msg->encoding != enc::TYPE_16UC1 && msg->encoding != enc::TYPE_32FC1 &&
+      msg->encoding != enc::MONO16) {
+    reject("depth image", &bad_images_, "encoding '" + msg->encoding + "' (16UC1 or 32FC1)");
+    return;
+  }
+  cv_bridge::CvImageConstPtr depth;
+  try {
+    depth = cv_bridge::toCvShare(msg);
+  } catch (const cv_bridge::Exception& e) {
+    reject("depth image", &bad_images_, e.what());
+    return;
+  }
+  std::lock_guard<std::mutex> lock(depth_mutex_);
+  depth_queue_.push_back(depth);
+  while (depth_queue_.size() > 4) depth_queue_.pop_front();
+}
+
+bool ControllerNodelet::nearestJoints(const ros::Time& stamp, Eigen::VectorXd* q) {
+  std::lock_guard<std::mutex> lock(history_mutex_);
+  double best = 1e9;
+  for (const auto& entry : history_) {
+    const double d = std::abs((entry.first - stamp).toSec());
+    if (d < best) best = d, *q = entry.second;
+  }
+  return best < 0.1;
+}
+
+void ControllerNodelet::onColor(const sensor_msgs::Image::ConstPtr& msg) {
+  namespace enc = sensor_msgs::image_encodings;
+  const auto camera = camera_.get();
+  if (!camera) {
+    reject("colour image", &bad_images_, "no camera_info received yet");
+    return;
+  }
+  if (msg->encoding != enc::BGR8 && msg->encoding != enc::RGB8) {
+    reject("colour image", &bad_images_, "encoding '" + msg->encoding + "' (bgr8 or rgb8)");
+    return;
+  }
+  if (static_cast<int>(msg->width) != camera->width ||
+      static_cast<int>(msg->height) != camera->height) {
+    reject("colour image", &bad_images_,
+           "size " + std::to_string(msg->width) + "x" + std::to_string(msg->height) +
+               " differs from camera_info " + std::to_string(camera->width) + "x" +
+               std::to_string(camera->height));
+    return;
+  }
+  cv_bridge::CvImageConstPtr depth;
+  {
+    std::lock_guard<std::mutex> lock(depth_mutex_);
+    double best = config_.image_pair_tolerance;
+    for (const auto& d : depth_queue_) {
+      const double dt = std::abs((d->header.stamp - msg->header.stamp).toSec());
+      if (dt <= best) best = dt, depth = d;
+    }
+  }
+  if (!depth) return;  // depth for this frame not here (yet): not an error, the next one pairs
+  if (depth->image.cols != camera->width || depth->image.rows != camera->height) {
+    reject("depth image", &bad_images_, "size differs from camera_info");
+    return;
+  }
+  image_time_.put(std::make_shared<const double>(clockNow()));
+  if (active_view_.load() < 0) return;  // no IBVS running: skip the SIFT work
+  auto frame = std::make_shared<Frame>();
+  try {
+    frame->bgr = cv_bridge::toCvCopy(msg, enc::BGR8)->image;
+  } catch (const cv_bridge::Exception& e) {
+    reject("colour image", &bad_images_, e.what());
+    return;
+  }
+  if (depth->image.type() == CV_32FC1)
+    frame->depth_m = depth->image.clone();
+  else
+    depth->image.convertTo(frame->depth_m, CV_32F, 0.001);  // 16UC1 is millimetres
+  frame->stamp = msg->header.stamp;
+  frame->camera = *camera;
+  if (!nearestJoints(msg->header.stamp, &frame->q)) {
+    reject("colour image", &bad_images_, "no joint state within 0.1 s of the image stamp");
+    return;
+  }
+  {
+    std::lock_guard<std::mutex> lock(frame_mutex_);
+    pending_frame_ = frame;  // newest wins: never queue stale frames
+  }
+  frame_ready_.notify_one();
+}
+
+void ControllerNodelet::imageLoop() {
+  while (running_) {
+    std::shared_ptr<Frame> frame;
+    {
+      std::unique_lock<std::mutex> lock(frame_mutex_);
+      frame_ready_.wait_for(lock, std::chrono::milliseconds(100),
+                            [this] { return pending_frame_ || !running_; });
+      frame.swap(pending_frame_);
+    }
+    if (!frame) continue;
+    const int view = active_view_.load();
+    if (view < 0) continue;
+    const Eigen::Isometry3d T_base_camera = image_kinematics_->cameraPose(frame->q);
+    features_.put(tracker_->process(view, frame->bgr, frame->depth_m, frame->camera,
+                                    T_base_camera, clockNow()));
+  }
+}
+
+}  // namespace online_behavior_selection
+
+PLUGINLIB_EXPORT_CLASS(online_behavior_selection::ControllerNodelet, nodelet::Nodelet)

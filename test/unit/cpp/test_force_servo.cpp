@@ -1,0 +1,110 @@
+// Impedance with force servoing against a spring contact model: the arm (kinematic, integrating
+// the commanded joint velocities) pushes a plate until the measured force is the desired one.
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "test_helpers.h"
+
+using namespace obs_test;
+
+namespace {
+
+// A plate perpendicular to the initial tool z, `gap` ahead of the tool. Returns the wrench of the
+// environment on the tool in the tool frame (contact at the tool origin).
+struct SpringPlate {
+  Eigen::Vector3d point, normal;  // base frame; normal points back toward the robot
+  double stiffness = 2000.0;      // N/m
+  oc::Vector6d wrench(const Eigen::Isometry3d& tool) const {
+    const double depth = (point - tool.translation()).dot(normal);  // > 0: penetrating
+    oc::Vector6d w = oc::Vector6d::Zero();
+    if (depth > 0.0) w.head<3>() = tool.linear().transpose() * (normal * stiffness * depth);
+    return w;
+  }
+};
+
+struct ServoRun {
+  Eigen::Isometry3d start, end;
+  oc::Vector6d final_wrench;
+  bool held = false;
+};
+
+ServoRun simulate(oc::CommandSpec cmd, double seconds, double gap) {
+  auto kin = loadKinematics();
+  oc::CoreParams params;
+  oc::ControllerCore core(*kin, params, {});
+  Inputs in;
+  in.q = workingConfiguration();
+  in.command = cmd;
+  in.have_command = true;
+  ServoRun run;
+  run.start = kin->toolPose(in.q);
+  SpringPlate plate;
+  plate.normal = -run.start.linear().col(2);
+  plate.point = run.start.translation() - plate.normal * gap;
+  const double dt = 0.002;
+  for (int k = 0; k * dt < seconds; ++k) {
+    in.wrench = plate.wrench(kin->toolPose(in.q));
+    const oc::TickOutput out = core.tick(in.at(k * dt));
+    run.held |= out.holding;
+    in.q += out.qdot * dt;
+  }
+  run.end = kin->toolPose(in.q);
+  run.final_wrench = plate.wrench(run.end);
+  return run;
+}
+
+oc::CommandSpec pushCommand(double desired_fz) {
+  oc::CommandSpec c = impedanceCommand(1, Eigen::Vector3d::Zero(), 0.0);
+  c.wrench_servo_axes[2] = true;
+  c.desired_wrench[2] = desired_fz;
+  return c;
+}
+
+}  // namespace
+
+TEST(ForceServo, ApproachesThePlateAndSettlesAtMinusFiveNewtons) {
+  const ServoRun run = simulate(pushCommand(-5.0), 6.0, 0.01);
+  EXPECT_FALSE(run.held);
+  EXPECT_NEAR(run.final_wrench[2], -5.0, 0.05);
+  EXPECT_NEAR(run.final_wrench[0], 0.0, 1e-6);
+  // the other axes were held by the stiffness: no lateral drift, no rotation
+  const Eigen::Vector3d moved = run.start.linear().transpose() *
+                                (run.end.translation() - run.start.translation());
+  EXPECT_LT(moved.head<2>().norm(), 1e-3);
+  EXPECT_NEAR(moved.z(), 0.01 + 5.0 / 2000.0, 1e-3);  // gap + spring compression
+  EXPECT_LT(Eigen::AngleAxisd(run.start.linear().transpose() * run.end.linear()).angle(), 0.01);
+}
+
+TEST(ForceServo, PullsBackWhenPressingTooHard) {
+  // Start 1 cm inside the plate (20 N): the servo must back off to 5 N.
+  const ServoRun run = simulate(pushCommand(-5.0), 6.0, -0.01);
+  EXPECT_NEAR(run.final_wrench[2], -5.0, 0.05);
+}
+
+TEST(ForceServo, SlidesAlongXWhileKeepingTheContactForce) {
+  oc::CommandSpec c = pushCommand(-5.0);
+  c.motion_direction = Eigen::Vector3d::UnitX();
+  c.speed = 0.02;
+  const ServoRun run = simulate(c, 5.0, 0.005);
+  EXPECT_NEAR(run.final_wrench[2], -5.0, 0.1);
+  const Eigen::Vector3d moved = run.start.linear().transpose() *
+                                (run.end.translation() - run.start.translation());
+  EXPECT_NEAR(moved.x(), 0.02 * 5.0, 0.01);
+  EXPECT_LT(std::abs(moved.y()), 2e-3);
+}
+
+TEST(Impedance, HeldAxesComplyWithAnExternalPush) {
+  auto kin = loadKinematics();
+  oc::ImpedanceParams params;
+  oc::ImpedanceController impedance(params);
+  oc::RobotState state;
+  state.q = workingConfiguration();
+  state.tool = kin->toolPose(state.q);
+  impedance.activate(impedanceCommand(1, Eigen::Vector3d::Zero(), 0.0), state);
+  oc::Vector6d push = oc::Vector6d::Zero();
+  push[1] = 11.0;  // 11 N along tool y, 1 N of it in the deadband
+  const oc::Vector6d v = impedance.toolFrameTwist(state, push);
+  EXPECT_NEAR(v[1], 10.0 / params.linear_damping, 1e-12);
+  EXPECT_NEAR(v.head<1>().norm() + v.tail<4>().norm(), 0.0, 1e-12);
+}

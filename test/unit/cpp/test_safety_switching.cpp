@@ -1,0 +1,258 @@
+// Safety limits (speed cap, joint velocity limits, joint-limit margin), the switching rule,
+// refusal of bad commands and holding on stale inputs.
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "test_helpers.h"
+
+using namespace obs_test;
+
+namespace {
+
+oc::SafetyParams safetyParams() {
+  oc::SafetyParams p;
+  p.max_joint_velocity = 0.5;
+  p.max_linear_speed = 0.1;
+  p.max_angular_speed = 0.4;
+  p.joint_limit_margin = 0.05;
+  return p;
+}
+
+}  // namespace
+
+TEST(Safety, HugeTwistIsCappedAndJointVelocitiesStayWithinLimits) {
+  auto kin = loadKinematics();
+  const oc::SafetyLimiter safety(kin->limits(), safetyParams());
+  const Eigen::VectorXd q = workingConfiguration();
+  oc::Vector6d twist;
+  twist << 3.0, -2.0, 1.0, 0.0, 0.0, 0.0;  // 3.7 m/s asked
+  oc::SaturationFlags flags;
+  const Eigen::VectorXd qdot = safety.toJointVelocities(q, kin->toolJacobian(q), twist, &flags);
+  EXPECT_TRUE(flags.cartesian);
+  EXPECT_TRUE(flags.any());
+  const oc::Vector6d achieved = kin->toolJacobian(q) * qdot;
+  EXPECT_LE(achieved.head<3>().norm(), 0.1 + 1e-6);
+  EXPECT_GT(achieved.head<3>().norm(), 0.09);  // capped, not zeroed
+  // direction preserved
+  EXPECT_GT(achieved.head<3>().normalized().dot(twist.head<3>().normalized()), 0.99);
+  for (int i = 0; i < 7; ++i) EXPECT_LE(std::abs(qdot[i]), 0.5 + 1e-12);
+}
+
+TEST(Safety, JointVelocityScalingKeepsTheDirection) {
+  auto kin = loadKinematics();
+  const oc::SafetyLimiter safety(kin->limits(), safetyParams());
+  Eigen::VectorXd qdot(7);
+  qdot << 2.0, -1.0, 0.5, 0.0, 0.1, 0.0, 0.0;
+  oc::SaturationFlags flags;
+  const Eigen::VectorXd out = safety.limitJoints(workingConfiguration(), qdot, &flags);
+  EXPECT_TRUE(flags.joint_velocity);
+  EXPECT_NEAR(out[0], 0.5, 1e-12);
+  EXPECT_NEAR((out / out.norm() - qdot / qdot.norm()).norm(), 0.0, 1e-12);
+}
+
+TEST(Safety, JointInsideItsMarginDoesNotMoveFurtherButMayLeave) {
+  auto kin = loadKinematics();
+  const oc::SafetyLimiter safety(kin->limits(), safetyParams());
+  Eigen::VectorXd q = workingConfiguration();
+  q[1] = kin->limits().upper[1] - 0.03;  // inside the 0.05 rad margin
+  Eigen::VectorXd toward = Eigen::VectorXd::Zero(7), away = Eigen::VectorXd::Zero(7);
+  toward[1] = 0.3;
+  away[1] = -0.3;
+  oc::SaturationFlags flags;
+  EXPECT_EQ(safety.limitJoints(q, toward, &flags)[1], 0.0);
+  EXPECT_TRUE(flags.joint_limit);
+  oc::SaturationFlags flags_away;
+  EXPECT_DOUBLE_EQ(safety.limitJoints(q, away, &flags_away)[1], -0.3);
+  EXPECT_FALSE(flags_away.any());
+  // In the slow-down band (margin .. 2 margin) the speed toward the limit ramps down.
+  q[1] = kin->limits().upper[1] - 0.075;
+  oc::SaturationFlags flags_band;
+  EXPECT_NEAR(safety.limitJoints(q, toward, &flags_band)[1], 0.5 * 0.5, 1e-9);
+}
+
+TEST(Safety, JointLimitMarginHoldsInAClosedLoopPushingIntoTheLimit) {
+  auto kin = loadKinematics();
+  const oc::SafetyLimiter safety(kin->limits(), safetyParams());
+  Eigen::VectorXd q = workingConfiguration();
+  const double dt = 0.002;
+  for (int k = 0; k < 5000; ++k) {
+    oc::SaturationFlags flags;
+    Eigen::VectorXd qdot = Eigen::VectorXd::Constant(7, 0.5);
+    q += safety.limitJoints(q, qdot, &flags) * dt;
+  }
+  for (int i = 0; i < 7; ++i) EXPECT_LE(q[i], kin->limits().upper[i] - 0.05 + 1e-9) << i;
+}
+
+TEST(Safety, NonFiniteTwistGivesZeros) {
+  auto kin = loadKinematics();
+  const oc::SafetyLimiter safety(kin->limits(), safetyParams());
+  oc::Vector6d twist = oc::Vector6d::Zero();
+  twist[2] = NAN;
+  oc::SaturationFlags flags;
+  const Eigen::VectorXd q = workingConfiguration();
+  EXPECT_EQ(safety.toJointVelocities(q, kin->toolJacobian(q), twist, &flags).norm(), 0.0);
+}
+
+class CoreTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    kin_ = loadKinematics();
+    core_ = std::make_unique<oc::ControllerCore>(*kin_, params_,
+                                                 std::vector<std::shared_ptr<const oc::GoalView>>());
+    in_.q = workingConfiguration();
+  }
+  oc::TickOutput send(const oc::CommandSpec& cmd, double now) {
+    in_.command = cmd;
+    in_.have_command = true;
+    return core_->tick(in_.at(now));
+  }
+  oc::CoreParams params_;
+  std::unique_ptr<oc::ArmKinematics> kin_;
+  std::unique_ptr<oc::ControllerCore> core_;
+  Inputs in_;
+};
+
+TEST_F(CoreTest, HoldsUntilTheFirstCommandThenRuns) {
+  oc::TickOutput out = core_->tick(in_.at(0.0));
+  EXPECT_TRUE(out.holding);
+  EXPECT_EQ(out.qdot.norm(), 0.0);
+  out = send(impedanceCommand(1, Eigen::Vector3d::UnitZ(), 0.05), 0.002);
+  EXPECT_FALSE(out.holding) << out.hold_reason;
+  EXPECT_TRUE(out.switched);
+  EXPECT_EQ(out.type, oc::kImpedance);
+  const oc::Vector6d twist = kin_->toolJacobian(in_.q) * out.qdot;
+  const Eigen::Vector3d z_tool = kin_->toolPose(in_.q).linear().col(2);
+  EXPECT_NEAR(twist.head<3>().dot(z_tool), 0.05, 2e-3);  // moves along tool z at speed
+}
+
+TEST_F(CoreTest, NewControllerStartsFreshAndNoTickMixesTwo) {
+  // A runs and builds up an anchor error (the arm was moved); then C is selected.
+  send(impedanceCommand(1, Eigen::Vector3d::UnitX(), 0.03), 0.0);
+  in_.q[0] += 0.05;
+  const oc::TickOutput with_a = core_->tick(in_.at(0.002));
+  EXPECT_FALSE(with_a.holding);
+  const oc::CommandSpec c = impedanceCommand(2, Eigen::Vector3d::UnitZ(), 0.02);
+  const oc::TickOutput first_c = send(c, 0.004);
+  EXPECT_TRUE(first_c.switched);
+  EXPECT_EQ(first_c.sequence, 2u);
+  // A core that only ever saw C produces exactly the same first output: nothing of A is left.
+  oc::ControllerCore fresh(*kin_, params_, {});
+  Inputs only_c = in_;
+  only_c.command = c;
+  const oc::TickOutput reference = fresh.tick(only_c.at(0.004));
+  EXPECT_LT((first_c.qdot - reference.qdot).norm(), 1e-12);
+  EXPECT_GT(first_c.qdot.norm(), 1e-3);
+}
+
+TEST_F(CoreTest, ResentCommandKeepsTheRunningControllerAndItsAnchor) {
+  send(impedanceCommand(1, Eigen::Vector3d::Zero(), 0.0), 0.0);
+  in_.q[0] += 0.02;  // pushed away: the stiffness pulls back toward the anchor
+  const oc::TickOutput out = send(impedanceCommand(1, Eigen::Vector3d::Zero(), 0.0), 0.002);
+  EXPECT_FALSE(out.switched);
+  EXPECT_GT(out.qdot.norm(), 1e-3);
+  EXPECT_LT(out.qdot[0], 0.0);  // back toward where it was anchored
+}
+
+TEST_F(CoreTest, HoldCommandStopsImmediatelyAndKeepsTheHandInflated) {
+  oc::CommandSpec grasp = impedanceCommand(1, Eigen::Vector3d::UnitZ(), 0.02);
+  grasp.hand_inflation = 1.0;
+  EXPECT_DOUBLE_EQ(send(grasp, 0.0).hand_inflation, 1.0);
+  oc::CommandSpec hold;
+  hold.sequence = 2;
+  hold.type = oc::kHold;
+  hold.reason = "supervisor lost";
+  const oc::TickOutput out = send(hold, 0.002);
+  EXPECT_TRUE(out.holding);
+  EXPECT_EQ(out.qdot.norm(), 0.0);
+  EXPECT_NE(out.hold_reason.find("supervisor lost"), std::string::npos) << out.hold_reason;
+  EXPECT_DOUBLE_EQ(out.hand_inflation, 1.0);
+}
+
+TEST_F(CoreTest, BadCommandsHoldWithTheReason) {
+  struct Case {
+    oc::CommandSpec cmd;
+    std::string expect;
+  };
+  std::vector<Case> cases;
+  oc::CommandSpec unknown = impedanceCommand(10, Eigen::Vector3d::UnitZ(), 0.02);
+  unknown.type = 9;
+  cases.push_back({unknown, "unknown controller type 9"});
+  cases.push_back({impedanceCommand(11, Eigen::Vector3d(1, 1, 0), 0.02), "not a unit vector"});
+  cases.push_back({impedanceCommand(12, Eigen::Vector3d::UnitZ(), NAN), "speed"});
+  oc::CommandSpec bad_wrench = impedanceCommand(13, Eigen::Vector3d::UnitZ(), 0.02);
+  bad_wrench.desired_wrench[2] = NAN;
+  cases.push_back({bad_wrench, "desired_wrench"});
+  oc::CommandSpec view = impedanceCommand(14, Eigen::Vector3d::UnitZ(), 0.0);
+  view.type = oc::kIbvs;
+  view.target_view = "no_such_view";
+  cases.push_back({view, "unknown target_view 'no_such_view'"});
+  oc::CommandSpec hand = impedanceCommand(15, Eigen::Vector3d::UnitZ(), 0.0);
+  hand.hand_inflation = 1.5;
+  cases.push_back({hand, "hand_inflation"});
+  double t = 0.0;
+  for (const auto& c : cases) {
+    send(impedanceCommand(c.cmd.sequence + 100, Eigen::Vector3d::UnitZ(), 0.02), t += 0.002);
+    const oc::TickOutput out = send(c.cmd, t += 0.002);
+    EXPECT_TRUE(out.holding) << c.expect;
+    EXPECT_EQ(out.qdot.norm(), 0.0) << c.expect;
+    EXPECT_NE(out.hold_reason.find(c.expect), std::string::npos) << out.hold_reason;
+  }
+}
+
+TEST_F(CoreTest, StaleJointStatesHoldAndFreshOnesResume) {
+  send(impedanceCommand(1, Eigen::Vector3d::UnitZ(), 0.02), 0.0);
+  oc::TickInputs in = in_.at(1.0);
+  in.joint_time = 1.0 - params_.joint_state_timeout - 0.001;
+  in.command_time = 1.0;
+  oc::TickOutput out = core_->tick(in);
+  EXPECT_TRUE(out.holding);
+  EXPECT_EQ(out.qdot.norm(), 0.0);
+  EXPECT_NE(out.hold_reason.find("joint_states stale"), std::string::npos) << out.hold_reason;
+  in.joint_time = 1.0 - params_.joint_state_timeout + 0.001;  // just inside the timeout
+  out = core_->tick(in);
+  EXPECT_FALSE(out.holding) << out.hold_reason;
+  EXPECT_GT(out.qdot.norm(), 0.0);
+}
+
+TEST_F(CoreTest, StaleOrMissingWrenchHoldsTheImpedanceController) {
+  send(impedanceCommand(1, Eigen::Vector3d::UnitZ(), 0.02), 0.0);
+  oc::TickInputs in = in_.at(0.5);
+  in.wrench_time = 0.5 - params_.wrench_timeout - 0.01;
+  EXPECT_NE(core_->tick(in).hold_reason.find("wrench stale"), std::string::npos);
+  in.wrench = nullptr;
+  EXPECT_NE(core_->tick(in).hold_reason.find("no valid wrench"), std::string::npos);
+  in = in_.at(0.6);
+  EXPECT_FALSE(core_->tick(in).holding);
+}
+
+TEST_F(CoreTest, CommandTimeoutHolds) {
+  send(impedanceCommand(1, Eigen::Vector3d::UnitZ(), 0.02), 0.0);
+  oc::TickInputs in = in_.at(10.0);
+  in.command_time = 10.0 - params_.command_timeout - 0.1;
+  const oc::TickOutput out = core_->tick(in);
+  EXPECT_TRUE(out.holding);
+  EXPECT_NE(out.hold_reason.find("command stale"), std::string::npos) << out.hold_reason;
+}
+
+TEST(JointStateInput, ReordersByNameAndRejectsBadMessages) {
+  const std::vector<std::string> chain = {"wam_j1", "wam_j2", "wam_j3"};
+  Eigen::VectorXd q;
+  EXPECT_EQ(oc::jointStateToChainOrder({"wam_j3", "wam_j1", "wam_j2"}, {3, 1, 2}, chain, &q), "");
+  EXPECT_EQ(q, Eigen::Vector3d(1, 2, 3));
+  EXPECT_NE(oc::jointStateToChainOrder({"wam_j1", "wam_j2"}, {1, 2}, chain, &q).find("wam_j3"),
+            std::string::npos);
+  EXPECT_NE(oc::jointStateToChainOrder(chain, {1, 2}, chain, &q), "");
+  EXPECT_NE(oc::jointStateToChainOrder(chain, {1, NAN, 3}, chain, &q).find("not finite"),
+            std::string::npos);
+}
+
+TEST(Params, ValidationNamesTheKeyAndValue) {
+  oc::CoreParams p;
+  EXPECT_EQ(oc::validateParams(p), "");
+  p.ibvs.ratio_test = 1.5;
+  EXPECT_EQ(oc::validateParams(p), "ibvs/ratio_test = 1.5: must be in (0, 1]");
+  p = oc::CoreParams();
+  p.safety.max_linear_speed = -1;
+  EXPECT_EQ(oc::validateParams(p), "max_linear_speed = -1: must be > 0");
+}
