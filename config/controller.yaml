@@ -1,0 +1,54 @@
+# Controller nodelet parameters (private, ~name). Every value here is the built-in default;
+# doc/controllers.md explains each. Units: SI (m, rad, s, N).
+rate: 500.0                  # Hz, command stream to the driver (libbarrett period 2 ms)
+state_rate: 50.0             # Hz, ~state (ControllerState) and the hand inflation refresh
+lockstep: false              # true (sim time): one tick per joint state + /lockstep/ack
+backend: wam_driver          # wam_driver (jnt_vel_cmd, wam_msgs/RTJointVel) | ros_control
+                             # (velocity_controller/command, std_msgs/Float64MultiArray)
+views_dir: ""                # IBVS goal views: <views_dir>/<view_id>/{color,depth}.png, view.yml
+robot_description_param: robot_description   # URDF parameter (resolved in the node namespace)
+base_frame: wam/base_link
+tool_frame: wam/tool
+camera_frame: camera_color_optical_frame
+wrench_frame: wam/tool       # /supervisor/wrench must be in this frame, else it is rejected
+image_pair_tolerance: 0.02   # s, colour and depth images pair when their stamps differ less
+
+# Inputs older than these hold the arm (zero velocity) until fresh data returns.
+joint_state_timeout: 0.05
+wrench_timeout: 0.1          # only for IMPEDANCE and BALL_SERVO
+image_timeout: 0.5           # only for IBVS
+command_timeout: 2.0         # 0 = a command never expires
+
+# Always enforced, whatever controller runs; saturation is reported in ~state.
+max_joint_velocity: 0.5      # rad/s (the URDF allows 1.5; the lower one applies)
+max_linear_speed: 0.15       # m/s at the tool origin
+max_angular_speed: 0.5       # rad/s
+joint_limit_margin: 0.05     # rad kept free before every URDF joint limit
+dls_damping: 0.02            # damped least squares lambda
+
+impedance:
+  default_stiffness: [300.0, 300.0, 300.0, 10.0, 10.0, 10.0]  # used where the command says 0
+  linear_damping: 100.0      # N s/m: held axes move at (K e + F) / D
+  angular_damping: 5.0       # N m s/rad
+  force_gain: 0.004          # m/s per N of force error on force-servoed axes
+  torque_gain: 0.05          # rad/s per N m of torque error
+  force_deadband: 1.0        # N ignored by the compliance of held axes (sensor noise)
+  torque_deadband: 0.1       # N m
+
+ball_servo:
+  xy_gain: 1.0               # 1/s, horizontal servo of the tool over the ball
+  orientation_gain: 1.0      # 1/s, tool z toward world -z
+  max_xy_speed: 0.08         # m/s
+  force_guard: 8.0           # N, |F| above it stops the descent
+  detection_timeout: 0.5     # s, older detections are ignored
+  ball_radius: 0.0335        # m, depth from apparent size when a detection has no 3-D position
+
+ibvs:
+  default_gain: 0.5          # lambda (1/s) when ControllerCommand.servo_gain is 0
+  ratio_test: 0.6            # SIFT ratio test (the paper)
+  image_scale: 0.5           # SIFT on the half-size image: ~4x faster, keeps up with 30 fps
+  sift_features: 1000        # keypoints per image (0 = all)
+  max_features: 40           # point features in the servo law
+  min_features: 4            # fewer usable features -> hold
+  memory_max_age: 60.0       # s, remembered 3-D feature positions older than this are dropped
+  min_depth: 0.05            # m

@@ -1,0 +1,1 @@
+"""Episodes in the simulator and the paper's experiment (reactive vs linear under disturbance)."""

@@ -1,0 +1,106 @@
+"""Ground truth for judging outcomes and for triggering scripted disturbances, never for control.
+
+Documented rules (doc/simulation.md):
+- a ball is *grasped* when it touches at least two finger links and no drawer geom;
+- a ball is *removed* when its centre is outside the drawer's box (ball_in_drawer);
+- the hand *pulls* when its contact force on the drawer has a component > PULL_FORCE along the
+  opening direction;
+- the true phase of the drawer task, first rule that holds: drawer_open (opening >=
+  OPEN_THRESHOLD), handle_grasped (>= 2 finger links on the handle, inflation >= 0.5),
+  front_plate_contact (hand touches front plate or handle), pregrasp (tool within
+  PREGRASP_DISTANCE in front of the plate, approach within 30 deg of the plate normal),
+  free_space;
+- the true phase of the ball task: pushing_front_plate (hand touches a ball that touches the
+  front plate, or the plate itself), pushing_down (hand touches a ball or the drawer floor),
+  else by the tool's approach angle below horizontal: top_down >= 70 deg, view_steep >= 50,
+  view_high >= 25, view_front otherwise.
+"""
+
+import math
+
+import numpy as np
+
+OPEN_THRESHOLD = 0.20
+PULL_FORCE = 2.0
+PREGRASP_DISTANCE = 0.15
+
+
+class ContactSummary:
+    """Who touches whom this step (one pass over MuJoCo's contact list)."""
+
+    def __init__(self, world):
+        self.pairs = set()
+        self.hand_on_drawer = np.zeros(3)
+        w = world
+        for g1, g2, f in w.contacts():
+            self.pairs.add((g1, g2))
+            self.pairs.add((g2, g1))
+            if g1 in w.hand_geoms and g2 in w.drawer_geoms:
+                self.hand_on_drawer += f
+            elif g2 in w.hand_geoms and g1 in w.drawer_geoms:
+                self.hand_on_drawer -= f
+        self.world = world
+
+    def touching(self, geoms_a, geoms_b):
+        return any((a, b) in self.pairs for a in geoms_a for b in geoms_b)
+
+    def count_touching(self, geoms_a, geoms_b):
+        return sum(1 for a in geoms_a if any((a, b) in self.pairs for b in geoms_b))
+
+
+def finger_links_touching(world, contacts, geoms):
+    return contacts.count_touching(world.finger_geoms, geoms)
+
+
+def ball_grasped(world, contacts, index):
+    ball = {world.ball_geoms[index]}
+    return finger_links_touching(world, contacts, ball) >= 2 and not contacts.touching(
+        ball, world.drawer_geoms
+    )
+
+
+def balls_removed(world):
+    return [i for i in range(len(world.ball_bodies)) if not world.ball_in_drawer(i)]
+
+
+def pulling(world, contacts):
+    return float(contacts.hand_on_drawer @ world.drawer_axis_world()) > PULL_FORCE
+
+
+def drawer_phase(world, contacts):
+    if world.drawer_opening() >= OPEN_THRESHOLD:
+        return "drawer_open"
+    if finger_links_touching(world, contacts, world.handle_geoms) >= 2 and world.inflation >= 0.5:
+        return "handle_grasped"
+    if contacts.touching(world.hand_geoms, world.handle_geoms | {world.front_geom}):
+        return "front_plate_contact"
+    axis = world.drawer_axis_world()
+    tool = world.tool_position_world()
+    approach = world.tool_axes_world()[:, 2]
+    distance = world.drawer_front_distance(tool)
+    if 0.0 <= distance <= PREGRASP_DISTANCE and -approach @ axis >= math.cos(math.radians(30)):
+        return "pregrasp"
+    return "free_space"
+
+
+def ball_phase(world, contacts):
+    balls = set(world.ball_geoms)
+    front = {world.front_geom}
+    touched = {b for b in balls if contacts.touching(world.hand_geoms, {b})}
+    if contacts.touching(touched, front) or contacts.touching(world.hand_geoms, front):
+        return "pushing_front_plate"
+    if touched or contacts.touching(world.hand_geoms, world.drawer_geoms):
+        return "pushing_down"
+    approach = world.tool_axes_world()[:, 2]
+    below_horizontal = math.degrees(math.asin(float(np.clip(-approach[2], -1.0, 1.0))))
+    if below_horizontal >= 70.0:
+        return "top_down"
+    if below_horizontal >= 50.0:
+        return "view_steep"
+    if below_horizontal >= 25.0:
+        return "view_high"
+    return "view_front"
+
+
+def phase(world, contacts):
+    return drawer_phase(world, contacts) if world.task == "drawer" else ball_phase(world, contacts)

@@ -1,0 +1,235 @@
+"""Scripted disturbances as data: a YAML schedule of events, validated on load, run each step.
+
+File format (doc/simulation.md):
+
+    task: drawer            # drawer | balls | any
+    events:
+      - when: {ee_within: 0.25}          # all conditions must hold; each event fires once
+        delay: 0.0                       # optional, s after the conditions first hold
+        do: {push_ee: {force: [0, 25, 0], duration: 0.5}}
+
+Conditions: time (s, sim time >=), ee_within (m, tool in front of the drawer plate within),
+first_pull (true: the hand pulls the drawer for the first time), ball_grasped (n: the n-th
+grasp of any ball has happened), balls_removed (n: exactly n balls are out of the drawer),
+ee_over_drawer (true: tool above the drawer's open interior).
+Actions: push_ee {force[3] world N, duration, body: hand|wrist}, hold_drawer {duration | n_pulls,
+max_force}, pull_ball_from_hand {force, duration}, push_drawer_closed {force, duration},
+occlude_camera {duration}, ft_bias {wrench[6]}, silence_topic {topic, duration}.
+"""
+
+import math
+
+import numpy as np
+
+from online_behavior_selection.simulation import ground_truth
+from online_behavior_selection.simulation.params import Checker, ParamError, load_yaml
+
+SILENCEABLE_TOPICS = ("joint_states", "pose", "fts", "camera")
+CONDITIONS = ("time", "ee_within", "first_pull", "ball_grasped", "balls_removed", "ee_over_drawer")
+ACTIONS = (
+    "push_ee",
+    "hold_drawer",
+    "pull_ball_from_hand",
+    "push_drawer_closed",
+    "occlude_camera",
+    "ft_bias",
+    "silence_topic",
+)
+
+
+def _check_action(c, name):
+    a = {"type": name}
+    if name == "push_ee":
+        a["force"] = c.vector("force", 3, -200.0, 200.0)
+        a["duration"] = c.number("duration", 0.0, 60.0)
+        a["body"] = c.choice("body", ("hand", "wrist")) if "body" in c.data else "hand"
+    elif name == "hold_drawer":
+        if ("duration" in c.data) == ("n_pulls" in c.data):
+            c.fail("duration", c.data.get("duration"), "give exactly one of duration, n_pulls")
+        if "duration" in c.data:
+            a["duration"] = c.number("duration", 0.0, 600.0)
+        else:
+            a["n_pulls"] = c.number("n_pulls", 1, 100, integer=True)
+        a["max_force"] = c.number("max_force", 1.0, 500.0) if "max_force" in c.data else 100.0
+    elif name in ("pull_ball_from_hand", "push_drawer_closed"):
+        a["force"] = c.number("force", 0.0, 200.0)
+        a["duration"] = c.number("duration", 0.0, 60.0)
+    elif name == "occlude_camera":
+        a["duration"] = c.number("duration", 0.0, 600.0)
+    elif name == "ft_bias":
+        a["wrench"] = c.vector("wrench", 6, -100.0, 100.0)
+    elif name == "silence_topic":
+        a["topic"] = c.choice("topic", SILENCEABLE_TOPICS)
+        a["duration"] = c.number("duration", 0.0, 600.0)
+    c.finish()
+    return a
+
+
+def load_scenario(path):
+    """Parse and validate a scenario file; ParamError names file, key and value."""
+    root = Checker(str(path), load_yaml(path))
+    task = root.choice("task", ("drawer", "balls", "any"))
+    events_raw = root.data.get("events", [])
+    root.used.add("events")
+    if not isinstance(events_raw, list):
+        root.fail("events", events_raw, "must be a list")
+    events = []
+    for i, raw in enumerate(events_raw):
+        if not isinstance(raw, dict):
+            root.fail(f"events[{i}]", raw, "must be a mapping")
+        e = Checker(str(path), raw, f"events[{i}].")
+        when = e.section("when")
+        conditions = {}
+        for key in when.data:
+            if key not in CONDITIONS:
+                when.fail(key, when.data[key], f"unknown condition (one of {list(CONDITIONS)})")
+            if key == "time":
+                conditions[key] = when.number(key, 0.0, 1e6)
+            elif key == "ee_within":
+                conditions[key] = when.number(key, 0.0, 5.0)
+            elif key in ("ball_grasped", "balls_removed"):
+                conditions[key] = when.number(key, 0, 100, integer=True)
+            else:
+                if when.flag(key) is not True:
+                    when.fail(key, False, "only 'true' is meaningful")
+                conditions[key] = True
+        if not conditions:
+            e.fail("when", {}, "needs at least one condition")
+        delay = e.number("delay", 0.0, 600.0) if "delay" in raw else 0.0
+        do = e.section("do")
+        if len(do.data) != 1:
+            e.fail("do", do.data, "must hold exactly one action")
+        (name,) = do.data
+        if name not in ACTIONS:
+            do.fail(name, do.data[name], f"unknown action (one of {list(ACTIONS)})")
+        action = _check_action(do.section(name), name)
+        do.finish()
+        e.finish()
+        events.append({"when": conditions, "delay": delay, "action": action, "index": i})
+    root.finish()
+    return {"task": task, "events": events, "source": str(path)}
+
+
+class ScenarioRunner:
+    """Evaluates event conditions each step and turns active actions into world effects."""
+
+    def __init__(self, scenario, world, log=print):
+        if scenario["task"] not in ("any", world.task):
+            raise ParamError(
+                f"{scenario['source']}: key 'task' = {scenario['task']!r}: "
+                f"does not match the world's task {world.task!r}"
+            )
+        self.world = world
+        self.events = scenario["events"]
+        self.log = log
+        self.armed_at = [None] * len(self.events)  # time the conditions first held
+        self.fired = [False] * len(self.events)
+        self.active = []  # [action, start, end]
+        self.pull_count = 0
+        self._was_pulling = False
+        self.first_pull_seen = False
+        self.grasp_count = 0
+        self._grasped = set()
+        self.fired_log = []
+        self.needs_contacts = True
+
+    def _condition(self, key, value, t, contacts):
+        w = self.world
+        if key == "time":
+            return t >= value
+        if key == "ee_within":
+            dist = w.drawer_front_distance(w.tool_position_world())
+            return 0.0 <= dist <= value
+        if key == "first_pull":
+            return self.first_pull_seen
+        if key == "ball_grasped":
+            return self.grasp_count >= value
+        if key == "balls_removed":
+            return len(ground_truth.balls_removed(w)) == value
+        if key == "ee_over_drawer":
+            return w.drawer_front_distance(w.tool_position_world()) < 0.0 and w.tool_position_world()[
+                2
+            ] > 0.34 + w.data.xpos[w.drawer_body][2]
+        raise KeyError(key)
+
+    def _track(self, contacts):
+        w = self.world
+        now_pulling = ground_truth.pulling(w, contacts)
+        if now_pulling and not self._was_pulling:
+            self.pull_count += 1
+            self.first_pull_seen = True
+        self._was_pulling = now_pulling
+        grasped = {i for i in range(len(w.ball_bodies)) if ground_truth.ball_grasped(w, contacts, i)}
+        self.grasp_count += len(grasped - self._grasped)
+        self._grasped = grasped
+
+    def step(self, t, contacts):
+        """Update triggers at time t; returns the effects for this step (see Effects)."""
+        self._track(contacts)
+        for i, event in enumerate(self.events):
+            if self.fired[i]:
+                continue
+            if self.armed_at[i] is None and all(
+                self._condition(k, v, t, contacts) for k, v in event["when"].items()
+            ):
+                self.armed_at[i] = t
+            if self.armed_at[i] is not None and t >= self.armed_at[i] + event["delay"]:
+                self.fired[i] = True
+                self._start(event["action"], t)
+                self.fired_log.append((t, event["index"], event["action"]["type"]))
+                self.log(f"scenario: t={t:.3f} s event {event['index']}: {event['action']['type']}")
+        return self._effects(t, contacts)
+
+    def _start(self, action, t):
+        end = t + action.get("duration", math.inf)
+        state = {"action": action, "start": t, "end": end}
+        if action["type"] == "hold_drawer":
+            state["hold_at"] = self.world.drawer_opening()
+            state["pulls_at_start"] = self.pull_count
+        self.active.append(state)
+
+    def _effects(self, t, contacts):
+        w = self.world
+        fx = Effects()
+        keep = []
+        for s in self.active:
+            a = s["action"]
+            if a["type"] == "hold_drawer" and "n_pulls" in a:
+                done = self.pull_count - s["pulls_at_start"] >= a["n_pulls"] and not self._was_pulling
+            else:
+                done = t >= s["end"]
+            if a["type"] == "ft_bias":
+                fx.ft_bias += np.array(a["wrench"])
+                continue  # a bias step stays; applied once
+            if done:
+                continue
+            keep.append(s)
+            if a["type"] == "push_ee":
+                body = w.palm_body if a["body"] == "hand" else w.wrist_body
+                fx.external.append((body, np.array(a["force"]), np.zeros(3)))
+            elif a["type"] == "hold_drawer":
+                # a person holding the front: a stiff spring to where it was, force-limited
+                err = s["hold_at"] - w.drawer_opening()
+                f = float(np.clip(3000.0 * err - 60.0 * w.drawer_velocity(), -a["max_force"], a["max_force"]))
+                fx.external.append((w.drawer_body, f * w.drawer_axis_world(), np.zeros(3)))
+            elif a["type"] == "push_drawer_closed":
+                fx.external.append((w.drawer_body, -a["force"] * w.drawer_axis_world(), np.zeros(3)))
+            elif a["type"] == "pull_ball_from_hand":
+                for i in range(len(w.ball_bodies)):
+                    if ground_truth.ball_grasped(w, contacts, i):
+                        away = np.array([0.0, 0.0, -1.0])
+                        fx.external.append((w.ball_bodies[i], a["force"] * away, np.zeros(3)))
+            elif a["type"] == "occlude_camera":
+                fx.occlude_camera = True
+            elif a["type"] == "silence_topic":
+                fx.silenced.add(a["topic"])
+        self.active = keep
+        return fx
+
+
+class Effects:
+    def __init__(self):
+        self.external = []
+        self.ft_bias = np.zeros(6)
+        self.occlude_camera = False
+        self.silenced = set()

@@ -1,0 +1,144 @@
+#!/usr/bin/env python3
+"""rostest: the controller nodelet streams wam_msgs/RTJointVel (driver type name and MD5) and holds
+(streams zeros) within one tick once joint states are older than ~joint_state_timeout.
+
+A fake driver publishes /wam/joint_states and a zero /supervisor/wrench at 500 Hz; the test selects
+an IMPEDANCE controller moving along the tool z (so that running and holding differ), stops the
+joint states, and counts the non-zero commands that still arrive.
+"""
+
+import struct
+import threading
+import time
+import unittest
+
+import rospy
+import rostest
+from geometry_msgs.msg import WrenchStamped
+from sensor_msgs.msg import JointState
+
+from online_behavior_selection.msg import ControllerCommand, ControllerState
+
+RT_JOINT_VEL_MD5 = "9b1dee67c9ae4d5adf87be09d4bf02ef"
+JOINTS = [f"wam_j{i}" for i in range(1, 8)]
+Q_WORKING = [0.0, 0.6, 0.0, 1.9, 0.0, -0.9, 0.0]
+
+
+class FakeDriver(threading.Thread):
+    """Joint states and a tared zero wrench at a fixed rate while `enabled`."""
+
+    def __init__(self, rate):
+        super().__init__(daemon=True)
+        self.period = 1.0 / rate
+        self.enabled = True
+        self.last_publish = 0.0
+        self.joint_pub = rospy.Publisher("/wam/joint_states", JointState, queue_size=5)
+        self.wrench_pub = rospy.Publisher("/supervisor/wrench", WrenchStamped, queue_size=5)
+
+    def run(self):
+        js = JointState(name=JOINTS, position=Q_WORKING, velocity=[0.0] * 7, effort=[0.0] * 7)
+        wrench = WrenchStamped()
+        wrench.header.frame_id = "wam/tool"
+        next_time = time.monotonic()
+        while not rospy.is_shutdown():
+            now = rospy.Time.now()
+            wrench.header.stamp = now
+            self.wrench_pub.publish(wrench)
+            if self.enabled:
+                js.header.stamp = now
+                self.joint_pub.publish(js)
+                self.last_publish = time.monotonic()
+            next_time += self.period
+            time.sleep(max(0.0, next_time - time.monotonic()))
+
+
+class StreamingTest(unittest.TestCase):
+    def setUp(self):
+        self.lock = threading.Lock()
+        self.commands = []  # (monotonic receipt time, velocities)
+        self.header = {}
+        self.state = None
+        self.rate = float(rospy.get_param("/controller/rate"))
+        self.timeout = float(rospy.get_param("/controller/joint_state_timeout"))
+        rospy.Subscriber("/wam/jnt_vel_cmd", rospy.AnyMsg, self.on_velocity, queue_size=1000)
+        rospy.Subscriber("/controller/state", ControllerState, self.on_state, queue_size=10)
+        self.command_pub = rospy.Publisher("/supervisor/command", ControllerCommand, queue_size=1)
+        self.driver = FakeDriver(self.rate)
+        self.driver.start()
+        self.command_timer = rospy.Timer(rospy.Duration(0.1), self.send_command)
+
+    def send_command(self, _event):
+        cmd = ControllerCommand()
+        cmd.header.stamp = rospy.Time.now()
+        cmd.sequence = 1
+        cmd.state = "pre-grasp"
+        cmd.controller = "approach"
+        cmd.type = ControllerCommand.IMPEDANCE
+        cmd.motion_direction.z = 1.0
+        cmd.speed = 0.02
+        self.command_pub.publish(cmd)
+
+    def on_velocity(self, msg):
+        # float32[] velocities: uint32 length, then little-endian floats
+        (n,) = struct.unpack_from("<I", msg._buff, 0)
+        velocities = struct.unpack_from(f"<{n}f", msg._buff, 4)
+        with self.lock:
+            self.commands.append((time.monotonic(), velocities))
+            self.header = dict(msg._connection_header)
+
+    def on_state(self, msg):
+        self.state = msg
+
+    def wait_for(self, predicate, seconds, what):
+        deadline = time.monotonic() + seconds
+        while time.monotonic() < deadline and not rospy.is_shutdown():
+            if predicate():
+                return
+            time.sleep(0.01)
+        self.fail(f"timed out after {seconds} s waiting for {what}; last state: {self.state}")
+
+    def moving(self):
+        with self.lock:
+            return bool(self.commands) and any(abs(v) > 1e-6 for v in self.commands[-1][1])
+
+    def test_streams_driver_type_and_holds_on_stale_joint_states(self):
+        self.wait_for(lambda: self.state is not None and not self.state.holding, 30.0, "running")
+        self.wait_for(self.moving, 5.0, "non-zero joint velocities")
+        self.assertEqual(self.header.get("type"), "wam_msgs/RTJointVel")
+        self.assertEqual(self.header.get("md5sum"), RT_JOINT_VEL_MD5)
+        self.assertIn(["/wam/jnt_vel_cmd", "wam_msgs/RTJointVel"], rospy.get_published_topics())
+        with self.lock:
+            self.assertEqual(len(self.commands[-1][1]), 7)
+
+        self.driver.enabled = False
+        time.sleep(0.5)
+        t_stop = self.driver.last_publish
+        with self.lock:
+            after = [(t, v) for t, v in self.commands if t > t_stop]
+        moving_after = [t for t, v in after if any(abs(x) > 1e-6 for x in v)]
+        first_zero = next(t for t, v in after if not any(abs(x) > 1e-6 for x in v))
+        last_moving = max(moving_after) if moving_after else t_stop
+        # Ticks are one period apart: the controller may still move for timeout * rate ticks
+        # (the joint state is not stale yet), plus one tick for transport; not longer.
+        allowed = round(self.timeout * self.rate) + 1
+        rospy.loginfo(
+            "after the last joint state: %d non-zero commands (allowed %d), first zero after "
+            "%.1f ms (timeout %.0f ms), %d commands in 0.5 s",
+            len(moving_after), allowed, 1e3 * (first_zero - t_stop), 1e3 * self.timeout, len(after),
+        )
+        self.assertLessEqual(len(moving_after), allowed)
+        self.assertGreaterEqual(len(moving_after), round(self.timeout * self.rate) // 2)
+        self.assertTrue(all(t < first_zero for t in moving_after), "moved again while stale")
+        self.assertLessEqual(last_moving, first_zero)
+        self.assertGreater(len(after), 0.45 * self.rate, "streaming stopped while holding")
+        self.wait_for(lambda: self.state.holding, 1.0, "holding in ~state")
+        self.assertIn("joint_states stale", self.state.hold_reason)
+
+        self.driver.enabled = True
+        self.wait_for(self.moving, 2.0, "motion to resume with fresh joint states")
+        self.wait_for(lambda: not self.state.holding, 2.0, "running again in ~state")
+
+
+if __name__ == "__main__":
+    rospy.init_node("controller_streaming_test")
+    rostest.rosrun("online_behavior_selection", "controller_streaming_hold", StreamingTest)

@@ -1,0 +1,108 @@
+"""Trial records (atomic, resumable) and the summary/figures of the experiment."""
+
+import json
+
+from online_behavior_selection.evaluation.monitor import EpisodeLimits, EpisodeMonitor
+from online_behavior_selection.evaluation.records import (
+    RECORD_VERSION,
+    atomic_write_json,
+    load_records,
+    read_record,
+    trial_path,
+)
+from online_behavior_selection.evaluation.summary import markdown_table, summarize, write_summary
+
+
+def record(task, method, condition, seed, success, balls=0):
+    outcome = {"success": success, "sim_duration_s": 10.0 + seed}
+    if task == "ball_grasping":
+        outcome.update(balls_removed=balls, balls_total=3)
+    return {
+        "record_version": RECORD_VERSION,
+        "status": "finished",
+        "task": task,
+        "method": method,
+        "condition": condition,
+        "seed": seed,
+        "outcome": outcome,
+    }
+
+
+def test_atomic_write_leaves_no_partial_file(tmp_path, monkeypatch):
+    path = tmp_path / "a" / "r.json"
+    atomic_write_json(path, {"x": 1})
+    assert json.loads(path.read_text()) == {"x": 1}
+
+    class InjectedError(RuntimeError):
+        pass
+
+    import os
+
+    real_replace = os.replace
+
+    def failing_replace(a, b):
+        raise InjectedError()
+
+    monkeypatch.setattr(os, "replace", failing_replace)
+    try:
+        atomic_write_json(path, {"x": 2})
+    except InjectedError:
+        pass
+    monkeypatch.setattr(os, "replace", real_replace)
+    assert json.loads(path.read_text()) == {"x": 1}  # old content intact
+    assert [p.name for p in path.parent.iterdir()] == ["r.json"]  # no temp left
+
+
+def test_truncated_or_foreign_records_are_not_counted(tmp_path):
+    p = trial_path(tmp_path, "drawer_opening", "reactive", "none", 1)
+    p.parent.mkdir(parents=True)
+    p.write_text('{"record_version": 1, "status": "fini')
+    assert read_record(p) is None
+    atomic_write_json(p, record("drawer_opening", "reactive", "none", 1, True))
+    assert read_record(p)["seed"] == 1
+    assert len(load_records(tmp_path)) == 1
+
+
+def test_summary_counts_and_grasp_fractions(tmp_path):
+    recs = [
+        record("drawer_opening", "reactive", "light", 1, True),
+        record("drawer_opening", "reactive", "light", 2, True),
+        record("drawer_opening", "linear", "light", 1, False),
+        record("ball_grasping", "reactive", "none", 1, True, balls=3),
+        record("ball_grasping", "reactive", "none", 2, True, balls=1),
+        record("ball_grasping", "reactive", "none", 3, False, balls=0),
+    ]
+    entries = {(e["task"], e["method"], e["condition"]): e for e in summarize(recs)}
+    assert entries[("drawer_opening", "reactive", "light")]["successes"] == 2
+    assert entries[("drawer_opening", "linear", "light")]["success_rate"] == 0.0
+    g = entries[("ball_grasping", "reactive", "none")]
+    assert g["balls_removed_fraction"] == 4 / 9
+    assert g["at_least_one_fraction"] == 2 / 3
+    table = markdown_table(summarize(recs))
+    assert "| drawer_opening | linear | light | 1 | 0 | 0 % |" in table and "0/10" in table
+    for r in recs:
+        atomic_write_json(
+            trial_path(tmp_path, r["task"], r["method"], r["condition"], r["seed"]), r
+        )
+    write_summary(load_records(tmp_path), tmp_path)
+    assert (tmp_path / "fig6_drawer_success.png").stat().st_size > 1000
+    assert (tmp_path / "fig7_grasping_success.png").stat().st_size > 1000
+    assert json.loads((tmp_path / "summary.json").read_text())["cells"][0]["trials"] >= 1
+
+
+def test_monitor_drawer_success_and_timeout():
+    m = EpisodeMonitor("drawer_opening", EpisodeLimits(sim_timeout_s=60, drawer_travel_m=0.3))
+    m.on_belief(0.0, ["a", "b"], [0.9, 0.1], "a")
+    m.on_belief(0.01, ["a", "b"], [0.8, 0.2], "a")
+    m.on_belief(1.0, ["a", "b"], [0.2, 0.8], "b")
+    assert m.map_timeline == [[0.0, "a"], [1.0, "b"]]
+    m.on_drawer_opening(5.0, 0.26)
+    assert not m.success()
+    m.on_drawer_opening(6.0, 0.271)
+    assert m.success() and not m.finished()
+    m.on_drawer_opening(7.1, 0.2)  # closing again afterwards does not undo the success
+    assert m.finished() and m.outcome()["success"]
+    t = EpisodeMonitor("ball_grasping", EpisodeLimits(sim_timeout_s=30))
+    t.on_balls_removed(0.0, 0)
+    t.on_balls_removed(31.0, 1)
+    assert t.finished() and t.outcome()["success"] and t.outcome()["balls_removed"] == 1
