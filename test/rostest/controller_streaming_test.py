@@ -109,6 +109,12 @@ class StreamingTest(unittest.TestCase):
         self.assertIn(["/wam/jnt_vel_cmd", "wam_msgs/RTJointVel"], rospy.get_published_topics())
         with self.lock:
             self.assertEqual(len(self.commands[-1][1]), 7)
+        time.sleep(2.0)
+        with self.lock:
+            recent = [t for t, _ in self.commands if t > self.commands[-1][0] - 2.0]
+        measured_hz = (len(recent) - 1) / (recent[-1] - recent[0])
+        rospy.loginfo("jnt_vel_cmd rate while running: %.1f Hz", measured_hz)
+        self.assertGreaterEqual(measured_hz, 490.0)
 
         self.driver.enabled = False
         time.sleep(0.5)

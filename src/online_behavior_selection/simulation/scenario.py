@@ -131,7 +131,7 @@ class ScenarioRunner:
         self.grasp_count = 0
         self._grasped = set()
         self.fired_log = []
-        self.needs_contacts = True
+        self.ft_bias = np.zeros(6)
 
     def _condition(self, key, value, t, contacts):
         w = self.world
@@ -181,6 +181,9 @@ class ScenarioRunner:
         return self._effects(t, contacts)
 
     def _start(self, action, t):
+        if action["type"] == "ft_bias":
+            self.ft_bias += np.array(action["wrench"])  # a bias step stays
+            return
         end = t + action.get("duration", math.inf)
         state = {"action": action, "start": t, "end": end}
         if action["type"] == "hold_drawer":
@@ -191,6 +194,7 @@ class ScenarioRunner:
     def _effects(self, t, contacts):
         w = self.world
         fx = Effects()
+        fx.ft_bias = self.ft_bias.copy()
         keep = []
         for s in self.active:
             a = s["action"]
@@ -198,9 +202,6 @@ class ScenarioRunner:
                 done = self.pull_count - s["pulls_at_start"] >= a["n_pulls"] and not self._was_pulling
             else:
                 done = t >= s["end"]
-            if a["type"] == "ft_bias":
-                fx.ft_bias += np.array(a["wrench"])
-                continue  # a bias step stays; applied once
             if done:
                 continue
             keep.append(s)

@@ -1,0 +1,311 @@
+"""One simulated episode: its own ROS master, the whole graph from sim.launch, a monitor node
+that judges the outcome from the simulator's ground truth, and an atomically written record.
+
+Run as a process of its own (rospy allows one node per process), e.g.
+  python -m online_behavior_selection.evaluation.episode --task drawer_opening \
+      --method reactive --condition strong --seed 3 --out results/demo --plot
+"""
+
+from __future__ import annotations
+
+import argparse
+import datetime
+import os
+import pathlib
+import platform
+import shutil
+import signal
+import socket
+import subprocess
+import sys
+import tempfile
+import time
+
+from .monitor import EpisodeLimits, EpisodeMonitor
+from .records import RECORD_VERSION, atomic_write_json, condition_label, trial_path
+
+PACKAGE_ROOT = pathlib.Path(__file__).resolve().parents[3]
+SCENARIO_DIR = PACKAGE_ROOT / "config" / "scenarios"
+
+# What the monitor listens to (the simulator's ground truth is for judging only).
+TOPICS = {
+    "belief": "/supervisor/belief",
+    "command": "/supervisor/command",
+    "drawer_opening": "/sim/ground_truth/drawer_opening",
+    "balls_removed": "/sim/ground_truth/balls_removed",
+    "phase": "/sim/ground_truth/phase",
+    "disturbance": "/sim/disturbances",
+}
+DEFAULT_SIM_TIMEOUT = {"drawer_opening": 60.0, "ball_grasping": 120.0}
+
+
+def scenario_file(task: str, condition: str) -> pathlib.Path:
+    """none|light|strong -> the shipped scenario of that task; anything else is a file path."""
+    if condition in ("none", "light", "strong"):
+        return SCENARIO_DIR / f"{task}_{condition}.yaml"
+    return pathlib.Path(condition).resolve()
+
+
+def free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def _wait_for_param(name, timeout):
+    import rosgraph
+
+    master = rosgraph.Master("/episode_runner")
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        try:
+            return master.getParam(name)
+        except Exception:  # master not up yet, or param not set yet
+            time.sleep(0.2)
+    raise TimeoutError(f"ROS parameter {name} not set within {timeout:.0f} s")
+
+
+def _launch_args(task, method, condition, seed, bag):
+    args = [
+        f"task:={task}",
+        f"method:={method}",
+        f"scenario:={scenario_file(task, condition)}",
+        f"seed:={seed}",
+        "realtime:=false",
+        "rviz:=false",
+    ]
+    if bag:
+        args.append(f"record:={bag}")
+    return args
+
+
+def run_episode(task, method, condition, seed, sim_timeout=None, bag=None, log_dir=None):
+    """Run one episode in this process; returns the record (dict)."""
+    sim_timeout = sim_timeout or DEFAULT_SIM_TIMEOUT[task]
+    port = free_port()
+    os.environ["ROS_MASTER_URI"] = f"http://127.0.0.1:{port}"
+    log_dir = pathlib.Path(log_dir or tempfile.mkdtemp(prefix="obs_episode_"))
+    log_dir.mkdir(parents=True, exist_ok=True)
+    os.environ["ROS_LOG_DIR"] = str(log_dir)
+    cmd = ["roslaunch", "-p", str(port), "--screen", "online_behavior_selection", "sim.launch"]
+    cmd += _launch_args(task, method, condition, seed, bag)
+    started = time.time()
+    log_file = open(log_dir / "roslaunch.log", "wb")
+    launch = subprocess.Popen(
+        cmd, stdout=log_file, stderr=subprocess.STDOUT, start_new_session=True
+    )
+    record = {
+        "record_version": RECORD_VERSION,
+        "task": task,
+        "method": method,
+        "condition": condition_label(condition),
+        "scenario": str(scenario_file(task, condition)),
+        "seed": int(seed),
+        "started": datetime.datetime.now(datetime.UTC).isoformat(timespec="seconds"),
+        "host": platform.node(),
+        "log_dir": str(log_dir),
+    }
+    try:
+        monitor = _monitor(task, launch, sim_timeout, record)
+        record["status"] = "finished"
+        record["outcome"] = monitor.outcome()
+        record["timeline"] = monitor.timelines()
+    except Exception as exc:  # the record says why; the evaluation goes on with other trials
+        record["status"] = "error"
+        record["error"] = f"{exc.__class__.__name__}: {exc}"
+    finally:
+        _stop(launch)
+        log_file.close()
+    record["wall_duration_s"] = round(time.time() - started, 2)
+    return record
+
+
+def _monitor(task, launch, sim_timeout, record):
+    _wait_for_param("/use_sim_time", 60)
+    import rospy
+    from std_msgs.msg import Float64, Int32, String
+
+    from online_behavior_selection.msg import Belief, ControllerCommand
+
+    rospy.init_node("episode_monitor", disable_signals=True)
+    travel = rospy.get_param("/wam_sim/drawer/travel", 0.30)
+    limits = EpisodeLimits(sim_timeout_s=sim_timeout, drawer_travel_m=float(travel))
+    m = EpisodeMonitor(task, limits)
+
+    def now():
+        return rospy.get_time()
+
+    subs = [
+        rospy.Subscriber(
+            TOPICS["belief"],
+            Belief,
+            lambda b: m.on_belief(b.header.stamp.to_sec(), b.states, b.probabilities, b.map_state),
+            queue_size=200,
+        ),
+        rospy.Subscriber(
+            TOPICS["command"],
+            ControllerCommand,
+            lambda c: m.on_command(now(), c.controller, c.sequence, c.type == 0),
+            queue_size=50,
+        ),
+        rospy.Subscriber(
+            TOPICS["drawer_opening"],
+            Float64,
+            lambda x: m.on_drawer_opening(now(), x.data),
+            queue_size=10,
+        ),
+        rospy.Subscriber(
+            TOPICS["balls_removed"],
+            Int32,
+            lambda x: m.on_balls_removed(now(), x.data),
+            queue_size=10,
+        ),
+        rospy.Subscriber(
+            TOPICS["phase"], String, lambda x: m.on_true_phase(now(), x.data), queue_size=10
+        ),
+        rospy.Subscriber(
+            TOPICS["disturbance"], String, lambda x: m.on_disturbance(now(), x.data), queue_size=50
+        ),
+    ]
+    # A stuck graph must not hang the evaluation: the wall-clock limit is generous because
+    # lockstep may run slower than real time on a loaded machine.
+    wall_deadline = time.monotonic() + 60.0 + 20.0 * sim_timeout
+    last_progress = (time.monotonic(), m.last_t)
+    while not m.finished():
+        if launch.poll() is not None:
+            raise RuntimeError(f"sim.launch exited with code {launch.returncode} (see log_dir)")
+        if time.monotonic() > wall_deadline:
+            raise TimeoutError(f"episode not finished after {wall_deadline:.0f} s wall time")
+        if m.last_t != last_progress[1]:
+            last_progress = (time.monotonic(), m.last_t)
+        elif time.monotonic() - last_progress[0] > 120.0:
+            raise TimeoutError(f"simulation time stalled at {m.last_t:.2f} s for 120 s")
+        time.sleep(0.05)
+    for s in subs:
+        s.unregister()
+    record["safety_violations"] = int(rospy.get_param("/safety_monitor/violations", 0))
+    rospy.signal_shutdown("episode finished")
+    return m
+
+
+def _stop(launch):
+    if launch.poll() is None:
+        try:
+            os.killpg(launch.pid, signal.SIGINT)
+            launch.wait(20)
+        except (subprocess.TimeoutExpired, ProcessLookupError):
+            try:
+                os.killpg(launch.pid, signal.SIGKILL)
+            except ProcessLookupError:
+                pass
+            launch.wait(5)
+
+
+def plot_belief(record, path):
+    """Belief over time, with the active controller and the disturbances marked."""
+    import io
+
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from .records import atomic_write_bytes
+
+    tl = record["timeline"]
+    states = tl["states"]
+    if not tl["belief"]:
+        return None
+    t = [row[0] for row in tl["belief"]]
+    t0 = t[0]
+    fig, (ax_c, ax) = plt.subplots(
+        2, 1, figsize=(8, 4.5), dpi=110, sharex=True, gridspec_kw={"height_ratios": [1, 4]}
+    )
+    for i, s in enumerate(states):
+        ax.plot([x - t0 for x in t], [row[1][i] for row in tl["belief"]], label=s, lw=1.4)
+    for td, text in tl["disturbances"]:
+        ax.axvline(td - t0, color="k", ls=":", lw=1)
+        ax.text(td - t0, 1.02, text[:28], rotation=90, fontsize=6, va="bottom")
+    ctrl = tl["controller"]
+    names = sorted({c[1] for c in ctrl})
+    end = record["outcome"]["sim_duration_s"]
+    for j, (tc, name, _seq) in enumerate(ctrl):
+        t_end = ctrl[j + 1][0] - t0 if j + 1 < len(ctrl) else end
+        ax_c.barh(names.index(name), t_end - (tc - t0), left=tc - t0, height=0.8)
+    ax_c.set_yticks(range(len(names)))
+    ax_c.set_yticklabels(names, fontsize=6)
+    ax.set_ylabel("belief")
+    ax.set_xlabel("simulated time (s)")
+    ax.set_ylim(0, 1.05)
+    ax.legend(fontsize=7, loc="center right")
+    outcome = "success" if record["outcome"]["success"] else "failure"
+    ax_c.set_title(
+        f"{record['task']} · {record['method']} · {record['condition']} · seed {record['seed']}"
+        f" · {outcome}",
+        fontsize=9,
+    )
+    fig.tight_layout()
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png")
+    plt.close(fig)
+    atomic_write_bytes(path, buf.getvalue())
+    return path
+
+
+def format_timeline(record) -> str:
+    tl = record.get("timeline")
+    if not tl:
+        return f"  no timeline ({record.get('error', 'no data')})"
+    events = [(t, "MAP", s) for t, s in tl["map_state"]]
+    events += [(t, "controller", c) for t, c, _ in tl["controller"]]
+    events += [(t, "disturbance", d) for t, d in tl["disturbances"]]
+    t0 = min((e[0] for e in events), default=0.0)
+    lines = [f"  {t - t0:8.3f} s  {kind:<11} {what}" for t, kind, what in sorted(events)]
+    return "\n".join(lines)
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description="Run one simulated episode and write its record.")
+    ap.add_argument("--task", required=True, choices=["drawer_opening", "ball_grasping"])
+    ap.add_argument("--method", default="reactive", choices=["reactive", "linear"])
+    ap.add_argument("--condition", default="none", help="none|light|strong|<scenario file>")
+    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--out", required=True, help="output directory (trials/... inside)")
+    ap.add_argument("--sim-timeout", type=float, default=None, help="simulated seconds")
+    ap.add_argument("--bag", action="store_true", help="record a bag next to the record")
+    ap.add_argument("--plot", action="store_true", help="write a belief-over-time PNG")
+    ap.add_argument("--print-timeline", action="store_true")
+    a = ap.parse_args(argv)
+    scen = scenario_file(a.task, a.condition)
+    if not scen.is_file():
+        print(
+            f"episode: error: --condition {a.condition}: no scenario file {scen}", file=sys.stderr
+        )
+        return 2
+    path = trial_path(a.out, a.task, a.method, a.condition, a.seed)
+    bag = str(path.with_suffix(".bag")) if a.bag else None
+    log_dir = path.parent / f"logs_seed_{a.seed:05d}"
+    if log_dir.exists():
+        shutil.rmtree(log_dir)
+    record = run_episode(a.task, a.method, a.condition, a.seed, a.sim_timeout, bag, log_dir)
+    if a.plot and record["status"] == "finished":
+        png = plot_belief(record, path.with_name(path.stem + "_belief.png"))
+        record["belief_plot"] = str(png) if png else None
+    atomic_write_json(path, record)
+    if a.print_timeline:
+        print(f"{a.task} / {a.method} / {record['condition']} / seed {a.seed}:")
+        print(format_timeline(record))
+    o = record.get("outcome")
+    print(
+        f"{a.task} {a.method} {record['condition']} seed {a.seed}: "
+        + (
+            ("SUCCESS" if o["success"] else "FAILURE") + f" {o}"
+            if o
+            else f"ERROR {record.get('error')}"
+        )
+    )
+    return 0 if record["status"] == "finished" else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,128 @@
+"""`evaluate`: the paper's experiment over tasks x methods x conditions, resumable.
+
+Each trial runs as its own process with its own ROS master (episode.py); W workers run trials
+in parallel. Finished trials are files, so an interrupted run resumes where it stopped and
+never repeats a finished trial. At the end: summary.json, summary.md and the figures.
+"""
+
+from __future__ import annotations
+
+import argparse
+import datetime
+import itertools
+import json
+import os
+import pathlib
+import platform
+import subprocess
+import sys
+import time
+from concurrent.futures import ThreadPoolExecutor, as_completed
+
+from .episode import scenario_file
+from .records import atomic_write_json, load_records, read_record, trial_path
+from .summary import markdown_table, write_summary
+
+TASKS = ("drawer_opening", "ball_grasping")
+METHODS = ("reactive", "linear")
+CONDITIONS = ("none", "light", "strong")
+
+
+def _split(value, allowed, name):
+    items = [v.strip() for v in value.split(",") if v.strip()]
+    for v in items:
+        if allowed is not None and v not in allowed:
+            raise SystemExit(f"evaluate: error: --{name} {v!r}: choose from {', '.join(allowed)}")
+    return items
+
+
+def run_trial(task, method, condition, seed, out, sim_timeout, bag):
+    cmd = [
+        sys.executable,
+        "-m",
+        "online_behavior_selection.evaluation.episode",
+        f"--task={task}",
+        f"--method={method}",
+        f"--condition={condition}",
+        f"--seed={seed}",
+        f"--out={out}",
+    ]
+    if sim_timeout:
+        cmd.append(f"--sim-timeout={sim_timeout}")
+    if bag:
+        cmd.append("--bag")
+    r = subprocess.run(cmd, capture_output=True, text=True)
+    return read_record(trial_path(out, task, method, condition, seed)), r
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--task", default=",".join(TASKS), help="comma list of tasks")
+    ap.add_argument("--method", default=",".join(METHODS), help="comma list: reactive,linear")
+    ap.add_argument(
+        "--condition", default=",".join(CONDITIONS), help="comma list: none,light,strong or files"
+    )
+    ap.add_argument("--trials", type=int, default=20)
+    ap.add_argument("--seed", type=int, default=1, help="first seed; trial i uses seed + i")
+    ap.add_argument("--out", required=True)
+    ap.add_argument("--workers", type=int, default=1)
+    ap.add_argument("--sim-timeout", type=float, default=None)
+    ap.add_argument("--bag", action="store_true", help="record a bag per trial")
+    a = ap.parse_args(argv)
+    tasks = _split(a.task, TASKS, "task")
+    methods = _split(a.method, METHODS, "method")
+    conditions = _split(a.condition, None, "condition")
+    if a.trials < 1 or a.workers < 1:
+        raise SystemExit("evaluate: error: --trials and --workers must be >= 1")
+    for task, cond in itertools.product(tasks, conditions):
+        if not scenario_file(task, cond).is_file():
+            raise SystemExit(
+                f"evaluate: error: --condition {cond}: no scenario file {scenario_file(task, cond)}"
+            )
+    out = pathlib.Path(a.out)
+    out.mkdir(parents=True, exist_ok=True)
+    todo, done = [], 0
+    for task, method, cond in itertools.product(tasks, methods, conditions):
+        for i in range(a.trials):
+            seed = a.seed + i
+            if read_record(trial_path(out, task, method, cond, seed)) is not None:
+                done += 1
+            else:
+                todo.append((task, method, cond, seed))
+    started = time.time()
+    print(f"evaluate: {done} trials already finished in {out}, {len(todo)} to run")
+    try:
+        from tqdm import tqdm
+    except ImportError:  # pragma: no cover - Debian's python3-tqdm is a dependency
+        tqdm = None
+    bar = tqdm(total=len(todo), unit="trial", dynamic_ncols=True) if tqdm else None
+    failures = 0
+    with ThreadPoolExecutor(max_workers=a.workers) as pool:
+        futures = {pool.submit(run_trial, *t, out, a.sim_timeout, a.bag): t for t in todo}
+        for fut in as_completed(futures):
+            task, method, cond, seed = futures[fut]
+            rec, proc = fut.result()
+            if rec is None or rec["status"] != "finished":
+                failures += 1
+                why = rec.get("error") if rec else (proc.stderr.strip().splitlines() or ["?"])[-1]
+                msg = f"trial {task}/{method}/{cond}/seed {seed} failed: {why}"
+                (bar.write if bar else print)(msg)
+            if bar:
+                bar.update(1)
+    if bar:
+        bar.close()
+    meta = {
+        "command": "evaluate " + " ".join(sys.argv[1:] if argv is None else argv),
+        "host": platform.node(),
+        "machine": f"{platform.machine()}, {os.cpu_count()} cores, {platform.platform()}",
+        "finished": datetime.datetime.now(datetime.UTC).isoformat(timespec="seconds"),
+        "wall_duration_s_this_invocation": round(time.time() - started, 1),
+    }
+    entries = write_summary(load_records(out), out, meta)
+    print(markdown_table(entries))
+    print(json.dumps({"out": str(out), "trials_failed_to_run": failures}))
+    return 1 if failures else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,437 @@
+"""The rospy node `wam_sim`: the MuJoCo world behind exactly the wam_node driver interface.
+
+Publishes /wam/joint_states and /wam/pose (500 Hz), /fts/fts_states (geometry_msgs/Wrench, the
+hand's load in the sensor frame, untared like a real sensor) and /fts/wrench_stamped, the
+realsense2_camera topics, /clock, TF of the world and ground truth under /sim/ground_truth/.
+Subscribes /wam/jnt_vel_cmd (wam_msgs/RTJointVel by name and MD5) and /hand/inflation; serves
+/wam/go_home, /wam/hold_joint_pos, /wam/joint_move. Lockstep contract: doc/interfaces.md.
+"""
+
+import math
+import queue
+import threading
+import time
+
+import numpy as np
+import rospy
+from geometry_msgs.msg import Pose, PoseArray, PoseStamped, TransformStamped, Wrench, WrenchStamped
+from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import CameraInfo, Image, JointState
+from std_msgs.msg import Float64, Header, Int32, Int32MultiArray, String
+from std_srvs.srv import Empty, EmptyResponse
+
+from online_behavior_selection.msg import RTJointVel
+from online_behavior_selection.simulation import ground_truth
+from online_behavior_selection.simulation.camera import CameraRenderer, intrinsics
+from online_behavior_selection.simulation.driver_rules import DriverRules
+from online_behavior_selection.simulation.ft_sensor import FtSensorModel
+from online_behavior_selection.simulation.params import ParamError
+from online_behavior_selection.simulation.scenario import ScenarioRunner, load_scenario
+from online_behavior_selection.simulation.world import ARM_JOINT_NAMES, World
+from online_behavior_selection.simulation.world_params import (
+    DEFAULT_WORLD_FILE,
+    load_world_params,
+)
+from online_behavior_selection.srv import Hold, HoldResponse, JointMove, JointMoveResponse
+
+
+class WamRTJointVel(RTJointVel):
+    """Same definition and MD5 as the driver's message, under the driver's type name."""
+
+    _type = "wam_msgs/RTJointVel"
+
+
+class WamHold(Hold):
+    _type = "wam_srvs/Hold"
+
+
+class WamJointMove(JointMove):
+    _type = "wam_srvs/JointMove"
+
+
+GROUND_TRUTH_PERIOD = 0.02  # s of sim time (50 Hz)
+RTF_REPORT_PERIOD = 10.0  # s of sim time
+
+
+def _pose(pos, quat_wxyz):
+    p = Pose()
+    p.position.x, p.position.y, p.position.z = (float(v) for v in pos)
+    p.orientation.w, p.orientation.x, p.orientation.y, p.orientation.z = (float(v) for v in quat_wxyz)
+    return p
+
+
+class CameraWorker:
+    """Renders on its own thread (its own GL context and MjData) while physics proceeds.
+
+    Frames are captured at fixed sim times and published at capture + latency sim time; the
+    main loop blocks for a frame that is not ready yet, so what consumers see, and when in sim
+    time, does not depend on machine load.
+    """
+
+    def __init__(self, model, cam):
+        self.requests = queue.Queue()
+        self.results = queue.Queue()
+        self.error = None
+        self.thread = threading.Thread(target=self._run, args=(model, cam), daemon=True)
+        self.thread.start()
+
+    def _run(self, model, cam):
+        try:
+            renderer = CameraRenderer(model, cam)
+        except Exception as exc:  # reported by the main thread
+            self.error = f"camera renderer failed to start: {exc}"
+            self.results.put(None)
+            return
+        while True:
+            item = self.requests.get()
+            if item is None:
+                break
+            stamp, qpos = item
+            self.results.put((stamp, *renderer.render(qpos)))
+        renderer.close()
+
+    def submit(self, stamp, qpos):
+        self.requests.put((stamp, qpos.copy()))
+
+    def collect(self):
+        result = self.results.get()
+        if result is None:
+            raise RuntimeError(self.error)
+        return result
+
+    def stop(self):
+        self.requests.put(None)
+
+
+class WamSim:
+    def __init__(self):
+        self.task = rospy.get_param("~task", "drawer")
+        self.seed = int(rospy.get_param("~seed", 0))
+        self.realtime = bool(rospy.get_param("~realtime", False))
+        world_file = rospy.get_param("~world_file", str(DEFAULT_WORLD_FILE))
+        scenario_file = rospy.get_param("~scenario", "")
+        self.lockstep_nodes = list(rospy.get_param("~lockstep_nodes", []))
+        self.lockstep_timeout = float(rospy.get_param("~lockstep_timeout", 2.0))
+        self.duration = float(rospy.get_param("~duration", 0.0))  # 0: run until shutdown
+        self.params = load_world_params(world_file)
+        rate = rospy.get_param("~camera_rate", self.params.camera.rate_hz)
+        if not isinstance(rate, int | float) or not 0.0 <= rate <= 90.0:
+            raise ParamError(f"~camera_rate = {rate!r}: must be a number in [0, 90]")
+        self.params.camera.rate_hz = float(rate)
+        if self.task not in ("drawer", "balls"):
+            raise ParamError(f"~task = {self.task!r}: must be 'drawer' or 'balls'")
+        if not isinstance(self.lockstep_nodes, list) or not all(
+            isinstance(n, str) for n in self.lockstep_nodes
+        ):
+            raise ParamError(f"~lockstep_nodes = {self.lockstep_nodes!r}: must be a list of names")
+
+        self.world = World(self.params, self.task, self.seed)
+        self.dt = self.world.model.opt.timestep
+        self.rules = DriverRules(
+            7, self.params.robot.velocity_limit, self.params.robot.joint_move_speed, self.world.arm_q()
+        )
+        self.ft = FtSensorModel(self.params.ft_sensor, self.seed)
+        self.scenario = None
+        if scenario_file:
+            self.scenario = ScenarioRunner(load_scenario(scenario_file), self.world, rospy.loginfo)
+
+        self.lock = threading.Lock()
+        self.pending = []  # (kind, payload) from callbacks, applied at the next step
+        self.acks = {}
+        self.ack_cond = threading.Condition()
+        self.bad_inflation = 0
+        self.lockstep_timeouts = 0
+
+        latch = {"queue_size": 10, "tcp_nodelay": True}
+        self.pub_clock = rospy.Publisher("/clock", Clock, queue_size=10, tcp_nodelay=True)
+        self.pub_js = rospy.Publisher("/wam/joint_states", JointState, **latch)
+        self.pub_pose = rospy.Publisher("/wam/pose", PoseStamped, **latch)
+        self.pub_ft = rospy.Publisher("/fts/fts_states", Wrench, **latch)
+        self.pub_fts = rospy.Publisher("/fts/wrench_stamped", WrenchStamped, **latch)
+        self.pub_rgb = rospy.Publisher("/camera/color/image_raw", Image, queue_size=2)
+        self.pub_info = rospy.Publisher("/camera/color/camera_info", CameraInfo, queue_size=2)
+        self.pub_depth = rospy.Publisher("/camera/aligned_depth_to_color/image_raw", Image, queue_size=2)
+        self.pub_dinfo = rospy.Publisher(
+            "/camera/aligned_depth_to_color/camera_info", CameraInfo, queue_size=2
+        )
+        gt = "/sim/ground_truth/"
+        self.pub_open = rospy.Publisher(gt + "drawer_opening", Float64, queue_size=5)
+        self.pub_balls = rospy.Publisher(gt + "ball_poses", PoseArray, queue_size=5)
+        self.pub_removed = rospy.Publisher(gt + "balls_removed", Int32, queue_size=5)
+        self.pub_removed_ids = rospy.Publisher(gt + "balls_removed_ids", Int32MultiArray, queue_size=5)
+        self.pub_phase = rospy.Publisher(gt + "phase", String, queue_size=5)
+        self.pub_drawer_pose = rospy.Publisher(gt + "drawer_pose", PoseStamped, queue_size=5)
+        self.pub_rtf = rospy.Publisher("/sim/real_time_factor", Float64, queue_size=5)
+        self._setup_tf()
+
+        rospy.Subscriber("/wam/jnt_vel_cmd", WamRTJointVel, self._on_jnt_vel, queue_size=50, tcp_nodelay=True)
+        rospy.Subscriber("/hand/inflation", Float64, self._on_inflation, queue_size=10, tcp_nodelay=True)
+        rospy.Subscriber("/lockstep/ack", Header, self._on_ack, queue_size=100, tcp_nodelay=True)
+        rospy.Service("/wam/go_home", Empty, self._srv_home)
+        rospy.Service("/wam/hold_joint_pos", WamHold, self._srv_hold)
+        rospy.Service("/wam/joint_move", WamJointMove, self._srv_move)
+
+        self.camera = None
+        if self.params.camera.rate_hz > 0:
+            self.camera = CameraWorker(self.world.model, self.params.camera)
+        self.camera_info = self._camera_info()
+
+    # -- callbacks (other threads): queue for the physics loop ------------------------------
+    def _on_jnt_vel(self, msg):
+        with self.lock:
+            self.pending.append(("vel", list(msg.velocities)))
+
+    def _on_inflation(self, msg):
+        with self.lock:
+            self.pending.append(("inflation", msg.data))
+
+    def _on_ack(self, msg):
+        with self.ack_cond:
+            stamp = msg.stamp.to_sec()
+            if stamp >= self.acks.get(msg.frame_id, -math.inf):
+                self.acks[msg.frame_id] = stamp
+            self.ack_cond.notify_all()
+
+    def _srv_home(self, _req):
+        with self.lock:
+            self.pending.append(("move", list(self.params.robot.home)))
+        return EmptyResponse()
+
+    def _srv_hold(self, req):
+        with self.lock:
+            self.pending.append(("hold", bool(req.hold)))
+        return HoldResponse()
+
+    def _srv_move(self, req):
+        with self.lock:
+            self.pending.append(("move", list(req.joints)))
+        return JointMoveResponse()
+
+    def _apply_pending(self, t):
+        with self.lock:
+            pending, self.pending = self.pending, []
+        q = self.world.arm_q()
+        for kind, payload in pending:
+            if kind == "vel":
+                why = self.rules.joint_velocity(t, q, payload)
+                if why:
+                    rospy.logwarn_throttle(1.0, f"wam_sim: /wam/jnt_vel_cmd ignored: {why}")
+            elif kind == "move":
+                why = self.rules.joint_move(t, q, payload)
+                if why:
+                    rospy.logwarn(f"wam_sim: /wam/joint_move ignored: {why}")
+            elif kind == "hold":
+                self.rules.hold(q, payload)
+            elif kind == "inflation":
+                if not math.isfinite(payload):
+                    self.bad_inflation += 1
+                    rospy.logwarn_throttle(1.0, f"wam_sim: /hand/inflation ignored: {payload}")
+                    continue
+                if not 0.0 <= payload <= 1.0:
+                    rospy.logwarn_throttle(1.0, f"wam_sim: /hand/inflation {payload} clipped to [0, 1]")
+                self.world.set_inflation(payload)
+
+    # -- publishing --------------------------------------------------------------------------
+    def _setup_tf(self):
+        import tf2_ros
+
+        self.tf_static = tf2_ros.StaticTransformBroadcaster()
+        self.tf = tf2_ros.TransformBroadcaster()
+        w = self.world
+        base_pos, base_quat = w.data.xpos[w.base_body], w.data.xquat[w.base_body]
+        cab_pos, cab_quat = w.data.xpos[w.cabinet_body], w.data.xquat[w.cabinet_body]
+        self.tf_static.sendTransform(
+            [self._transform("world", "wam/base_link", base_pos, base_quat, rospy.Time(0)),
+             self._transform("world", "cabinet", cab_pos, cab_quat, rospy.Time(0))]
+        )
+
+    @staticmethod
+    def _transform(parent, child, pos, quat_wxyz, stamp):
+        t = TransformStamped()
+        t.header.stamp = stamp
+        t.header.frame_id = parent
+        t.child_frame_id = child
+        t.transform.translation.x, t.transform.translation.y, t.transform.translation.z = (
+            float(v) for v in pos
+        )
+        q = t.transform.rotation
+        q.w, q.x, q.y, q.z = (float(v) for v in quat_wxyz)
+        return t
+
+    def _camera_info(self):
+        cam = self.params.camera
+        fx, fy, cx, cy = intrinsics(cam)
+        info = CameraInfo()
+        info.header.frame_id = "camera_color_optical_frame"
+        info.width, info.height = cam.width, cam.height
+        info.distortion_model = "plumb_bob"
+        info.D = [0.0] * 5
+        info.K = [fx, 0.0, cx, 0.0, fy, cy, 0.0, 0.0, 1.0]
+        info.R = [1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0]
+        info.P = [fx, 0.0, cx, 0.0, 0.0, fy, cy, 0.0, 0.0, 0.0, 1.0, 0.0]
+        return info
+
+    def _publish_robot(self, stamp, silenced, ft_bias):
+        w = self.world
+        if "joint_states" not in silenced:
+            js = JointState()
+            js.header.stamp = stamp
+            js.name = ARM_JOINT_NAMES
+            js.position = w.arm_q().tolist()
+            js.velocity = w.arm_qd().tolist()
+            js.effort = w.arm_effort().tolist()
+            self.pub_js.publish(js)
+        if "pose" not in silenced:
+            ps = PoseStamped()
+            ps.header.stamp = stamp  # wam_node leaves frame_id empty; it is wam/base_link
+            ps.pose = _pose(*w.tool_pose_in_base())
+            self.pub_pose.publish(ps)
+        force, torque = w.ft_load()
+        self.ft.scripted_bias = ft_bias
+        wrench = self.ft.measure(force, torque, self.dt)
+        if "fts" not in silenced:
+            msg = Wrench()
+            msg.force.x, msg.force.y, msg.force.z = (float(v) for v in wrench[:3])
+            msg.torque.x, msg.torque.y, msg.torque.z = (float(v) for v in wrench[3:])
+            self.pub_ft.publish(msg)
+            stamped = WrenchStamped()
+            stamped.header.stamp = stamp
+            stamped.header.frame_id = "wam/ft_sensor_link"
+            stamped.wrench = msg
+            self.pub_fts.publish(stamped)
+
+    def _publish_frame(self, stamp_sec, rgb, depth, occluded):
+        if occluded:
+            # a hand in front of the lens: dark, nearly uniform, no valid depth
+            rgb = np.full_like(rgb, 18)
+            depth = np.zeros_like(depth)
+        stamp = rospy.Time.from_sec(stamp_sec)
+        header = Header(stamp=stamp, frame_id="camera_color_optical_frame")
+        img = Image(header=header, height=rgb.shape[0], width=rgb.shape[1], encoding="rgb8")
+        img.step = rgb.shape[1] * 3
+        img.data = rgb.tobytes()
+        dep = Image(header=header, height=depth.shape[0], width=depth.shape[1], encoding="16UC1")
+        dep.step = depth.shape[1] * 2
+        dep.data = depth.tobytes()
+        self.camera_info.header.stamp = stamp
+        self.pub_rgb.publish(img)
+        self.pub_info.publish(self.camera_info)
+        self.pub_depth.publish(dep)
+        self.pub_dinfo.publish(self.camera_info)
+
+    def _publish_ground_truth(self, stamp, contacts):
+        w = self.world
+        self.pub_open.publish(Float64(w.drawer_opening()))
+        arr = PoseArray()
+        arr.header.stamp = stamp
+        arr.header.frame_id = "world"
+        arr.poses = [_pose(p, q) for p, q in zip(w.ball_positions(), w.ball_quats(), strict=True)]
+        self.pub_balls.publish(arr)
+        removed = ground_truth.balls_removed(w)
+        self.pub_removed.publish(Int32(len(removed)))
+        self.pub_removed_ids.publish(Int32MultiArray(data=removed))
+        self.pub_phase.publish(String(ground_truth.phase(w, contacts)))
+        dpos, dquat = w.data.xpos[w.drawer_body], w.data.xquat[w.drawer_body]
+        dp = PoseStamped()
+        dp.header.stamp = stamp
+        dp.header.frame_id = "world"
+        dp.pose = _pose(dpos, dquat)
+        self.pub_drawer_pose.publish(dp)
+        self.tf.sendTransform(self._transform("world", "drawer", dpos, dquat, stamp))
+
+    # -- time ---------------------------------------------------------------------------------
+    def _wait_for_acks(self, t):
+        if not self.lockstep_nodes:
+            return
+        deadline = time.monotonic() + self.lockstep_timeout
+        with self.ack_cond:
+            while not rospy.is_shutdown():
+                late = [n for n in self.lockstep_nodes if self.acks.get(n, -math.inf) < t - 1e-9]
+                if not late:
+                    return
+                remaining = deadline - time.monotonic()
+                if remaining <= 0:
+                    self.lockstep_timeouts += 1
+                    rospy.logwarn_throttle(
+                        5.0, f"wam_sim: lockstep ack timeout at t={t:.3f} s from {late} "
+                        f"({self.lockstep_timeouts} so far)"
+                    )
+                    return
+                self.ack_cond.wait(min(remaining, 0.05))
+
+    def run(self):
+        w = self.world
+        cam = self.params.camera
+        frame_period = 1.0 / cam.rate_hz if cam.rate_hz > 0 else math.inf
+        next_frame = 0.0
+        in_flight = []  # (capture stamp, occluded)
+        next_gt = 0.0
+        wall0, sim0 = time.monotonic(), w.time
+        report_wall, report_sim = wall0, sim0
+        contacts = ground_truth.ContactSummary(w)
+        rospy.loginfo(
+            f"wam_sim: task {self.task}, seed {self.seed}, "
+            f"{'realtime' if self.realtime else 'lockstep'}, camera {cam.rate_hz:g} Hz, "
+            f"lockstep nodes {self.lockstep_nodes}"
+        )
+        self.pub_clock.publish(Clock(clock=rospy.Time.from_sec(w.time)))
+        while not rospy.is_shutdown():
+            t = w.time
+            self._apply_pending(t)
+            q_ref, qd_ref, free = self.rules.reference(t, w.arm_q(), self.dt)
+            w.set_arm_reference(q_ref, qd_ref, free)
+            effects = self.scenario.step(t, contacts) if self.scenario else None
+            w.step(effects.external if effects else ())
+            t = w.time
+            stamp = rospy.Time.from_sec(t)
+            self.pub_clock.publish(Clock(clock=stamp))
+            silenced = effects.silenced if effects else set()
+            self._publish_robot(stamp, silenced, effects.ft_bias if effects else np.zeros(6))
+            need_contacts = self.scenario is not None or t >= next_gt - 1e-9
+            if need_contacts:
+                contacts = ground_truth.ContactSummary(w)
+            if t >= next_gt - 1e-9:
+                self._publish_ground_truth(stamp, contacts)
+                next_gt += GROUND_TRUTH_PERIOD
+            if self.camera and t >= next_frame - 1e-9:
+                self.camera.submit(t, w.data.qpos)
+                in_flight.append((t, effects.occlude_camera if effects else False, "camera" in silenced))
+                next_frame += frame_period
+            while in_flight and t >= in_flight[0][0] + cam.latency - 1e-9:
+                capture, occluded, muted = in_flight.pop(0)
+                stamp_sec, rgb, depth = self.camera.collect()
+                if not muted:
+                    self._publish_frame(stamp_sec, rgb, depth, occluded)
+            if self.realtime:
+                lag = (t - sim0) - (time.monotonic() - wall0)
+                if lag > 0:
+                    time.sleep(lag)
+            else:
+                self._wait_for_acks(t)
+            if t - report_sim >= RTF_REPORT_PERIOD:
+                now = time.monotonic()
+                rtf = (t - report_sim) / max(now - report_wall, 1e-9)
+                self.pub_rtf.publish(Float64(rtf))
+                rospy.loginfo(f"wam_sim: t={t:.1f} s, real-time factor {rtf:.2f}")
+                report_wall, report_sim = now, t
+            if self.duration and t >= self.duration:
+                break
+        if self.camera:
+            self.camera.stop()
+        c = self.rules.counts
+        rospy.loginfo(
+            f"wam_sim: done at t={w.time:.2f} s; real-time factor {(w.time - sim0) / max(time.monotonic() - wall0, 1e-9):.2f}; "
+            f"ignored commands: {c['bad_length']} wrong length, {c['not_finite']} NaN/Inf, "
+            f"{c['first_ignored']} first-of-mode, {c['clamped']} clamped; "
+            f"{self.bad_inflation} bad inflation; {self.lockstep_timeouts} lockstep timeouts"
+        )
+
+
+def main():
+    rospy.init_node("wam_sim")
+    try:
+        sim = WamSim()
+    except (ParamError, ValueError) as exc:
+        rospy.logfatal(f"wam_sim: {exc}")
+        raise SystemExit(1) from None
+    sim.run()
