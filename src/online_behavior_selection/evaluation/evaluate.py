@@ -20,7 +20,7 @@ import time
 from concurrent.futures import ThreadPoolExecutor, as_completed
 
 from .episode import scenario_file
-from .records import atomic_write_json, load_records, read_record, trial_path
+from .records import load_records, read_record, trial_path
 from .summary import markdown_table, write_summary
 
 TASKS = ("drawer_opening", "ball_grasping")

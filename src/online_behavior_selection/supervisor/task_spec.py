@@ -350,8 +350,12 @@ def parse_controller(raw, key, ctx) -> ControllerSpec:
     return ControllerSpec(**fields)
 
 
-def check_task_main(argv=None) -> int:
-    """`check_task FILE...`: validate task files without ROS; one line per file."""
+def check_task_main(argv=None):
+    """`check_task FILE...`: validate task files without ROS; one line per file; exits."""
+    raise SystemExit(_check_task(argv))
+
+
+def _check_task(argv) -> int:
     import sys
 
     files = sys.argv[1:] if argv is None else argv

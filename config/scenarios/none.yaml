@@ -1,0 +1,3 @@
+# No disturbance (the paper's undisturbed condition).
+task: any
+events: []

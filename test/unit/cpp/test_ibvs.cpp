@@ -1,0 +1,262 @@
+// IBVS: the servo law converges on a synthetic point scene (camera simulated kinematically through
+// the arm), also from where the target is out of view (feature memory); SIFT matching of
+// rendered images recovers the goal features' 3-D positions; closed loop on rendered images.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <random>
+
+#include "ibvs_scene.h"
+#include "test_helpers.h"
+#include <cstdlib>
+static const double OBS_AWAY = std::atof(std::getenv("AWAY") ? std::getenv("AWAY") : "0.9");
+
+using namespace obs_test;
+
+namespace {
+
+oc::CommandSpec ibvsCommand(const std::string& view, double gain = 1.0) {
+  oc::CommandSpec c;
+  c.sequence = 1;
+  c.controller = "ibvs";
+  c.type = oc::kIbvs;
+  c.target_view = view;
+  c.servo_gain = gain;
+  return c;
+}
+
+// Inputs an IBVS tick needs besides the feature snapshot.
+struct IbvsInputs {
+  Eigen::VectorXd q;
+  oc::CommandSpec command;
+  oc::CameraIntrinsics camera = testCamera();
+  std::shared_ptr<const oc::FeatureSnapshot> features;
+  oc::TickInputs at(double now) {
+    oc::TickInputs in;
+    in.now = now;
+    in.q = &q;
+    in.joint_time = now;
+    in.command = &command;
+    in.command_time = now;
+    in.camera = &camera;
+    in.have_image = true;
+    in.image_time = now;
+    in.features = features.get();
+    return in;
+  }
+};
+
+std::vector<Eigen::Vector3d> pointScene(const Eigen::Isometry3d& T_base_camera) {
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<double> depth(-0.08, 0.08);
+  std::vector<Eigen::Vector3d> points;
+  for (int i = 0; i < 5; ++i)
+    for (int j = 0; j < 4; ++j)
+      points.push_back(T_base_camera *
+                       Eigen::Vector3d(-0.16 + 0.08 * i, -0.12 + 0.08 * j, 0.5 + depth(rng)));
+  return points;
+}
+
+bool anyInView(const std::vector<Eigen::Vector3d>& points, const Eigen::Isometry3d& T_base_camera) {
+  const oc::CameraIntrinsics c = testCamera();
+  for (const auto& p : points) {
+    const Eigen::Vector3d pc = T_base_camera.inverse() * p;
+    const double u = c.fx * pc.x() / pc.z() + c.cx, v = c.fy * pc.y() / pc.z() + c.cy;
+    if (pc.z() > 0 && u >= 0 && v >= 0 && u < c.width && v < c.height) return true;
+  }
+  return false;
+}
+
+struct ServoResult {
+  double initial_px = 0, final_px = 0;
+  double position_error = 0, rotation_error = 0;
+  bool held = false;
+};
+
+// Kinematic closed loop: remembered points as the image thread would leave them.
+ServoResult servoOnPoints(const Eigen::VectorXd& q_start, double seconds) {
+  auto kin = loadKinematics();
+  const Eigen::VectorXd q_goal = workingConfiguration();
+  const Eigen::Isometry3d T_goal = kin->cameraPose(q_goal);
+  const auto points = pointScene(T_goal);
+  auto view = pointGoalView(points, T_goal);
+  oc::CoreParams params;
+  oc::ControllerCore core(*kin, params, {view});
+  auto snapshot = std::make_shared<oc::FeatureSnapshot>();
+  snapshot->view_index = 0;
+  for (size_t i = 0; i < points.size(); ++i)
+    snapshot->features.push_back({static_cast<int>(i), points[i], 0.0});
+  IbvsInputs in;
+  in.q = q_start;
+  in.command = ibvsCommand("goal");
+  in.features = snapshot;
+  ServoResult r;
+  const double dt = 0.002;
+  for (int k = 0; k * dt < seconds; ++k) {
+    const oc::TickOutput out = core.tick(in.at(k * dt));
+    if (k == 0) r.initial_px = out.error_norm;
+    r.held |= out.holding;
+    r.final_px = out.error_norm;
+    in.q += out.qdot * dt;
+  }
+  const Eigen::Isometry3d T_end = kin->cameraPose(in.q);
+  r.position_error = (T_end.translation() - T_goal.translation()).norm();
+  r.rotation_error = Eigen::AngleAxisd(T_end.linear().transpose() * T_goal.linear()).angle();
+  return r;
+}
+
+}  // namespace
+
+TEST(Ibvs, ConvergesOnASyntheticPointScene) {
+  Eigen::VectorXd q = workingConfiguration();
+  Eigen::VectorXd offset(7);
+  offset << 0.10, -0.08, 0.06, 0.10, -0.12, 0.10, 0.15;
+  const ServoResult r = servoOnPoints(q + offset, 12.0);
+  EXPECT_FALSE(r.held);
+  EXPECT_GT(r.initial_px, 30.0);
+  EXPECT_LT(r.final_px, 0.5);
+  EXPECT_LT(r.position_error, 2e-3);
+  EXPECT_LT(r.rotation_error, 5e-3);
+}
+
+TEST(Ibvs, ServoesBackFromWhereTheTargetIsOutOfView) {
+  auto kin = loadKinematics();
+  Eigen::VectorXd q = workingConfiguration();
+  q[0] += 0.6;  // swing the arm: the scene leaves the image entirely
+  const Eigen::Isometry3d T_goal = kin->cameraPose(workingConfiguration());
+  ASSERT_FALSE(anyInView(pointScene(T_goal), kin->cameraPose(q)));
+  const ServoResult r = servoOnPoints(q, 20.0);
+  EXPECT_FALSE(r.held);
+  EXPECT_LT(r.final_px, 0.5);
+  EXPECT_LT(r.position_error, 2e-3);
+}
+
+TEST(Ibvs, HoldsWithoutEnoughFeatures) {
+  auto kin = loadKinematics();
+  const Eigen::Isometry3d T_goal = kin->cameraPose(workingConfiguration());
+  const auto points = pointScene(T_goal);
+  oc::ControllerCore core(*kin, oc::CoreParams(), {pointGoalView(points, T_goal)});
+  auto snapshot = std::make_shared<oc::FeatureSnapshot>();
+  snapshot->view_index = 0;
+  for (int i = 0; i < 3; ++i) snapshot->features.push_back({i, points[i], 0.0});
+  IbvsInputs in;
+  in.q = workingConfiguration();
+  in.command = ibvsCommand("goal");
+  EXPECT_NE(core.tick(in.at(0.0)).hold_reason.find("no features"), std::string::npos);
+  in.features = snapshot;
+  const oc::TickOutput out = core.tick(in.at(0.002));
+  EXPECT_TRUE(out.holding);
+  EXPECT_NE(out.hold_reason.find("3 usable features"), std::string::npos) << out.hold_reason;
+  in.camera.width = 0;  // camera_info missing is modelled by a null pointer in the core
+  oc::TickInputs no_info = in.at(0.004);
+  no_info.camera = nullptr;
+  EXPECT_NE(core.tick(no_info).hold_reason.find("camera_info"), std::string::npos);
+}
+
+class RenderedScene : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    kin_ = loadKinematics();
+    q_goal_ = workingConfiguration();
+    T_goal_ = kin_->cameraPose(q_goal_);
+    plane_ = TexturedPlane::facing(T_goal_, 0.6, 11);
+    view_ = std::make_shared<oc::GoalView>();
+    view_->id = "goal";
+    view_->camera = testCamera();
+    view_->T_base_camera = T_goal_;
+    plane_.render(T_goal_, view_->camera, &view_->color, &view_->depth_m);
+    oc::SiftExtractor sift(params_.ibvs);
+    oc::computeGoalFeatures(&sift, view_.get());
+  }
+  oc::CoreParams params_;
+  std::unique_ptr<oc::ArmKinematics> kin_;
+  Eigen::VectorXd q_goal_;
+  Eigen::Isometry3d T_goal_;
+  TexturedPlane plane_;
+  std::shared_ptr<oc::GoalView> view_;
+};
+
+TEST_F(RenderedScene, GoalFeaturesLieOnThePlane) {
+  ASSERT_GT(view_->features.size(), 100u);
+  EXPECT_EQ(view_->descriptors.rows, static_cast<int>(view_->features.size()));
+  const Eigen::Vector3d n = plane_.e1.cross(plane_.e2);
+  for (const auto& f : view_->features) {
+    const Eigen::Vector3d p = T_goal_ * f.p_camera;
+    EXPECT_LT(std::abs((p - plane_.origin).dot(n)), 2e-3);
+  }
+}
+
+TEST_F(RenderedScene, MatchingRecoversTheGoalFeaturesIn3dAndMemoryOutlivesTheView) {
+  oc::FeatureTracker tracker({view_}, params_.ibvs);
+  Eigen::VectorXd q = q_goal_;
+  q[0] += 0.05;
+  q[5] -= 0.08;
+  const Eigen::Isometry3d T = kin_->cameraPose(q);
+  cv::Mat bgr, depth;
+  plane_.render(T, testCamera(), &bgr, &depth);
+  auto snapshot = tracker.process(0, bgr, depth, testCamera(), T, 1.0);
+  EXPECT_GE(snapshot->matched_now, 40);
+  ASSERT_EQ(snapshot->features.size(), static_cast<size_t>(params_.ibvs.max_features));
+  int correct = 0;
+  for (const auto& f : snapshot->features) {
+    // The same physical point, seen from the goal camera when the view was recorded.
+    const Eigen::Vector3d truth = T_goal_ * view_->features[f.goal_index].p_camera;
+    if ((f.p_base - truth).norm() < 0.01) ++correct;
+  }
+  EXPECT_GE(correct, static_cast<int>(snapshot->features.size()) - 1);
+
+  // Looking away: nothing matches now, but the remembered points still drive the servo.
+  Eigen::VectorXd q_away = q_goal_;
+  q_away[0] += OBS_AWAY;
+  cv::Mat away_bgr, away_depth;
+  const Eigen::Isometry3d T_away = kin_->cameraPose(q_away);
+  plane_.render(T_away, testCamera(), &away_bgr, &away_depth);
+  ASSERT_EQ(cv::countNonZero(away_depth), 0);
+  auto later = tracker.process(0, away_bgr, away_depth, testCamera(), T_away, 2.0);
+  EXPECT_EQ(later->matched_now, 0);
+  EXPECT_EQ(later->features.size(), snapshot->features.size());
+  oc::ControllerCore core(*kin_, params_, {view_});
+  IbvsInputs in;
+  in.q = q_away;
+  in.command = ibvsCommand("goal");
+  in.features = later;
+  const double dt = 0.002;
+  double first_px = -1, last_px = -1;
+  for (int k = 0; k < 1000; ++k) {  // 2 s on memory alone
+    const oc::TickOutput out = core.tick(in.at(2.0 + k * dt));
+    ASSERT_FALSE(out.holding) << out.hold_reason;
+    if (k == 0) first_px = out.error_norm;
+    last_px = out.error_norm;
+    in.q += out.qdot * dt;
+  }
+  EXPECT_LT(last_px, 0.5 * first_px);
+}
+
+TEST_F(RenderedScene, ClosedLoopOnRenderedImagesConverges) {
+  oc::FeatureTracker tracker({view_}, params_.ibvs);
+  oc::ControllerCore core(*kin_, params_, {view_});
+  IbvsInputs in;
+  in.q = q_goal_;
+  in.q[0] += 0.06;
+  in.q[3] -= 0.08;
+  in.q[6] += 0.1;
+  in.command = ibvsCommand("goal", 1.0);
+  const double dt = 0.002;
+  const int ticks_per_frame = 33;  // ~15 fps
+  double first_px = -1, last_px = -1;
+  for (int k = 0; k * dt < 7.0; ++k) {
+    if (k % ticks_per_frame == 0) {
+      const Eigen::Isometry3d T = kin_->cameraPose(in.q);
+      cv::Mat bgr, depth;
+      plane_.render(T, testCamera(), &bgr, &depth);
+      in.features = tracker.process(0, bgr, depth, testCamera(), T, k * dt);
+    }
+    const oc::TickOutput out = core.tick(in.at(k * dt));
+    if (!out.holding && first_px < 0) first_px = out.error_norm;
+    if (!out.holding) last_px = out.error_norm;
+    in.q += out.qdot * dt;
+  }
+  EXPECT_GT(first_px, 20.0);
+  EXPECT_LT(last_px, 1.5);
+  EXPECT_LT((kin_->cameraPose(in.q).translation() - T_goal_.translation()).norm(), 5e-3);
+}
