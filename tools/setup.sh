@@ -17,7 +17,8 @@ say() { echo "setup.sh: $*"; }
 
 # Another interpreter earlier on PATH (pyenv, conda) cannot see Debian's ROS Python.
 export PATH="$VENV/bin:/usr/local/sbin:/usr/sbin:/usr/bin:/sbin:/bin"
-unset PYTHONPATH PYENV_VERSION
+# A workspace sourced in the calling shell would become an underlay of this one: start clean.
+unset PYTHONPATH PYENV_VERSION CMAKE_PREFIX_PATH ROS_PACKAGE_PATH LD_LIBRARY_PATH PKG_CONFIG_PATH
 
 if [ -r /etc/os-release ]; then
   . /etc/os-release

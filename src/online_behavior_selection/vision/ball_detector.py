@@ -267,23 +267,29 @@ class BallDetector:
         contours, _ = cv2.findContours(mask, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_SIMPLE)
         depth_m = _depth_in_metres(depth)
         balls = []
+        candidates = []
         for contour in contours:
-            area = cv2.contourArea(contour)
-            if area < np.pi * p.min_radius_px**2 * p.min_fill:
-                continue
             (u, v), radius = cv2.minEnclosingCircle(contour)
             if not p.min_radius_px <= radius <= p.max_radius_px:
                 continue
-            fill = area / (np.pi * radius * radius)
+            # Fill of the convex hull: a ball's seam or highlight cuts the blob but not its hull.
+            fill = cv2.contourArea(cv2.convexHull(contour)) / (np.pi * radius * radius)
             if fill < p.min_fill:
+                continue
+            candidates.append((radius, u, v, fill, contour))
+        balls = []
+        for radius, u, v, fill, contour in sorted(candidates, key=lambda c: -c[0]):
+            # A piece inside an accepted ball (e.g. the cap cut off by the seam) is that ball.
+            if any(np.hypot(u - b.u, v - b.v) < b.radius_px for b in balls):
                 continue
             x, y, w, h = cv2.boundingRect(contour)
             blob = np.zeros((h, w), np.uint8)
-            cv2.drawContours(blob, [contour - [x, y]], -1, 255, -1, offset=(0, 0))
+            cv2.drawContours(blob, [cv2.convexHull(contour) - [x, y]], -1, 255, -1)
             strength = float(cv2.mean(back[y : y + h, x : x + w], blob)[0]) / 255.0
             position = (float("nan"),) * 3
             if depth_m is not None:
-                surface = _blob_depth(depth_m[y : y + h, x : x + w], blob)
+                colour_blob = blob & mask[y : y + h, x : x + w]  # occluders in front excluded
+                surface = _blob_depth(depth_m[y : y + h, x : x + w], colour_blob)
                 if surface is not None:
                     expected_px = K[0, 0] * p.ball_radius_m / surface
                     lo, hi = p.radius_ratio_range

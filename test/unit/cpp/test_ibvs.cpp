@@ -8,8 +8,6 @@
 
 #include "ibvs_scene.h"
 #include "test_helpers.h"
-#include <cstdlib>
-static const double OBS_AWAY = std::atof(std::getenv("AWAY") ? std::getenv("AWAY") : "0.9");
 
 using namespace obs_test;
 
@@ -207,7 +205,7 @@ TEST_F(RenderedScene, MatchingRecoversTheGoalFeaturesIn3dAndMemoryOutlivesTheVie
 
   // Looking away: nothing matches now, but the remembered points still drive the servo.
   Eigen::VectorXd q_away = q_goal_;
-  q_away[0] += OBS_AWAY;
+  q_away[0] += 0.6;  // the plane leaves the image completely
   cv::Mat away_bgr, away_depth;
   const Eigen::Isometry3d T_away = kin_->cameraPose(q_away);
   plane_.render(T_away, testCamera(), &away_bgr, &away_depth);
@@ -222,14 +220,20 @@ TEST_F(RenderedScene, MatchingRecoversTheGoalFeaturesIn3dAndMemoryOutlivesTheVie
   in.features = later;
   const double dt = 0.002;
   double first_px = -1, last_px = -1;
-  for (int k = 0; k < 1000; ++k) {  // 2 s on memory alone
+  for (int k = 0; k < 3000; ++k) {  // 6 s on memory alone
     const oc::TickOutput out = core.tick(in.at(2.0 + k * dt));
     ASSERT_FALSE(out.holding) << out.hold_reason;
     if (k == 0) first_px = out.error_norm;
     last_px = out.error_norm;
     in.q += out.qdot * dt;
   }
-  EXPECT_LT(last_px, 0.5 * first_px);
+  EXPECT_GT(first_px, 300.0);
+  // Remembered positions carry the depth noise of one image (~1 cm), so the memory alone does not
+  // reach sub-pixel accuracy; it must bring the target back into view, where matching takes over.
+  EXPECT_LT(last_px, 0.05 * first_px);
+  cv::Mat back_bgr, back_depth;
+  plane_.render(kin_->cameraPose(in.q), testCamera(), &back_bgr, &back_depth);
+  EXPECT_GT(cv::countNonZero(back_depth), back_depth.total() / 2);
 }
 
 TEST_F(RenderedScene, ClosedLoopOnRenderedImagesConverges) {
