@@ -1,0 +1,1 @@
+"""Looking at the system: belief bars for rviz (pure layout + a thin node)."""

@@ -1,0 +1,70 @@
+"""The soft hand holds a ball through contact and friction only (no welds or equalities):
+inflated it carries the ball while the arm lifts, deflated the ball falls out."""
+
+import mujoco
+import numpy as np
+from helpers import frame, place_arm
+
+from online_behavior_selection.simulation import ground_truth
+from online_behavior_selection.simulation.kinematics import solve_tool_pose
+from online_behavior_selection.simulation.world import World
+
+DOWN_STARTS = [[0.5, 0.3, 0.0, 2.2, 0.0, 0.6, 0.0], [0.0, 0.14, 0.0, 2.5, 0.0, -0.27, 0.0]]
+IN_AIR = np.array([0.55, 0.30, 0.70])  # beside the cabinet, nothing below for 0.7 m
+BALL_IN_CUP = np.array([0.045, 0.0, -0.02])  # tool frame: beside the palm, over the curled fingers
+
+
+def hand_with_ball(params, curl):
+    world = World(params, "drawer", seed=0)
+    assert world.model.neq == 0  # nothing attaches the ball to the hand
+    R = frame([0, 0, -1], [1, 0, 0])  # tool z down, fingers curl toward +x
+    place_arm(world, IN_AIR, R, DOWN_STARTS)
+    m, d = world.model, world.data
+    for j in range(m.njnt):
+        if m.joint(j).name.startswith("hand/finger"):
+            d.qpos[m.jnt_qposadr[j]] = curl * params.hand.curl_at_full_inflation
+    world.inflation = curl
+    world.set_inflation(curl)
+    ball = world.ball_bodies[0]
+    adr = m.jnt_qposadr[m.body_jntadr[ball]]
+    d.qpos[adr : adr + 3] = world.tool_position_world() + world.tool_axes_world() @ BALL_IN_CUP
+    d.qpos[adr + 3 : adr + 7] = [1, 0, 0, 0]
+    mujoco.mj_forward(m, d)
+    return world, R
+
+
+def ball_offset(world):
+    return np.linalg.norm(world.ball_positions()[0] - world.tool_position_world())
+
+
+def test_inflated_hand_holds_and_carries_the_ball(params):
+    world, R = hand_with_ball(params, 0.6)
+    world.set_inflation(0.8)
+    for _ in range(1000):
+        world.step()
+    assert ground_truth.ball_grasped(world, ground_truth.ContactSummary(world), 0)
+    # lift the arm 12 cm through the joint servo, over 1 s
+    q0 = world.arm_q()
+    lifted = [solve_tool_pose(world, IN_AIR + [0, 0, 0.12], R, q_start=s) for s in [q0, *DOWN_STARTS]]
+    q1 = next(q for q in lifted if q is not None)
+    for k in range(1, 501):
+        world.set_arm_reference(q0 + (q1 - q0) * k / 500, (q1 - q0) / 1.0)
+        world.step()
+    for _ in range(500):
+        world.step()
+    assert world.tool_position_world()[2] > IN_AIR[2] + 0.11
+    assert ball_offset(world) < 0.07
+    assert ground_truth.ball_grasped(world, ground_truth.ContactSummary(world), 0)
+
+
+def test_deflated_hand_drops_the_ball(params):
+    world, _ = hand_with_ball(params, 0.6)
+    world.set_inflation(0.8)
+    for _ in range(500):
+        world.step()
+    assert ball_offset(world) < 0.07
+    world.set_inflation(0.0)
+    for _ in range(1500):
+        world.step()
+    assert ball_offset(world) > 0.2
+    assert not ground_truth.ball_grasped(world, ground_truth.ContactSummary(world), 0)
