@@ -66,6 +66,7 @@ target_link_libraries(controller_node ${catkin_LIBRARIES})
 # Benchmark: tick compute time and IBVS image-processing latency (benchmarks/bench_controller.sh).
 add_executable(bench_controller benchmarks/bench_controller.cpp)
 target_link_libraries(bench_controller obs_controllers_core)
+target_include_directories(bench_controller PRIVATE test/unit/cpp)  # synthetic IBVS scene
 target_compile_definitions(bench_controller PRIVATE
   OBS_URDF_PATH="${CMAKE_CURRENT_SOURCE_DIR}/urdf/wam7_softhand.urdf")
 

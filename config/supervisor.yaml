@@ -6,6 +6,7 @@ tool_com: [0.0, 0.0, 0.08]   # m, in the sensor frame
 sensor_to_tool: [0.0, 0.0, 0.125]   # wam/tool origin in the sensor frame (URDF: TOOL_OFFSET)
 lowpass_cutoff_hz: 25.0      # first-order low-pass on the compensated wrench; 0 = off
 tare_samples: 50             # samples averaged when taring (at start and on ~tare)
+ft_max_abs_reading: 1000.0   # N or N*m; larger raw components are rejected as sensor faults
 wrench_timeout: 0.1          # s without FT -> HOLD
 pose_timeout: 0.2            # s without /wam/pose -> HOLD
 image_timeout: 0.5           # s without images -> no vision evidence (listed as stale)

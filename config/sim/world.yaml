@@ -19,9 +19,9 @@ robot:
   home: [0.0, -2.0, 0.0, 3.13, 0.0, 0.0, 0.0]
   # Nominal start pose of the drawer task: wrist camera sees the cabinet front from ~0.55 m,
   # tool z toward the cabinet, tool x down. Each joint is jittered uniformly by ±start_jitter.
-  start_drawer: [0.0, 0.36, 0.0, 2.63, 0.0, -0.86, 0.0]
+  start_drawer: [0.0, 0.11, 0.0, 2.48, 0.0, -0.73, 0.0]
   # Nominal start pose of the ball task: camera looks down at the open drawer from the front.
-  start_balls: [0.0, 0.14, 0.0, 2.50, 0.0, -0.27, 0.0]
+  start_balls: [0.0, -0.05, 0.0, 2.42, 0.0, 0.01, 0.0]
   start_jitter: 0.04
   joint_move_speed: 0.5    # rad/s of /wam/joint_move and /wam/go_home (largest joint)
   velocity_limit: 1.5      # rad/s, commands are clamped to it (counted)
@@ -44,8 +44,12 @@ ft_sensor:
   bias_drift_std: 0.0      # N/sqrt(s) random walk of the force bias (0: none)
   saturation: 99.99        # N, like wam_node's FT
 cabinet:
-  # Cabinet front face centre (at floor height) in the world; its outward normal faces the robot.
-  front_xy: [0.98, 0.0]
+  # Cabinet front face centre at its foot, in the world, per task; its outward normal faces the
+  # robot. The WAM reaches a horizontal pull of 0.3 m only with the handle at or above shoulder
+  # height, and the open drawer top-down only below it, so the drawer task stands the cabinet
+  # on a 0.30 m plinth (handle 0.10 m above the shoulder) and the ball task does not.
+  front_xyz_drawer: [1.03, 0.0, 0.30]
+  front_xyz_balls: [0.95, 0.0, 0.0]
   yaw: 0.0                 # extra rotation about z (0: front faces -x, toward the robot)
   jitter_xy: 0.02          # uniform ± by seed
   jitter_yaw: 0.05
@@ -67,6 +71,7 @@ balls:
   mass: 0.10
   friction: 1.0
   rgba: [0.80, 1.0, 0.10, 1.0]   # fluorescent yellow-green, absent from every texture
+  max_distance_from_plate: 0.13  # balls start within this of the front plate (within reach)
 camera:
   width: 640
   height: 480

@@ -292,8 +292,10 @@ bool IbvsController::cameraVelocity(const RobotState& state, const FeatureSnapsh
                                     int* used) const {
   const Eigen::Isometry3d camera_from_base = state.camera.inverse();
   const size_t n_max = std::min(features.features.size(), static_cast<size_t>(params_.max_features));
-  // Declared before the task: vpServo keeps pointers to them.
-  std::vector<vpFeaturePoint> current(n_max), desired(n_max);
+  // Reused feature objects (vpServo keeps pointers to them for the duration of this call).
+  if (current_.size() < n_max) current_.resize(n_max), desired_.resize(n_max);
+  std::vector<vpFeaturePoint>& current = current_;
+  std::vector<vpFeaturePoint>& desired = desired_;
   double sum_sq = 0.0;
   int n = 0;
   for (size_t k = 0; k < n_max; ++k) {

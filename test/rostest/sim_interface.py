@@ -25,12 +25,21 @@ class SimInterfaceTest(unittest.TestCase):
     def setUp(self):
         self.lock = threading.Lock()
         self.joint_log = []  # (t, q)
-        self.stamps = {"joint_states": [], "pose": [], "fts": [], "color": [], "depth": [], "info": []}
+        self.stamps = {
+            "joint_states": [],
+            "pose": [],
+            "fts": [],
+            "color": [],
+            "depth": [],
+            "info": [],
+        }
         self.info = None
         self.color = None
         self.next_command = 0.5
         self.done = threading.Event()
-        self.cmd = rospy.Publisher("/wam/jnt_vel_cmd", WamRTJointVel, queue_size=10, tcp_nodelay=True)
+        self.cmd = rospy.Publisher(
+            "/wam/jnt_vel_cmd", WamRTJointVel, queue_size=10, tcp_nodelay=True
+        )
         self.ack = rospy.Publisher("/lockstep/ack", Header, queue_size=10, tcp_nodelay=True)
         rospy.Subscriber("/wam/pose", PoseStamped, self._stamp("pose"), tcp_nodelay=True)
         rospy.Subscriber("/fts/fts_states", Wrench, self._now("fts"), tcp_nodelay=True)
@@ -40,7 +49,9 @@ class SimInterfaceTest(unittest.TestCase):
         # wait until the publishers are connected before the first ack releases the sim
         while self.cmd.get_num_connections() == 0 or self.ack.get_num_connections() == 0:
             time.sleep(0.05)  # wall clock: sim time does not advance before the first ack
-        rospy.Subscriber("/wam/joint_states", JointState, self._on_joints, queue_size=1000, tcp_nodelay=True)
+        rospy.Subscriber(
+            "/wam/joint_states", JointState, self._on_joints, queue_size=1000, tcp_nodelay=True
+        )
 
     def _stamp(self, key):
         def cb(msg):

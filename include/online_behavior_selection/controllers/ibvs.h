@@ -9,6 +9,7 @@
 #include <opencv2/features2d.hpp>
 #include <string>
 #include <vector>
+#include <visp3/visual_features/vpFeaturePoint.h>
 
 #include "online_behavior_selection/controllers/motion_controllers.h"
 #include "online_behavior_selection/controllers/types.h"
@@ -110,6 +111,7 @@ class IbvsController {
   double gain_ = 0.5;
   int view_index_ = -1;
   std::shared_ptr<const GoalView> view_;
+  mutable std::vector<vpFeaturePoint> current_, desired_;  // scratch, kept to avoid allocation
 };
 
 }  // namespace obs_controllers

@@ -56,7 +56,7 @@ class CameraRenderer:
         mujoco.mjr_render(self.rect, self.scene, self.context)
         mujoco.mjr_readPixels(self._rgb, self._depth, self.rect, self.context)
         rgb = np.flipud(self._rgb).copy()
-        # zero-far depth map: d = near (far - z) / (z (far - near))  =>  z = near far / (near + d (far - near))
+        # zero-far depth map: d = n (f - z) / (z (f - n)), so z = n f / (n + d (f - n))
         raw = np.flipud(self._depth).astype(np.float64)
         z = self.near * self.far / (self.near + raw * (self.far - self.near))
         valid = (z >= self.cam.depth_min) & (z <= self.cam.depth_max)

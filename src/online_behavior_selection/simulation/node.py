@@ -56,7 +56,9 @@ RTF_REPORT_PERIOD = 10.0  # s of sim time
 def _pose(pos, quat_wxyz):
     p = Pose()
     p.position.x, p.position.y, p.position.z = (float(v) for v in pos)
-    p.orientation.w, p.orientation.x, p.orientation.y, p.orientation.z = (float(v) for v in quat_wxyz)
+    p.orientation.w, p.orientation.x, p.orientation.y, p.orientation.z = (
+        float(v) for v in quat_wxyz
+    )
     return p
 
 
@@ -128,7 +130,10 @@ class WamSim:
         self.world = World(self.params, self.task, self.seed)
         self.dt = self.world.model.opt.timestep
         self.rules = DriverRules(
-            7, self.params.robot.velocity_limit, self.params.robot.joint_move_speed, self.world.arm_q()
+            7,
+            self.params.robot.velocity_limit,
+            self.params.robot.joint_move_speed,
+            self.world.arm_q(),
         )
         self.ft = FtSensorModel(self.params.ft_sensor, self.seed)
         self.scenario = None
@@ -150,7 +155,9 @@ class WamSim:
         self.pub_fts = rospy.Publisher("/fts/wrench_stamped", WrenchStamped, **latch)
         self.pub_rgb = rospy.Publisher("/camera/color/image_raw", Image, queue_size=2)
         self.pub_info = rospy.Publisher("/camera/color/camera_info", CameraInfo, queue_size=2)
-        self.pub_depth = rospy.Publisher("/camera/aligned_depth_to_color/image_raw", Image, queue_size=2)
+        self.pub_depth = rospy.Publisher(
+            "/camera/aligned_depth_to_color/image_raw", Image, queue_size=2
+        )
         self.pub_dinfo = rospy.Publisher(
             "/camera/aligned_depth_to_color/camera_info", CameraInfo, queue_size=2
         )
@@ -158,14 +165,20 @@ class WamSim:
         self.pub_open = rospy.Publisher(gt + "drawer_opening", Float64, queue_size=5)
         self.pub_balls = rospy.Publisher(gt + "ball_poses", PoseArray, queue_size=5)
         self.pub_removed = rospy.Publisher(gt + "balls_removed", Int32, queue_size=5)
-        self.pub_removed_ids = rospy.Publisher(gt + "balls_removed_ids", Int32MultiArray, queue_size=5)
+        self.pub_removed_ids = rospy.Publisher(
+            gt + "balls_removed_ids", Int32MultiArray, queue_size=5
+        )
         self.pub_phase = rospy.Publisher(gt + "phase", String, queue_size=5)
         self.pub_drawer_pose = rospy.Publisher(gt + "drawer_pose", PoseStamped, queue_size=5)
         self.pub_rtf = rospy.Publisher("/sim/real_time_factor", Float64, queue_size=5)
         self._setup_tf()
 
-        rospy.Subscriber("/wam/jnt_vel_cmd", WamRTJointVel, self._on_jnt_vel, queue_size=50, tcp_nodelay=True)
-        rospy.Subscriber("/hand/inflation", Float64, self._on_inflation, queue_size=10, tcp_nodelay=True)
+        rospy.Subscriber(
+            "/wam/jnt_vel_cmd", WamRTJointVel, self._on_jnt_vel, queue_size=50, tcp_nodelay=True
+        )
+        rospy.Subscriber(
+            "/hand/inflation", Float64, self._on_inflation, queue_size=10, tcp_nodelay=True
+        )
         rospy.Subscriber("/lockstep/ack", Header, self._on_ack, queue_size=100, tcp_nodelay=True)
         rospy.Service("/wam/go_home", Empty, self._srv_home)
         rospy.Service("/wam/hold_joint_pos", WamHold, self._srv_hold)
@@ -228,7 +241,9 @@ class WamSim:
                     rospy.logwarn_throttle(1.0, f"wam_sim: /hand/inflation ignored: {payload}")
                     continue
                 if not 0.0 <= payload <= 1.0:
-                    rospy.logwarn_throttle(1.0, f"wam_sim: /hand/inflation {payload} clipped to [0, 1]")
+                    rospy.logwarn_throttle(
+                        1.0, f"wam_sim: /hand/inflation {payload} clipped to [0, 1]"
+                    )
                 self.world.set_inflation(payload)
 
     # -- publishing --------------------------------------------------------------------------
@@ -241,8 +256,10 @@ class WamSim:
         base_pos, base_quat = w.data.xpos[w.base_body], w.data.xquat[w.base_body]
         cab_pos, cab_quat = w.data.xpos[w.cabinet_body], w.data.xquat[w.cabinet_body]
         self.tf_static.sendTransform(
-            [self._transform("world", "wam/base_link", base_pos, base_quat, rospy.Time(0)),
-             self._transform("world", "cabinet", cab_pos, cab_quat, rospy.Time(0))]
+            [
+                self._transform("world", "wam/base_link", base_pos, base_quat, rospy.Time(0)),
+                self._transform("world", "cabinet", cab_pos, cab_quat, rospy.Time(0)),
+            ]
         )
 
     @staticmethod
@@ -353,8 +370,9 @@ class WamSim:
                 if remaining <= 0:
                     self.lockstep_timeouts += 1
                     rospy.logwarn_throttle(
-                        5.0, f"wam_sim: lockstep ack timeout at t={t:.3f} s from {late} "
-                        f"({self.lockstep_timeouts} so far)"
+                        5.0,
+                        f"wam_sim: lockstep ack timeout at t={t:.3f} s from {late} "
+                        f"({self.lockstep_timeouts} so far)",
                     )
                     return
                 self.ack_cond.wait(min(remaining, 0.05))
@@ -395,7 +413,9 @@ class WamSim:
                 next_gt += GROUND_TRUTH_PERIOD
             if self.camera and t >= next_frame - 1e-9:
                 self.camera.submit(t, w.data.qpos)
-                in_flight.append((t, effects.occlude_camera if effects else False, "camera" in silenced))
+                in_flight.append(
+                    (t, effects.occlude_camera if effects else False, "camera" in silenced)
+                )
                 next_frame += frame_period
             while in_flight and t >= in_flight[0][0] + cam.latency - 1e-9:
                 capture, occluded, muted = in_flight.pop(0)
@@ -419,8 +439,9 @@ class WamSim:
         if self.camera:
             self.camera.stop()
         c = self.rules.counts
+        rtf = (w.time - sim0) / max(time.monotonic() - wall0, 1e-9)
         rospy.loginfo(
-            f"wam_sim: done at t={w.time:.2f} s; real-time factor {(w.time - sim0) / max(time.monotonic() - wall0, 1e-9):.2f}; "
+            f"wam_sim: done at t={w.time:.2f} s; real-time factor {rtf:.2f}; "
             f"ignored commands: {c['bad_length']} wrong length, {c['not_finite']} NaN/Inf, "
             f"{c['first_ignored']} first-of-mode, {c['clamped']} clamped; "
             f"{self.bad_inflation} bad inflation; {self.lockstep_timeouts} lockstep timeouts"

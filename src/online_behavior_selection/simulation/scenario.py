@@ -147,9 +147,10 @@ class ScenarioRunner:
         if key == "balls_removed":
             return len(ground_truth.balls_removed(w)) == value
         if key == "ee_over_drawer":
-            return w.drawer_front_distance(w.tool_position_world()) < 0.0 and w.tool_position_world()[
-                2
-            ] > 0.34 + w.data.xpos[w.drawer_body][2]
+            return (
+                w.drawer_front_distance(w.tool_position_world()) < 0.0
+                and w.tool_position_world()[2] > 0.34 + w.data.xpos[w.drawer_body][2]
+            )
         raise KeyError(key)
 
     def _track(self, contacts):
@@ -159,7 +160,9 @@ class ScenarioRunner:
             self.pull_count += 1
             self.first_pull_seen = True
         self._was_pulling = now_pulling
-        grasped = {i for i in range(len(w.ball_bodies)) if ground_truth.ball_grasped(w, contacts, i)}
+        grasped = {
+            i for i in range(len(w.ball_bodies)) if ground_truth.ball_grasped(w, contacts, i)
+        }
         self.grasp_count += len(grasped - self._grasped)
         self._grasped = grasped
 
@@ -199,7 +202,9 @@ class ScenarioRunner:
         for s in self.active:
             a = s["action"]
             if a["type"] == "hold_drawer" and "n_pulls" in a:
-                done = self.pull_count - s["pulls_at_start"] >= a["n_pulls"] and not self._was_pulling
+                done = (
+                    self.pull_count - s["pulls_at_start"] >= a["n_pulls"] and not self._was_pulling
+                )
             else:
                 done = t >= s["end"]
             if done:
@@ -211,10 +216,16 @@ class ScenarioRunner:
             elif a["type"] == "hold_drawer":
                 # a person holding the front: a stiff spring to where it was, force-limited
                 err = s["hold_at"] - w.drawer_opening()
-                f = float(np.clip(3000.0 * err - 60.0 * w.drawer_velocity(), -a["max_force"], a["max_force"]))
+                f = float(
+                    np.clip(
+                        15000.0 * err - 250.0 * w.drawer_velocity(), -a["max_force"], a["max_force"]
+                    )
+                )
                 fx.external.append((w.drawer_body, f * w.drawer_axis_world(), np.zeros(3)))
             elif a["type"] == "push_drawer_closed":
-                fx.external.append((w.drawer_body, -a["force"] * w.drawer_axis_world(), np.zeros(3)))
+                fx.external.append(
+                    (w.drawer_body, -a["force"] * w.drawer_axis_world(), np.zeros(3))
+                )
             elif a["type"] == "pull_ball_from_hand":
                 for i in range(len(w.ball_bodies)):
                     if ground_truth.ball_grasped(w, contacts, i):

@@ -70,13 +70,16 @@ class WorldLayout:
         r, c, d, b = params.robot, params.cabinet, params.drawer, params.balls
         nominal = np.array(r.start_drawer if task == "drawer" else r.start_balls)
         self.arm_q = nominal + rng.uniform(-r.start_jitter, r.start_jitter, ARM_JOINTS)
-        self.cabinet_xy = np.array(c.front_xy) + rng.uniform(-c.jitter_xy, c.jitter_xy, 2)
+        front = np.array(c.front_xyz_drawer if task == "drawer" else c.front_xyz_balls)
+        self.cabinet_xy = front[:2] + rng.uniform(-c.jitter_xy, c.jitter_xy, 2)
+        self.cabinet_z = front[2]
         self.cabinet_yaw = c.yaw + rng.uniform(-c.jitter_yaw, c.jitter_yaw)
         self.drawer_opening = 0.0 if task == "drawer" else d.start_opening_balls
         # Balls on the drawer floor, in the drawer frame, not overlapping; in the ball task in
         # the part of the drawer that is out of the cabinet.
         x_lo = -Drawer.INNER_DEPTH + b.radius + 0.005
         x_hi = -Drawer.PLATE_THICKNESS - b.radius - 0.005
+        x_lo = max(x_lo, -Drawer.PLATE_THICKNESS - b.max_distance_from_plate)
         if task == "balls":
             x_lo = max(x_lo, -self.drawer_opening + b.radius + 0.01)
         y_hi = Drawer.INNER_HALF_WIDTH - b.radius - 0.005
@@ -291,7 +294,7 @@ def _add_world(spec, params, layout):
 
     cab = wb.add_body(
         name="cabinet",
-        pos=[layout.cabinet_xy[0], layout.cabinet_xy[1], 0.0],
+        pos=[layout.cabinet_xy[0], layout.cabinet_xy[1], layout.cabinet_z],
         quat=_quat_z(math.pi + layout.cabinet_yaw),
     )
     D, W2, H = c.depth, c.width / 2, c.height
@@ -301,6 +304,8 @@ def _add_world(spec, params, layout):
     _box(cab, "cabinet_side_r", [-D, -W2, 0], [0, -side, SLOT_TOP], front)
     _box(cab, "cabinet_back", [-D, -side, 0], [-D + 0.02, side, SLOT_TOP], rgba=carcass)
     _box(cab, "cabinet_lower", [-D, -side, 0], [0, side, SLOT_BOTTOM], front)
+    if layout.cabinet_z > 0.0:
+        _box(cab, "plinth", [-D, -W2, -layout.cabinet_z], [0, W2, 0], rgba=carcass)
 
     dr = cab.add_body(name="drawer", pos=[0, 0, 0])
     dr.add_joint(
@@ -365,7 +370,7 @@ def _add_world(spec, params, layout):
         pos = [
             layout.cabinet_xy[0] + math.cos(yaw) * cx - math.sin(yaw) * cy,
             layout.cabinet_xy[1] + math.sin(yaw) * cx + math.cos(yaw) * cy,
-            fz + b.radius + 0.001,
+            layout.cabinet_z + fz + b.radius + 0.001,
         ]
         ball = wb.add_body(name=f"ball{i}", pos=pos)
         ball.add_freejoint(name=f"ball{i}_free")
@@ -403,7 +408,10 @@ class World:
         self.arm_body = np.array([m.jnt_bodyid[j] for j in jid])
         self.arm_joint = np.array(jid)
         self.arm_act = np.array(
-            [mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_ACTUATOR, f"{n}_servo") for n in ARM_JOINT_NAMES]
+            [
+                mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_ACTUATOR, f"{n}_servo")
+                for n in ARM_JOINT_NAMES
+            ]
         )
         self.arm_kd = np.array(params.robot.kd)
         self.arm_range = m.jnt_range[self.arm_joint].copy()
@@ -427,10 +435,10 @@ class World:
         hand_bodies = {self.body_id(n) for n in (FT_BODY, PALM_BODY, CAMERA_BODY)}
         hand_bodies |= {b for b in range(m.nbody) if m.body(b).name.startswith("hand/finger")}
         self.hand_geoms = {g for g in range(m.ngeom) if m.geom_bodyid[g] in hand_bodies}
-        self.finger_geoms = {
-            g for g in range(m.ngeom) if m.geom(g).name.startswith("hand/finger")
+        self.finger_geoms = {g for g in range(m.ngeom) if m.geom(g).name.startswith("hand/finger")}
+        self.handle_geoms = {
+            self.geom_id(n) for n in ("handle_bar", "handle_post_l", "handle_post_r")
         }
-        self.handle_geoms = {self.geom_id(n) for n in ("handle_bar", "handle_post_l", "handle_post_r")}
         self.front_geom = self.geom_id("drawer_front")
         self.drawer_geoms = {g for g in range(m.ngeom) if m.geom_bodyid[g] == self.drawer_body}
         self.arm_geoms = {

@@ -74,7 +74,8 @@ def load_world_params(path=DEFAULT_WORLD_FILE):
 
     s = root.section("cabinet")
     p.cabinet = SimpleNamespace(
-        front_xy=s.vector("front_xy", 2, -5.0, 5.0),
+        front_xyz_drawer=s.vector("front_xyz_drawer", 3, -5.0, 5.0),
+        front_xyz_balls=s.vector("front_xyz_balls", 3, -5.0, 5.0),
         yaw=s.number("yaw", -math.pi, math.pi),
         jitter_xy=s.number("jitter_xy", 0.0, 0.2),
         jitter_yaw=s.number("jitter_yaw", 0.0, 0.5),
@@ -108,6 +109,7 @@ def load_world_params(path=DEFAULT_WORLD_FILE):
         mass=s.number("mass", 0.005, 1.0),
         friction=s.number("friction", 0.0, 5.0),
         rgba=s.vector("rgba", 4, 0.0, 1.0),
+        max_distance_from_plate=s.number("max_distance_from_plate", 0.08, 0.4),
     )
     s.finish()
 

@@ -8,7 +8,6 @@ never across the classification.
 
 from __future__ import annotations
 
-import math
 import sys
 import threading
 
@@ -67,7 +66,12 @@ class SupervisorNode:
             confirmations=p.linear_confirmations,
         )
         self.wrench_proc = WrenchPreprocessor(
-            p.tool_mass, p.tool_com, p.sensor_to_tool, p.lowpass_cutoff_hz, p.tare_samples
+            p.tool_mass,
+            p.tool_com,
+            p.sensor_to_tool,
+            p.lowpass_cutoff_hz,
+            p.tare_samples,
+            p.ft_max_abs_reading,
         )
         self._lock = threading.Lock()
         self._R_base_tool = None
@@ -144,9 +148,6 @@ class SupervisorNode:
         else:
             stamp, w = now, msg
         raw = [w.force.x, w.force.y, w.force.z, w.torque.x, w.torque.y, w.torque.z]
-        if not all(math.isfinite(v) for v in raw):
-            self._reject("wrench", f"{self.params.wrench_topic}: non-finite wrench {raw}")
-            return
         self._last["wrench"] = now
         R = self._R_base_tool
         if R is None:
@@ -154,13 +155,16 @@ class SupervisorNode:
             return
         with self._lock:
             env = self.wrench_proc.process(raw, R, stamp)
+            rejection = self.wrench_proc.last_rejection
             if env is None:
                 self._hold_reason = "taring the FT sensor"
                 decision = None
             else:
                 decision = self.core.update(env, stamp)
                 self._last_decision = decision
-        if env is not None:
+        if rejection is not None:
+            self._reject("wrench", f"{self.params.wrench_topic}: {rejection}")
+        elif env is not None:
             self._publish_wrench(env, stamp)
             self._publish_decision(decision, stamp)
         else:

@@ -32,6 +32,7 @@ class SupervisorParams:
     sensor_to_tool: tuple
     lowpass_cutoff_hz: float
     tare_samples: int
+    ft_max_abs_reading: float
     wrench_timeout: float
     pose_timeout: float
     image_timeout: float
@@ -116,6 +117,7 @@ def read_parameters(get, namespace: str = "~") -> SupervisorParams:
         sensor_to_tool=vector3("sensor_to_tool", [0.0, 0.0, 0.0]),
         lowpass_cutoff_hz=number("lowpass_cutoff_hz", 25.0, 0.0, 1000.0),
         tare_samples=number("tare_samples", 50, 1, 100000, integer=True),
+        ft_max_abs_reading=number("ft_max_abs_reading", 1000.0, 1e-3, 1e6),
         wrench_timeout=number("wrench_timeout", 0.1, 1e-3, 10.0),
         pose_timeout=number("pose_timeout", 0.2, 1e-3, 10.0),
         image_timeout=number("image_timeout", 0.5, 1e-3, 10.0),

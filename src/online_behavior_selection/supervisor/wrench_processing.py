@@ -39,6 +39,7 @@ class WrenchPreprocessor:
         sensor_to_tool=(0.0, 0.0, 0.0),
         lowpass_cutoff_hz: float = 0.0,
         tare_samples: int = 50,
+        max_abs_reading: float = 1000.0,
     ):
         if tool_mass < 0 or not math.isfinite(tool_mass):
             raise ValueError(f"tool_mass must be >= 0, got {tool_mass}")
@@ -51,6 +52,12 @@ class WrenchPreprocessor:
         self.sensor_to_tool = np.asarray(sensor_to_tool, dtype=float).reshape(3)
         self.lowpass_cutoff_hz = float(lowpass_cutoff_hz)
         self.tare_samples = int(tare_samples)
+        # Physically impossible readings (a sensor fault, a corrupt message) are rejected, not
+        # filtered: wam_node's FT saturates at 99.99 N, an ATI Gamma at 130 N / 10 N*m.
+        if not max_abs_reading > 0 or not math.isfinite(max_abs_reading):
+            raise ValueError(f"max_abs_reading must be > 0, got {max_abs_reading}")
+        self.max_abs_reading = float(max_abs_reading)
+        self.last_rejection = None
         self.request_tare()
 
     # -- tare ---------------------------------------------------------------------------------
@@ -76,7 +83,12 @@ class WrenchPreprocessor:
         """Return the environment's wrench on the tool at the tool origin, or None while taring
         (or if the sample is not finite, which is then not used for anything)."""
         raw = np.asarray(raw, dtype=float).reshape(6)
+        self.last_rejection = None
         if not np.all(np.isfinite(raw)) or not np.all(np.isfinite(R_base_tool)):
+            self.last_rejection = f"non-finite reading {raw.tolist()}"
+            return None
+        if np.max(np.abs(raw)) > self.max_abs_reading:
+            self.last_rejection = f"reading beyond +-{self.max_abs_reading:g}: {raw.tolist()}"
             return None
         w_g = self.gravity_wrench(R_base_tool)
         if self._offset is None:

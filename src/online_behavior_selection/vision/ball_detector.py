@@ -24,8 +24,8 @@ SATURATION_RANGE = (0, 256)
 class BallDetectorParams:
     # Hysteresis on the back-projection (0..255): blobs above the low threshold are kept only if
     # they contain pixels above the seed threshold, so shaded ball sides count without the floor.
-    backprojection_threshold: int = 60
-    seed_threshold: int = 120
+    backprojection_threshold: int = 90
+    seed_threshold: int = 150
     smoothing_px: int = 5  # disc filter on the back-projection before thresholding (0: off)
     erode_iterations: int = 2
     dilate_iterations: int = 2

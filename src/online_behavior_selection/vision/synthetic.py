@@ -151,7 +151,8 @@ def render_ball_scene(
 
     The camera looks straight down from `camera_height_m` (0.25..0.6 m if None). Balls are
     Lambert-shaded spheres with a seam and noise; occluders (gripper fingers, the drawer edge)
-    reach in from the image borders and cover parts of some balls. Ground truth lists balls with >= 5 % of their disc visible.
+    reach in from the image borders and cover parts of some balls. Ground truth lists balls
+    with >= 5 % of their disc visible.
     """
     K = intrinsics(width, height, 69.0)
     f = K[0, 0]

@@ -45,7 +45,9 @@ def test_inflated_hand_holds_and_carries_the_ball(params):
     assert ground_truth.ball_grasped(world, ground_truth.ContactSummary(world), 0)
     # lift the arm 12 cm through the joint servo, over 1 s
     q0 = world.arm_q()
-    lifted = [solve_tool_pose(world, IN_AIR + [0, 0, 0.12], R, q_start=s) for s in [q0, *DOWN_STARTS]]
+    lifted = [
+        solve_tool_pose(world, IN_AIR + [0, 0, 0.12], R, q_start=s) for s in [q0, *DOWN_STARTS]
+    ]
     q1 = next(q for q in lifted if q is not None)
     for k in range(1, 501):
         world.set_arm_reference(q0 + (q1 - q0) * k / 500, (q1 - q0) / 1.0)

@@ -24,7 +24,13 @@ def test_drawer_opens_under_pull_and_stops_at_limit(params):
 
 def test_drawer_friction_holds_against_a_weak_pull(params):
     world = World(params, "drawer", seed=1)
-    weak = [(world.drawer_body, 0.6 * params.drawer.slide_friction * world.drawer_axis_world(), np.zeros(3))]
+    weak = [
+        (
+            world.drawer_body,
+            0.6 * params.drawer.slide_friction * world.drawer_axis_world(),
+            np.zeros(3),
+        )
+    ]
     for _ in range(500):
         world.step(weak)
     assert world.drawer_opening() < 0.002

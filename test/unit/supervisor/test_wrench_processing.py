@@ -88,3 +88,12 @@ def test_rejects_bad_configuration():
         WrenchPreprocessor(tool_mass=-1)
     with pytest.raises(ValueError, match="tare_samples"):
         WrenchPreprocessor(tare_samples=0)
+
+
+def test_impossible_readings_are_rejected_with_reason():
+    p = WrenchPreprocessor(tare_samples=1, max_abs_reading=500.0)
+    p.process(np.zeros(6), np.eye(3), 0.0)
+    assert p.process([1e308, 0, 0, 0, 0, 0], np.eye(3), 0.002) is None
+    assert "beyond" in p.last_rejection
+    assert p.process([1.0, 0, 0, 0, 0, 0], np.eye(3), 0.004) is not None
+    assert p.last_rejection is None

@@ -1,0 +1,113 @@
+// Ball servo: the tool turns to point down, descends, centres over the closest ball, and stops
+// descending on contact (force guard).
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "ibvs_scene.h"
+#include "test_helpers.h"
+
+using namespace obs_test;
+
+namespace {
+
+oc::CommandSpec ballCommand(double speed) {
+  oc::CommandSpec c;
+  c.sequence = 1;
+  c.controller = "ball_servo";
+  c.type = oc::kBallServo;
+  c.speed = speed;
+  return c;
+}
+
+// A detector that sees balls (base frame) through the simulated camera.
+oc::BallDetectionSet detect(const std::vector<Eigen::Vector3d>& balls_base,
+                            const Eigen::Isometry3d& T_base_camera, double now,
+                            bool with_depth) {
+  const oc::CameraIntrinsics c = testCamera();
+  oc::BallDetectionSet set;
+  set.time = now;
+  for (const auto& b : balls_base) {
+    const Eigen::Vector3d p = T_base_camera.inverse() * b;
+    if (p.z() <= 0.05) continue;
+    oc::BallObservation o;
+    o.u = c.fx * p.x() / p.z() + c.cx;
+    o.v = c.fy * p.y() / p.z() + c.cy;
+    o.radius_px = c.fx * 0.0335 / p.z();
+    if (o.u < 0 || o.v < 0 || o.u >= c.width || o.v >= c.height) continue;
+    if (with_depth) o.p_camera = p;
+    set.balls.push_back(o);
+  }
+  return set;
+}
+
+struct BallRun {
+  Eigen::Isometry3d end;
+  double min_gap = INFINITY;
+};
+
+// Tool tilted ~17 degrees from pointing down, over the drawer.
+Eigen::VectorXd ballStart() {
+  Eigen::VectorXd q(7);
+  q << 0.0, 0.6, 0.0, 1.9, 0.0, 0.3, 0.0;
+  return q;
+}
+
+BallRun run(bool with_depth, double floor_z) {
+  auto kin = loadKinematics();
+  oc::ControllerCore core(*kin, oc::CoreParams(), {});
+  Inputs in;
+  in.q = ballStart();
+  in.command = ballCommand(0.03);
+  in.have_command = true;
+  const Eigen::Isometry3d start = kin->toolPose(in.q);
+  const Eigen::Vector3d near_ball = start.translation() + Eigen::Vector3d(0.06, -0.04, -0.45);
+  const Eigen::Vector3d far_ball = start.translation() + Eigen::Vector3d(-0.10, 0.12, -0.45);
+  const oc::CameraIntrinsics camera = testCamera();
+  BallRun r;
+  const double dt = 0.002;
+  for (int k = 0; k * dt < 6.0; ++k) {
+    const Eigen::Isometry3d tool = kin->toolPose(in.q);
+    // floor contact: a spring pushing the tool up (environment force on the tool, tool frame)
+    const double depth = floor_z - tool.translation().z();
+    in.wrench.setZero();
+    if (depth > 0) in.wrench.head<3>() = tool.linear().transpose() * Eigen::Vector3d(0, 0, 3000 * depth);
+    const oc::BallDetectionSet balls =
+        detect({near_ball, far_ball}, kin->cameraPose(in.q), k * dt, with_depth);
+    oc::TickInputs ti = in.at(k * dt);
+    ti.balls = &balls;
+    ti.camera = &camera;
+    const oc::TickOutput out = core.tick(ti);
+    EXPECT_FALSE(out.holding) << out.hold_reason;
+    if (out.holding) break;
+    in.q += out.qdot * dt;
+    r.min_gap = std::min(r.min_gap, (tool.translation() - near_ball).head<2>().norm());
+  }
+  r.end = kin->toolPose(in.q);
+  const Eigen::Vector2d offset = (r.end.translation() - near_ball).head<2>();
+  r.min_gap = offset.norm();
+  return r;
+}
+
+}  // namespace
+
+TEST(BallServo, PointsDownDescendsAndCentresOverTheClosestBall) {
+  const BallRun r = run(true, -10.0);
+  EXPECT_LT(r.min_gap, 5e-3);  // over the near ball, not the far one
+  EXPECT_GT(r.end.linear().col(2).dot(Eigen::Vector3d(0, 0, -1)), std::cos(0.02));
+}
+
+TEST(BallServo, DepthFromApparentRadiusWhenTheDetectorHasNoDepth) {
+  const BallRun r = run(false, -10.0);
+  EXPECT_LT(r.min_gap, 5e-3);
+}
+
+TEST(BallServo, ForceGuardStopsTheDescentOnContact) {
+  auto kin = loadKinematics();
+  const double start_z = kin->toolPose(ballStart()).translation().z();
+  const double floor_z = start_z - 0.10;
+  const BallRun r = run(true, floor_z);
+  // pressed in only as far as the guard force allows (8 N / 3000 N/m ~ 2.7 mm) plus one tick
+  EXPECT_GT(r.end.translation().z(), floor_z - 0.004);
+  EXPECT_LT(r.end.translation().z(), floor_z + 0.001);
+}

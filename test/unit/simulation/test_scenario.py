@@ -1,0 +1,101 @@
+"""Scenario files: validation errors name file, key and value; events fire and act."""
+
+import pathlib
+
+import numpy as np
+import pytest
+
+from online_behavior_selection.simulation import ground_truth
+from online_behavior_selection.simulation.params import ParamError
+from online_behavior_selection.simulation.scenario import ScenarioRunner, load_scenario
+from online_behavior_selection.simulation.world import World
+
+SCENARIOS = pathlib.Path(__file__).resolve().parents[3] / "config" / "scenarios"
+
+
+@pytest.mark.parametrize(
+    "name", ["none", "drawer_light", "drawer_strong", "balls_light", "balls_strong"]
+)
+def test_shipped_scenarios_load(name):
+    scenario = load_scenario(SCENARIOS / f"{name}.yaml")
+    assert scenario["task"] in ("any", "drawer", "balls")
+
+
+EVENT = "task: drawer\nevents:\n  - when: {when}\n    do: {do}\n"
+BAD = [
+    (EVENT.format(when="{time: 1}", do="{shove: {}}"), "shove", "{}"),
+    (EVENT.format(when="{whenever: 1}", do="{occlude_camera: {duration: 1}}"), "whenever", "1"),
+    (
+        EVENT.format(when="{time: 1}", do="{push_ee: {force: [1, 2], duration: 1}}"),
+        "force",
+        "[1, 2]",
+    ),
+    (EVENT.format(when="{time: -3}", do="{occlude_camera: {duration: 1}}"), "time", "-3"),
+    (
+        EVENT.format(when="{time: 1}", do="{silence_topic: {topic: tf, duration: 1}}"),
+        "topic",
+        "'tf'",
+    ),
+    (
+        EVENT.format(when="{time: 1}", do="{occlude_camera: {duration: 1, colour: 2}}"),
+        "colour",
+        "2",
+    ),
+    ("task: kitchen\nevents: []\n", "task", "'kitchen'"),
+    ("task: drawer\nevents: []\nextra: 1\n", "extra", "1"),
+]
+
+
+@pytest.mark.parametrize("text, key, value", BAD)
+def test_bad_scenarios_are_refused_naming_file_key_and_value(tmp_path, text, key, value):
+    path = tmp_path / "bad.yaml"
+    path.write_text(text)
+    with pytest.raises(ParamError) as err:
+        load_scenario(path)
+    message = str(err.value)
+    assert str(path) in message and key in message and value in message
+    assert "\n" not in message
+
+
+def test_push_fires_when_the_tool_comes_near_the_drawer(params, tmp_path):
+    path = tmp_path / "push.yaml"
+    path.write_text(
+        "task: drawer\nevents:\n  - when: {time: 0.1}\n"
+        "    do: {push_ee: {force: [0, 30, 0], duration: 0.3}}\n"
+    )
+    world = World(params, "drawer", seed=0)
+    runner = ScenarioRunner(load_scenario(path), world, log=lambda _m: None)
+    y0 = world.tool_position_world()[1]
+    for _ in range(200):
+        fx = runner.step(world.time, ground_truth.ContactSummary(world))
+        world.step(fx.external)
+    assert runner.fired_log and runner.fired_log[0][2] == "push_ee"
+    assert world.tool_position_world()[1] - y0 > 0.003  # the compliant wrist gives way
+    for _ in range(400):
+        fx = runner.step(world.time, ground_truth.ContactSummary(world))
+        assert not fx.external  # the push is over
+        world.step(fx.external)
+
+
+def test_hold_drawer_keeps_it_shut_against_a_pull(params, tmp_path):
+    path = tmp_path / "hold.yaml"
+    path.write_text(
+        "task: drawer\nevents:\n  - when: {time: 0.0}\n    do: {hold_drawer: {duration: 1.0}}\n"
+    )
+    world = World(params, "drawer", seed=0)
+    runner = ScenarioRunner(load_scenario(path), world, log=lambda _m: None)
+    pull = (world.drawer_body, 40.0 * world.drawer_axis_world(), np.zeros(3))
+    for _ in range(400):
+        fx = runner.step(world.time, ground_truth.ContactSummary(world))
+        world.step([*fx.external, pull])
+    assert world.drawer_opening() < 0.01
+    for _ in range(500):
+        fx = runner.step(world.time, ground_truth.ContactSummary(world))
+        world.step([*fx.external, pull])
+    assert world.drawer_opening() > 0.1  # released after 1 s
+
+
+def test_scenario_for_the_other_task_is_refused(params):
+    world = World(params, "balls", seed=0)
+    with pytest.raises(ParamError, match="task"):
+        ScenarioRunner(load_scenario(SCENARIOS / "drawer_light.yaml"), world)
