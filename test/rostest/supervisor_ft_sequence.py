@@ -8,6 +8,7 @@ import unittest
 import numpy as np
 import rospy
 import rostest
+from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import PoseStamped, Wrench
 from online_behavior_selection.msg import Belief, ControllerCommand
 
@@ -42,6 +43,8 @@ class SupervisorFtSequence(unittest.TestCase):
         self.lock = threading.Lock()
         rospy.Subscriber("/supervisor/belief", Belief, self._on_belief, queue_size=1000)
         rospy.Subscriber("/supervisor/command", ControllerCommand, self._on_command, queue_size=100)
+        self.diagnostics = []
+        rospy.Subscriber("/diagnostics", DiagnosticArray, self.diagnostics.append, queue_size=50)
         self.pub_w = rospy.Publisher("/fts/fts_states", Wrench, queue_size=100)
         self.pub_p = rospy.Publisher("/wam/pose", PoseStamped, queue_size=10)
         self.n = rospy.get_param("~samples_per_state", 150)
@@ -112,6 +115,23 @@ class SupervisorFtSequence(unittest.TestCase):
             last = self.commands[-1]
         self.assertEqual(last.type, ControllerCommand.HOLD)
         self.assertIn("wrench", last.reason)
+
+    def test_diagnostics_report_rates_and_rejections(self):
+        rng = np.random.default_rng(5)
+        R = np.array([[0, 0, -1], [0, 1, 0], [1, 0, 0]], float)
+        w = Wrench()
+        w.force.x = float("nan")
+        for _ in range(3):
+            self.pub_w.publish(w)  # rejected, counted
+        self._publish(np.zeros(6), 1200, R, rng)  # 2.4 s at 500 Hz
+        found = {}
+        for arr in list(self.diagnostics):
+            for st in arr.status:
+                if "supervisor" in st.name:
+                    found.update({kv.key: kv.value for kv in st.values})
+        self.assertIn("wrench rate (Hz)", found)
+        self.assertGreater(max(float(found["wrench rate (Hz)"]), 0), 100.0)
+        self.assertGreaterEqual(int(found["wrench rejected (total)"]), 3)
 
 
 if __name__ == "__main__":

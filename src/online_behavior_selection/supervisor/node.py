@@ -10,9 +10,12 @@ from __future__ import annotations
 
 import sys
 import threading
+import time
 
+import diagnostic_updater
 import numpy as np
 import rospy
+from diagnostic_msgs.msg import DiagnosticStatus
 from geometry_msgs.msg import PoseStamped, Wrench, WrenchStamped
 from sensor_msgs.msg import Image
 from std_msgs.msg import Header
@@ -77,6 +80,8 @@ class SupervisorNode:
         self._R_base_tool = None
         self._last = {"wrench": None, "pose": None, "image": None}
         self._rejected = {"wrench": 0, "pose": 0, "image": 0}
+        self._received = {"wrench": 0, "pose": 0, "image": 0}
+        self._update_seconds = []  # wall time of each filter update since the last report
         self._image_pending_stamp = None  # stamp of a received image not yet classified
         self._wrench_done_stamp = None
         self._last_decision = None
@@ -108,6 +113,11 @@ class SupervisorNode:
                 tcp_nodelay=True,
             )
         rospy.Timer(rospy.Duration(1.0 / p.command_rate), self._on_timer)
+        self._diag = diagnostic_updater.Updater()
+        self._diag.setHardwareID("online_behavior_selection/supervisor")
+        self._diag.add("inputs and filter", self._diagnose)
+        self._diag_counts = (dict(self._received), rospy.get_time())
+        rospy.Timer(rospy.Duration(1.0), lambda _e: self._diag.update())
         rospy.loginfo(
             "supervisor: task %s (%d states), method %s, vision %s",
             self.task.task,
@@ -139,6 +149,7 @@ class SupervisorNode:
             return
         self._R_base_tool = R
         self._last["pose"] = rospy.get_time()
+        self._received["pose"] += 1
 
     def _on_wrench(self, msg):
         now = rospy.get_time()
@@ -149,8 +160,13 @@ class SupervisorNode:
             stamp, w = now, msg
         raw = [w.force.x, w.force.y, w.force.z, w.torque.x, w.torque.y, w.torque.z]
         self._last["wrench"] = now
+        self._received["wrench"] += 1
+        t_start = time.perf_counter()
         R = self._R_base_tool
         if R is None:
+            problem = self.wrench_proc.check_reading(raw)
+            if problem is not None:
+                self._reject("wrench", f"{self.params.wrench_topic}: {problem}")
             self._ack_wrench(stamp)
             return
         with self._lock:
@@ -162,6 +178,7 @@ class SupervisorNode:
             else:
                 decision = self.core.update(env, stamp)
                 self._last_decision = decision
+                self._update_seconds.append(time.perf_counter() - t_start)
         if rejection is not None:
             self._reject("wrench", f"{self.params.wrench_topic}: {rejection}")
         elif env is not None:
@@ -174,6 +191,7 @@ class SupervisorNode:
     def _on_image(self, msg: Image):
         stamp = msg.header.stamp.to_sec() or rospy.get_time()
         self._image_pending_stamp = stamp
+        self._received["image"] += 1
         img, problem = image_to_bgr(msg)
         log_proba = None
         if problem is None:
@@ -192,6 +210,31 @@ class SupervisorNode:
     def _reject(self, what, text):
         self._rejected[what] += 1
         rospy.logwarn_throttle(2.0, f"supervisor: rejected ({self._rejected[what]} so far): {text}")
+
+    def _diagnose(self, stat):
+        counts, t_prev = self._diag_counts
+        now = rospy.get_time()
+        dt = max(now - t_prev, 1e-9)
+        self._diag_counts = (dict(self._received), now)
+        stale = self.stale_inputs()
+        hard = [s for s in stale if s != "image"]
+        level = (
+            DiagnosticStatus.ERROR
+            if hard
+            else (DiagnosticStatus.WARN if stale else DiagnosticStatus.OK)
+        )
+        stat.summary(level, f"stale: {', '.join(stale)}" if stale else "inputs fresh")
+        for k in self._received:
+            stat.add(f"{k} rate (Hz)", f"{(self._received[k] - counts[k]) / dt:.1f}")
+            stat.add(f"{k} rejected (total)", str(self._rejected[k]))
+        times, self._update_seconds = self._update_seconds, []
+        if times:
+            stat.add("update time p50 (ms)", f"{1e3 * float(np.median(times)):.3f}")
+            stat.add("update time max (ms)", f"{1e3 * max(times):.3f}")
+        d = self._last_decision
+        stat.add("MAP state", self.core.state_names[d.map_index] if d else "none yet")
+        stat.add("command", self._command_msg.controller if self._command_msg else "none")
+        return stat
 
     def _on_tare(self, _req):
         with self._lock:

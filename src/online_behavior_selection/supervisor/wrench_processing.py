@@ -79,16 +79,23 @@ class WrenchPreprocessor:
         return np.concatenate([f, np.cross(self.tool_com, f)])
 
     # -- processing ---------------------------------------------------------------------------
+    def check_reading(self, raw) -> str | None:
+        """Why a raw reading cannot be used, or None if it can."""
+        raw = np.asarray(raw, dtype=float).reshape(6)
+        if not np.all(np.isfinite(raw)):
+            return f"non-finite reading {raw.tolist()}"
+        if np.max(np.abs(raw)) > self.max_abs_reading:
+            return f"reading beyond +-{self.max_abs_reading:g}: {raw.tolist()}"
+        return None
+
     def process(self, raw, R_base_tool: np.ndarray, stamp: float):
         """Return the environment's wrench on the tool at the tool origin, or None while taring
         (or if the sample is not finite, which is then not used for anything)."""
         raw = np.asarray(raw, dtype=float).reshape(6)
-        self.last_rejection = None
-        if not np.all(np.isfinite(raw)) or not np.all(np.isfinite(R_base_tool)):
-            self.last_rejection = f"non-finite reading {raw.tolist()}"
-            return None
-        if np.max(np.abs(raw)) > self.max_abs_reading:
-            self.last_rejection = f"reading beyond +-{self.max_abs_reading:g}: {raw.tolist()}"
+        self.last_rejection = self.check_reading(raw)
+        if self.last_rejection is None and not np.all(np.isfinite(R_base_tool)):
+            self.last_rejection = "non-finite tool orientation"
+        if self.last_rejection is not None:
             return None
         w_g = self.gravity_wrench(R_base_tool)
         if self._offset is None:

@@ -7,7 +7,7 @@ from helpers import frame, place_arm
 
 from online_behavior_selection.simulation import ground_truth
 from online_behavior_selection.simulation.kinematics import solve_tool_pose
-from online_behavior_selection.simulation.world import World
+from online_behavior_selection.simulation.world import Drawer, World
 
 DOWN_STARTS = [[0.5, 0.3, 0.0, 2.2, 0.0, 0.6, 0.0], [0.0, 0.14, 0.0, 2.5, 0.0, -0.27, 0.0]]
 IN_AIR = np.array([0.55, 0.30, 0.70])  # beside the cabinet, nothing below for 0.7 m
@@ -70,3 +70,60 @@ def test_deflated_hand_drops_the_ball(params):
         world.step()
     assert ball_offset(world) > 0.2
     assert not ground_truth.ball_grasped(world, ground_truth.ContactSummary(world), 0)
+
+
+HORIZONTAL_STARTS = [[0.0, 1.04, 0.0, 1.17, 0.0, -0.64, 0.0], [0.0, 0.72, 0.0, 2.21, 0.0, -1.36, 0.0]]
+PRE_CURL = 0.35  # DESIGN.md §6: pre-curled so the fingertips point down
+
+
+def test_hand_grasps_the_handle_and_pulls_the_drawer_open(params):
+    """The DESIGN.md §6 recipe, scripted on what the robot senses (tared FT) plus the servo:
+    approach the plate, slide down it compliantly, stop when the bar pushes the fingers up,
+    inflate fully, pull straight back."""
+    world = World(params, "drawer", seed=2)
+    assert world.model.neq == 0
+    m, d = world.model, world.data
+    axis = world.drawer_axis_world()  # out of the cabinet, toward the robot
+    front = d.xpos[world.drawer_body].copy()
+    R = frame(-axis, [0, 0, -1])  # tool z into the plate, tool x down
+    above_bar = np.array([0.0, 0.0, Drawer.HANDLE_Z + 0.12])
+    target = front + axis * 0.07 + above_bar
+    q = place_arm(world, target, R, HORIZONTAL_STARTS)
+    for j in range(m.njnt):
+        if m.joint(j).name.startswith("hand/finger"):
+            d.qpos[m.jnt_qposadr[j]] = PRE_CURL * params.hand.curl_at_full_inflation
+    world.inflation = PRE_CURL
+    world.set_inflation(PRE_CURL)
+    mujoco.mj_forward(m, d)
+    for _ in range(200):
+        world.step()
+    tare = np.concatenate(world.ft_load())
+    stage, since = "approach", 0
+    for k in range(6000):
+        if k % 5 == 0:  # 100 Hz controller
+            load = np.concatenate(world.ft_load()) - tare
+            up = (d.site_xmat[world.ft_site].reshape(3, 3) @ load[:3])[2]
+            if stage == "approach":
+                target = target - axis * 0.0005
+                if load[2] < -3.0:  # touching the plate
+                    stage = "slide"
+            elif stage == "slide":  # keep 2.5 N on the plate, go down 2.5 cm/s
+                target = target + axis * 0.00005 * (-load[2] - 2.5) - [0, 0, 0.00025]
+                if up > 7.0:  # the bar pushes the hooked fingers up
+                    stage, since = "inflate", k
+            elif stage == "inflate":
+                world.set_inflation(1.0)
+                if k - since > 1000:
+                    stage = "pull"
+            else:
+                target = target + axis * 0.0004
+            q_new = solve_tool_pose(world, target, R, q_start=q, iterations=30, tol=1e-5)
+            q_new = q if q_new is None else q_new
+            world.set_arm_reference(q_new, (q_new - q) / 0.01)
+            q = q_new
+        world.step()
+    contacts = ground_truth.ContactSummary(world)
+    assert stage == "pull"
+    assert world.drawer_opening() > 0.25
+    assert ground_truth.finger_links_touching(world, contacts, world.handle_geoms) >= 4
+    assert ground_truth.phase(world, contacts) == "drawer_open"
