@@ -96,8 +96,8 @@ def generate():
     out.append('  <material name="wam_grey"><color rgba="0.75 0.75 0.78 1"/></material>')
     out.append('  <material name="sensor_black"><color rgba="0.1 0.1 0.1 1"/></material>')
     out.append('  <material name="hand_orange"><color rgba="0.95 0.55 0.15 1"/></material>')
+    # No <inertial> on the root: it is bolted to the world, and KDL rejects a root inertia.
     out.append('  <link name="wam/base_link">')
-    out.append(inertial(9.97, 0.3, 0.12, (0, 0, -0.15)).rstrip("\n"))
     out.append(cylinder_between((0, 0, -0.35), (0, 0, -0.05), 0.09).rstrip("\n"))
     out.append("  </link>")
     parent = "wam/base_link"

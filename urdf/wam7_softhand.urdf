@@ -5,11 +5,6 @@
   <material name="sensor_black"><color rgba="0.1 0.1 0.1 1"/></material>
   <material name="hand_orange"><color rgba="0.95 0.55 0.15 1"/></material>
   <link name="wam/base_link">
-    <inertial>
-      <origin xyz="0 0 -0.15" rpy="0 0 0"/>
-      <mass value="9.97"/>
-      <inertia ixx="0.110667" ixy="0" ixz="0" iyy="0.110667" iyz="0" izz="0.071784"/>
-    </inertial>
     <visual>
       <origin xyz="0 0 -0.2" rpy="0 0 0"/>
       <geometry><cylinder radius="0.09" length="0.3"/></geometry>

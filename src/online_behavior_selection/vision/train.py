@@ -25,8 +25,13 @@ from tqdm import tqdm
 
 from .bag_io import DEFAULT_IMAGE_TOPIC, DEFAULT_LABEL_TOPIC, ReadReport, read_labelled_images
 from .classifier import VisionModel, cross_validated_predictions, fit_vision_model
-from .descriptor import DescriptorParams, SiftExtractor, build_vocabulary, image_rejection
-from .descriptor import word_histogram
+from .descriptor import (
+    DescriptorParams,
+    SiftExtractor,
+    build_vocabulary,
+    image_rejection,
+    word_histogram,
+)
 from .errors import VisionDataError, VisionError
 
 MAX_VOCABULARY_DESCRIPTORS = 100_000  # k-means on a random subset keeps training in seconds
@@ -205,9 +210,8 @@ def main(argv=None) -> int:
     print("class balance:")
     for label in report.classes:
         n = report.class_counts[label]
-        print(
-            f"  {label:28s} {n:6d}  {100.0 * n / total:5.1f} %   cv {report.cv_per_class[label]:.3f}"
-        )
+        share, cv = 100.0 * n / total, report.cv_per_class[label]
+        print(f"  {label:28s} {n:6d}  {share:5.1f} %   cv {cv:.3f}")
     print(f"cross-validated accuracy ({args.folds} folds): {report.cv_accuracy:.4f}")
     model.save(args.out)
     confusion = args.confusion or os.path.splitext(args.out)[0] + ".confusion.png"
