@@ -48,7 +48,7 @@ ibvs:
   ratio_test: 0.6            # SIFT ratio test (the paper)
   image_scale: 0.5           # SIFT on the half-size image: ~4x faster, keeps up with 30 fps
   sift_features: 1000        # keypoints per image (0 = all)
-  max_features: 24           # point features in the servo law (~1 us of tick time each)
+  max_features: 16           # point features in the servo law (tick time grows with it)
   min_features: 4            # fewer usable features -> hold
   memory_max_age: 60.0       # s, remembered 3-D feature positions older than this are dropped
   min_depth: 0.05            # m

@@ -1,10 +1,10 @@
 <launch>
   <!-- The embedded default: the simulated WAM world plus the package's nodes, headless.
        roslaunch online_behavior_selection sim.launch task:=drawer_opening method:=reactive
-         scenario:=$(find online_behavior_selection)/config/scenarios/drawer_opening_strong.yaml -->
+         scenario:=drawer_strong seed:=3  (scenario: a name in config/scenarios/ or a path) -->
   <arg name="task" default="drawer_opening" doc="drawer_opening | ball_grasping"/>
   <arg name="method" default="reactive" doc="reactive | linear"/>
-  <arg name="scenario" default="$(find online_behavior_selection)/config/scenarios/$(arg task)_none.yaml"/>
+  <arg name="scenario" default="none" doc="name in config/scenarios/ (none, drawer_light, balls_strong...) or an absolute path"/>
   <arg name="seed" default="0"/>
   <arg name="realtime" default="false" doc="false: lockstep (tests, evaluation); true: wall clock"/>
   <arg name="rviz" default="false"/>
@@ -15,8 +15,9 @@
   <param name="/use_sim_time" value="true"/>
 
   <include file="$(find online_behavior_selection)/launch/world.launch">
-    <arg name="task" value="$(arg task)"/>
+    <arg name="task" value="$(eval {'drawer_opening': 'drawer', 'ball_grasping': 'balls'}[task])"/>
     <arg name="scenario" value="$(arg scenario)"/>
+    <arg name="lockstep_nodes" value="$(eval '[/supervisor, /controller]' if lockstep else '[]')"/>
     <arg name="seed" value="$(arg seed)"/>
     <arg name="realtime" value="$(arg realtime)"/>
     <arg name="record" value="$(arg record)"/>
@@ -27,6 +28,10 @@
     <arg name="method" value="$(arg method)"/>
     <arg name="vision_model" value="$(arg vision_model)"/>
     <arg name="lockstep" value="$(arg lockstep)"/>
+    <!-- the simulator stamps its FT samples on this topic; the unstamped /fts/fts_states of
+         wam_node carries the same data -->
+    <arg name="wrench_topic" value="/fts/wrench_stamped"/>
+    <arg name="wrench_type" value="stamped"/>
   </include>
 
   <include file="$(find online_behavior_selection)/launch/controller.launch">

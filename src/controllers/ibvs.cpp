@@ -282,6 +282,7 @@ std::shared_ptr<const FeatureSnapshot> FeatureTracker::process(
 
 void IbvsController::activate(const CommandSpec& cmd, int view_index,
                               std::shared_ptr<const GoalView> view) {
+  task_.reset();  // a new activation never inherits the previous task
   gain_ = cmd.servo_gain > 0.0 ? cmd.servo_gain : params_.default_gain;
   view_index_ = view_index;
   view_ = std::move(view);
@@ -292,10 +293,13 @@ bool IbvsController::cameraVelocity(const RobotState& state, const FeatureSnapsh
                                     int* used) const {
   const Eigen::Isometry3d camera_from_base = state.camera.inverse();
   const size_t n_max = std::min(features.features.size(), static_cast<size_t>(params_.max_features));
-  // Reused feature objects (vpServo keeps pointers to them for the duration of this call).
-  if (current_.size() < n_max) current_.resize(n_max), desired_.resize(n_max);
-  std::vector<vpFeaturePoint>& current = current_;
-  std::vector<vpFeaturePoint>& desired = desired_;
+  // vpServo keeps pointers to the feature objects: they live in vectors that never reallocate.
+  if (current_.size() != static_cast<size_t>(params_.max_features)) {
+    current_.assign(params_.max_features, vpFeaturePoint());
+    desired_.assign(params_.max_features, vpFeaturePoint());
+    task_.reset();
+  }
+  scratch_indices_.clear();
   double sum_sq = 0.0;
   int n = 0;
   for (size_t k = 0; k < n_max; ++k) {
@@ -306,19 +310,25 @@ bool IbvsController::cameraVelocity(const RobotState& state, const FeatureSnapsh
     if (p.z() < params_.min_depth) continue;
     const Eigen::Vector3d& g = view_->features[f.goal_index].p_camera;
     const double x = p.x() / p.z(), y = p.y() / p.z(), xd = g.x() / g.z(), yd = g.y() / g.z();
-    current[n].buildFrom(x, y, p.z());
-    desired[n].buildFrom(xd, yd, g.z());
+    current_[n].buildFrom(x, y, p.z());
+    desired_[n].buildFrom(xd, yd, g.z());
+    scratch_indices_.push_back(f.goal_index);
     sum_sq += (x - xd) * (x - xd) + (y - yd) * (y - yd);
     ++n;
   }
   *used = n;
   if (n < params_.min_features) return false;
-  vpServo task;
-  task.setServo(vpServo::EYEINHAND_CAMERA);
-  task.setInteractionMatrixType(vpServo::MEAN, vpServo::PSEUDO_INVERSE);
-  task.setLambda(gain_);
-  for (int k = 0; k < n; ++k) task.addFeature(current[k], desired[k]);
-  const vpColVector v = task.computeControlLaw();
+  // The same features as last tick: reuse the task (saves its allocations); else a fresh task,
+  // since vpServo cannot be emptied and refilled.
+  if (!task_ || scratch_indices_ != task_indices_) {
+    task_ = std::make_unique<vpServo>();
+    task_->setServo(vpServo::EYEINHAND_CAMERA);
+    task_->setInteractionMatrixType(vpServo::MEAN, vpServo::PSEUDO_INVERSE);
+    for (int k = 0; k < n; ++k) task_->addFeature(current_[k], desired_[k]);
+    task_indices_ = scratch_indices_;
+  }
+  task_->setLambda(gain_);
+  const vpColVector v = task_->computeControlLaw();
   for (int i = 0; i < 6; ++i) (*v_camera)[i] = v[i];
   *pixel_rms = view_->camera.fx * std::sqrt(sum_sq / n);
   return v_camera->allFinite();

@@ -10,6 +10,7 @@
 #include <string>
 #include <vector>
 #include <visp3/visual_features/vpFeaturePoint.h>
+#include <visp3/vs/vpServo.h>
 
 #include "online_behavior_selection/controllers/motion_controllers.h"
 #include "online_behavior_selection/controllers/types.h"
@@ -111,7 +112,10 @@ class IbvsController {
   double gain_ = 0.5;
   int view_index_ = -1;
   std::shared_ptr<const GoalView> view_;
-  mutable std::vector<vpFeaturePoint> current_, desired_;  // scratch, kept to avoid allocation
+  // Servo task and its features, kept between ticks while the feature set stays the same.
+  mutable std::vector<vpFeaturePoint> current_, desired_;
+  mutable std::unique_ptr<vpServo> task_;
+  mutable std::vector<int> task_indices_, scratch_indices_;
 };
 
 }  // namespace obs_controllers

@@ -64,7 +64,7 @@ struct IbvsParams {
   double ratio_test = 0.6;        // Lowe ratio for SIFT matches
   double image_scale = 0.5;       // SIFT runs on the image scaled by this (speed)
   int sift_features = 1000;       // keypoints per image (0 = all)
-  int max_features = 24;          // point features in the servo law (cost ~1 us each/tick)
+  int max_features = 16;          // point features in the servo law (tick cost grows with it)
   int min_features = 4;           // fewer -> hold
   double memory_max_age = 60.0;   // s, older remembered 3-D feature positions are dropped
   double min_depth = 0.05;        // m, points nearer (or behind) the camera are not used

@@ -39,10 +39,15 @@ TOPICS = {
 DEFAULT_SIM_TIMEOUT = {"drawer_opening": 60.0, "ball_grasping": 120.0}
 
 
+SIM_TASK = {"drawer_opening": "drawer", "ball_grasping": "balls"}  # the simulator's world names
+
+
 def scenario_file(task: str, condition: str) -> pathlib.Path:
     """none|light|strong -> the shipped scenario of that task; anything else is a file path."""
-    if condition in ("none", "light", "strong"):
-        return SCENARIO_DIR / f"{task}_{condition}.yaml"
+    if condition == "none":
+        return SCENARIO_DIR / "none.yaml"
+    if condition in ("light", "strong"):
+        return SCENARIO_DIR / f"{SIM_TASK[task]}_{condition}.yaml"
     return pathlib.Path(condition).resolve()
 
 
