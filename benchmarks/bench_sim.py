@@ -58,7 +58,7 @@ def free_port():
         return s.getsockname()[1]
 
 
-def lockstep_rtf(rate, sim_seconds):
+def lockstep_rtf(rate, sim_seconds, period):
     """Run wam_sim in lockstep with one acking consumer; returns (RTF, frames, timeouts)."""
     port = free_port()
     env = dict(os.environ, ROS_MASTER_URI=f"http://localhost:{port}")
@@ -85,6 +85,7 @@ def lockstep_rtf(rate, sim_seconds):
                 f"_camera_rate:={rate}",
                 "_lockstep_nodes:=[bench_consumer]",
                 f"_duration:={sim_seconds + 1.0}",
+                f"_lockstep_period:={period}",
             ],
             env=env,
             stdout=subprocess.DEVNULL,
@@ -150,7 +151,14 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--sim-seconds", type=float, default=20.0)
     ap.add_argument("--rates", type=float, nargs="+", default=[30.0, 15.0])
+    ap.add_argument("--lockstep-period", type=float, default=0.002)
+    ap.add_argument("--one-rate", type=float, help=argparse.SUPPRESS)  # internal: child process
     args = ap.parse_args()
+    print(f"load average before: {os.getloadavg()[0]:.2f} on {os.cpu_count()} cores")
+    if args.one_rate is not None:  # rospy initialises once per process: one run per child
+        rtf, frames = lockstep_rtf(args.one_rate, args.sim_seconds, args.lockstep_period)
+        print(f"{rtf} {frames}")
+        return
     step, contacts, render = physics_and_render()
     print(
         f"physics step (drawer world, servo + gravity compensation): {step * 1e3:.3f} ms "
@@ -159,10 +167,24 @@ def main():
     print(f"contact summary (ground truth / scenario triggers): {contacts * 1e3:.3f} ms per step")
     print(f"camera render colour + aligned depth 640x480: {render * 1e3:.1f} ms per frame")
     for rate in args.rates:
-        rtf, frames = lockstep_rtf(rate, args.sim_seconds)
+        child = subprocess.run(
+            [
+                sys.executable,
+                __file__,
+                "--sim-seconds",
+                str(args.sim_seconds),
+                "--one-rate",
+                str(rate),
+            ],
+            capture_output=True,
+            text=True,
+            check=True,
+        )
+        rtf, frames = child.stdout.split()[-2:]
+        rtf, frames = float(rtf), int(frames)
         print(
-            f"lockstep, camera {rate:g} Hz, {args.sim_seconds:g} s sim: real-time factor {rtf:.2f} "
-            f"({frames} image messages received)"
+            f"lockstep (acks every {args.lockstep_period * 1e3:g} ms), camera {rate:g} Hz, "
+            f"{args.sim_seconds:g} s sim: real-time factor {rtf:.2f} ({frames} image messages)"
         )
         sys.stdout.flush()
 

@@ -52,3 +52,4 @@ ibvs:
   min_features: 4            # fewer usable features -> hold
   memory_max_age: 60.0       # s, remembered 3-D feature positions older than this are dropped
   min_depth: 0.05            # m
+  law_timeout: 0.02          # s, timer mode: a servo-law result (own thread) older than this holds

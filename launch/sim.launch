@@ -13,6 +13,8 @@
   <arg name="lockstep" value="$(eval not realtime)"/>
 
   <param name="/use_sim_time" value="true"/>
+  <!-- the supervisor reads the stamped copy of the FT stream (exact sample times in lockstep) -->
+  <param name="/wam_sim/publish_wrench_stamped" value="true"/>
 
   <include file="$(find online_behavior_selection)/launch/world.launch">
     <arg name="task" value="$(eval {'drawer_opening': 'drawer', 'ball_grasping': 'balls'}[task])"/>

@@ -35,6 +35,8 @@ void ControllerCore::select(const CommandSpec& cmd) {
   // The old controller is stopped here, before anything of the new one runs.
   selected_type_ = kHold;
   activation_pending_ = false;
+  ibvs_activation_.reset();
+  ++activation_id_;  // results computed for the old controller are now foreign
   command_ = cmd;
   have_command_ = true;
   command_problem_ =
@@ -106,6 +108,11 @@ TickOutput ControllerCore::tick(const TickInputs& in) {
       if (selected_type_ == kIbvs) {
         const int index = viewIndex(command_.target_view);
         ibvs_.activate(command_, index, views_[index]);
+        auto activation = std::make_shared<IbvsActivation>();
+        activation->id = activation_id_;
+        activation->view_index = index;
+        activation->command = command_;
+        ibvs_activation_ = activation;
       }
       activation_pending_ = false;
     }
@@ -113,7 +120,17 @@ TickOutput ControllerCore::tick(const TickInputs& in) {
     if (selected_type_ == kImpedance) result = impedance_.compute(state_, *in.wrench);
     if (selected_type_ == kBallServo)
       result = ball_.compute(state_, *in.wrench, in.balls, in.camera, in.now);
-    if (selected_type_ == kIbvs) result = ibvs_.compute(state_, in.features, in.now);
+    if (selected_type_ == kIbvs) {
+      if (!in.ibvs_law_external) {
+        result = ibvs_.compute(state_, in.features, in.now);
+      } else if (!in.ibvs_law || in.ibvs_law->activation_id != activation_id_) {
+        result.hold_reason = "IBVS: servo law not computed yet";
+      } else if (in.now - in.ibvs_law->time > params_.ibvs.law_timeout) {
+        result.hold_reason = age("IBVS servo law", in.now - in.ibvs_law->time);
+      } else {
+        result = IbvsController::toTwist(state_, *in.ibvs_law);
+      }
+    }
     if (!result.hold_reason.empty()) {
       out = holdOutput(result.hold_reason);
     } else {

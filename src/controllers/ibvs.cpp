@@ -146,8 +146,7 @@ void SiftExtractor::extract(const cv::Mat& bgr, std::vector<cv::KeyPoint>* keypo
   cv::cvtColor(bgr, grey_, cv::COLOR_BGR2GRAY);
   const cv::Mat* input = &grey_;
   if (params_.image_scale < 1.0) {
-    cv::resize(grey_, small_, cv::Size(), params_.image_scale, params_.image_scale,
-               cv::INTER_AREA);
+    cv::resize(grey_, small_, cv::Size(), params_.image_scale, params_.image_scale, cv::INTER_AREA);
     input = &small_;
   }
   sift_->detectAndCompute(*input, cv::noArray(), *keypoints, *descriptors);
@@ -261,8 +260,7 @@ std::shared_ptr<const FeatureSnapshot> FeatureTracker::process(
   // Newest observations first; among the current image's, spread the choice over the list.
   std::vector<const RememberedFeature*> fresh, older;
   for (const auto& entry : memory) {
-    if (entry.observed_time <= 0.0 || time - entry.observed_time > params_.memory_max_age)
-      continue;
+    if (entry.observed_time <= 0.0 || time - entry.observed_time > params_.memory_max_age) continue;
     (entry.observed_time == time ? fresh : older).push_back(&entry);
   }
   std::sort(older.begin(), older.end(), [](const RememberedFeature* a, const RememberedFeature* b) {
@@ -292,7 +290,8 @@ bool IbvsController::cameraVelocity(const RobotState& state, const FeatureSnapsh
                                     double now, Vector6d* v_camera, double* pixel_rms,
                                     int* used) const {
   const Eigen::Isometry3d camera_from_base = state.camera.inverse();
-  const size_t n_max = std::min(features.features.size(), static_cast<size_t>(params_.max_features));
+  const size_t n_max =
+      std::min(features.features.size(), static_cast<size_t>(params_.max_features));
   // vpServo keeps pointers to the feature objects: they live in vectors that never reallocate.
   if (current_.size() != static_cast<size_t>(params_.max_features)) {
     current_.assign(params_.max_features, vpFeaturePoint());
@@ -334,33 +333,40 @@ bool IbvsController::cameraVelocity(const RobotState& state, const FeatureSnapsh
   return v_camera->allFinite();
 }
 
-ControlResult IbvsController::compute(const RobotState& state, const FeatureSnapshot* features,
-                                      double now) const {
-  ControlResult out;
+IbvsLawResult IbvsController::law(const RobotState& state, const FeatureSnapshot* features,
+                                  double now) const {
+  IbvsLawResult out;
+  out.time = now;
   if (!view_) {
     out.hold_reason = "IBVS: no goal view";
-    return out;
-  }
-  if (!features || features->view_index != view_index_) {
+  } else if (!features || features->view_index != view_index_) {
     out.hold_reason = "IBVS: no features of view '" + view_->id + "' seen yet";
-    return out;
+  } else if (!cameraVelocity(state, *features, now, &out.v_camera, &out.pixel_rms, &out.used)) {
+    out.hold_reason = "IBVS: " + std::to_string(out.used) + " usable features of view '" +
+                      view_->id + "' (need " + std::to_string(params_.min_features) + ")";
   }
-  Vector6d v_camera;
-  double rms = 0.0;
-  int used = 0;
-  if (!cameraVelocity(state, *features, now, &v_camera, &rms, &used)) {
-    out.hold_reason = "IBVS: " + std::to_string(used) + " usable features of view '" + view_->id +
-                      "' (need " + std::to_string(params_.min_features) + ")";
+  return out;
+}
+
+ControlResult IbvsController::toTwist(const RobotState& state, const IbvsLawResult& law) {
+  ControlResult out;
+  if (!law.hold_reason.empty()) {
+    out.hold_reason = law.hold_reason;
     return out;
   }
   const Eigen::Matrix3d R = state.camera.linear();
-  const Eigen::Vector3d w = R * v_camera.tail<3>();
+  const Eigen::Vector3d w = R * law.v_camera.tail<3>();
   // The camera is rigid on the tool: same angular velocity, linear velocity moved to the tool.
   out.twist.head<3>() =
-      R * v_camera.head<3>() + w.cross(state.tool.translation() - state.camera.translation());
+      R * law.v_camera.head<3>() + w.cross(state.tool.translation() - state.camera.translation());
   out.twist.tail<3>() = w;
-  out.error_norm = rms;
+  out.error_norm = law.pixel_rms;
   return out;
+}
+
+ControlResult IbvsController::compute(const RobotState& state, const FeatureSnapshot* features,
+                                      double now) const {
+  return toTwist(state, law(state, features, now));
 }
 
 }  // namespace obs_controllers

@@ -3,10 +3,10 @@
 #include <fstream>
 #include <sstream>
 
+#include <urdf_parser/urdf_parser.h>
 #include <kdl/frames.hpp>
 #include <kdl/tree.hpp>
 #include <kdl_parser/kdl_parser.hpp>
-#include <urdf_parser/urdf_parser.h>
 
 namespace obs_controllers {
 namespace {

@@ -35,8 +35,8 @@ void ImpedanceController::activate(const CommandSpec& cmd, const RobotState& sta
 Vector6d ImpedanceController::toolFrameTwist(const RobotState& state,
                                              const Vector6d& wrench) const {
   const Eigen::Matrix3d R = state.tool.linear();
-  const Eigen::Vector3d dir = cmd_.speed > 0.0 ? cmd_.motion_direction.normalized()
-                                               : Eigen::Vector3d::Zero().eval();
+  const Eigen::Vector3d dir =
+      cmd_.speed > 0.0 ? cmd_.motion_direction.normalized() : Eigen::Vector3d::Zero().eval();
   // Errors of the anchor pose seen from the current tool frame; the anchor slides along the
   // motion direction, so its component there is not an error.
   Eigen::Vector3d e_pos = R.transpose() * (anchor_.translation() - state.tool.translation());
@@ -61,8 +61,7 @@ Vector6d ImpedanceController::toolFrameTwist(const RobotState& state,
   return twist;
 }
 
-ControlResult ImpedanceController::compute(const RobotState& state,
-                                           const Vector6d& wrench) const {
+ControlResult ImpedanceController::compute(const RobotState& state, const Vector6d& wrench) const {
   ControlResult out;
   out.twist = toBaseAxes(state.tool.linear(), toolFrameTwist(state, wrench));
   double force_error = 0.0;

@@ -43,8 +43,8 @@ Eigen::VectorXd SafetyLimiter::limitJoints(const Eigen::VectorXd& q, const Eigen
   for (int i = 0; i < out.size(); ++i) {
     const double room = out[i] > 0.0 ? limits_.upper[i] - q[i] : q[i] - limits_.lower[i];
     // allowed speed toward the limit: full beyond 2*margin, zero at (and inside) margin
-    const double ramp = margin > 0.0 ? std::clamp((room - margin) / margin, 0.0, 1.0)
-                                     : (room > 0.0 ? 1.0 : 0.0);
+    const double ramp =
+        margin > 0.0 ? std::clamp((room - margin) / margin, 0.0, 1.0) : (room > 0.0 ? 1.0 : 0.0);
     const double allowed = ramp * velocity_limits_[i];
     if (std::abs(out[i]) > allowed) {
       out[i] = std::copysign(allowed, out[i]);

@@ -66,8 +66,7 @@ std::string validateParams(const CoreParams& p) {
     return std::isfinite(v) && v > 0.0 ? "" : std::string(key) + " = " + num(v) + ": must be > 0";
   };
   auto non_negative = [](const char* key, double v) -> std::string {
-    return std::isfinite(v) && v >= 0.0 ? ""
-                                        : std::string(key) + " = " + num(v) + ": must be >= 0";
+    return std::isfinite(v) && v >= 0.0 ? "" : std::string(key) + " = " + num(v) + ": must be >= 0";
   };
   const std::string checks[] = {
       positive("max_joint_velocity", p.safety.max_joint_velocity),
@@ -95,6 +94,7 @@ std::string validateParams(const CoreParams& p) {
       positive("ibvs/image_scale", p.ibvs.image_scale),
       positive("ibvs/memory_max_age", p.ibvs.memory_max_age),
       non_negative("ibvs/min_depth", p.ibvs.min_depth),
+      positive("ibvs/law_timeout", p.ibvs.law_timeout),
   };
   for (const auto& c : checks)
     if (!c.empty()) return c;

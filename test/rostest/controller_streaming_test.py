@@ -14,42 +14,10 @@ import unittest
 
 import rospy
 import rostest
-from geometry_msgs.msg import WrenchStamped
-from sensor_msgs.msg import JointState
-
+from controller_fakes import FakeDriver
 from online_behavior_selection.msg import ControllerCommand, ControllerState
 
 RT_JOINT_VEL_MD5 = "9b1dee67c9ae4d5adf87be09d4bf02ef"
-JOINTS = [f"wam_j{i}" for i in range(1, 8)]
-Q_WORKING = [0.0, 0.6, 0.0, 1.9, 0.0, -0.9, 0.0]
-
-
-class FakeDriver(threading.Thread):
-    """Joint states and a tared zero wrench at a fixed rate while `enabled`."""
-
-    def __init__(self, rate):
-        super().__init__(daemon=True)
-        self.period = 1.0 / rate
-        self.enabled = True
-        self.last_publish = 0.0
-        self.joint_pub = rospy.Publisher("/wam/joint_states", JointState, queue_size=5)
-        self.wrench_pub = rospy.Publisher("/supervisor/wrench", WrenchStamped, queue_size=5)
-
-    def run(self):
-        js = JointState(name=JOINTS, position=Q_WORKING, velocity=[0.0] * 7, effort=[0.0] * 7)
-        wrench = WrenchStamped()
-        wrench.header.frame_id = "wam/tool"
-        next_time = time.monotonic()
-        while not rospy.is_shutdown():
-            now = rospy.Time.now()
-            wrench.header.stamp = now
-            self.wrench_pub.publish(wrench)
-            if self.enabled:
-                js.header.stamp = now
-                self.joint_pub.publish(js)
-                self.last_publish = time.monotonic()
-            next_time += self.period
-            time.sleep(max(0.0, next_time - time.monotonic()))
 
 
 class StreamingTest(unittest.TestCase):
@@ -130,7 +98,11 @@ class StreamingTest(unittest.TestCase):
         rospy.loginfo(
             "after the last joint state: %d non-zero commands (allowed %d), first zero after "
             "%.1f ms (timeout %.0f ms), %d commands in 0.5 s",
-            len(moving_after), allowed, 1e3 * (first_zero - t_stop), 1e3 * self.timeout, len(after),
+            len(moving_after),
+            allowed,
+            1e3 * (first_zero - t_stop),
+            1e3 * self.timeout,
+            len(after),
         )
         self.assertLessEqual(len(moving_after), allowed)
         self.assertGreaterEqual(len(moving_after), round(self.timeout * self.rate) // 2)
@@ -143,6 +115,15 @@ class StreamingTest(unittest.TestCase):
         self.driver.enabled = True
         self.wait_for(self.moving, 2.0, "motion to resume with fresh joint states")
         self.wait_for(lambda: not self.state.holding, 2.0, "running again in ~state")
+
+        # Bad input is rejected; once the last good sample is stale the arm holds, then resumes.
+        for flag, reason in (("bad_wrench", "wrench stale"), ("bad_names", "joint_states stale")):
+            setattr(self.driver, flag, True)
+            self.wait_for(lambda: self.state.holding, 2.0, f"hold on {flag}")
+            self.assertIn(reason, self.state.hold_reason)
+            self.wait_for(lambda: not self.moving(), 1.0, f"zero velocities on {flag}")
+            setattr(self.driver, flag, False)
+            self.wait_for(self.moving, 2.0, f"motion to resume after {flag}")
 
 
 if __name__ == "__main__":

@@ -78,6 +78,8 @@ class SimInterfaceTest(unittest.TestCase):
             self.info = msg
 
     def _on_joints(self, msg):
+        if self.done.is_set():
+            return  # measurement over; the node may be shutting down
         t = msg.header.stamp.to_sec()
         with self.lock:
             self.joint_log.append((t, np.array(msg.position)))

@@ -28,6 +28,10 @@ struct TickInputs {
   const CameraIntrinsics* camera = nullptr;  // from camera_info
   bool have_image = false;                   // a valid colour+depth pair was received
   double image_time = 0;
+  // IBVS servo law computed outside the tick (a thread of its own, see ibvsActivation()). If
+  // ibvs_law_external is false the tick runs the law itself.
+  bool ibvs_law_external = false;
+  const IbvsLawResult* ibvs_law = nullptr;
 };
 
 struct TickOutput {
@@ -37,10 +41,10 @@ struct TickOutput {
   std::string hold_reason;
   SaturationFlags saturation;
   double error_norm = 0.0;
-  int type = kHold;             // the selected controller (HOLD if none valid)
+  int type = kHold;  // the selected controller (HOLD if none valid)
   uint32_t sequence = 0;
   std::string controller;
-  bool switched = false;        // this tick started a new controller
+  bool switched = false;  // this tick started a new controller
 };
 
 class ControllerCore {
@@ -51,7 +55,9 @@ class ControllerCore {
   TickOutput tick(const TickInputs& in);
 
   // View the image thread should track (-1: none); set when IBVS is selected.
-  int activeViewIndex() const { return selected_type_ == kIbvs ? ibvs_.viewIndex() : -1; }
+  int activeViewIndex() const { return ibvs_activation_ ? ibvs_activation_->view_index : -1; }
+  // The running IBVS activation, null unless IBVS is active (for an external servo-law thread).
+  std::shared_ptr<const IbvsActivation> ibvsActivation() const { return ibvs_activation_; }
   int viewIndex(const std::string& view_id) const;
   const std::vector<std::shared_ptr<const GoalView>>& views() const { return views_; }
   int dof() const { return kinematics_.dof(); }
@@ -71,12 +77,14 @@ class ControllerCore {
   IbvsController ibvs_;
 
   bool have_command_ = false;
-  CommandSpec command_;           // last command received (valid or not)
-  int selected_type_ = kHold;     // controller chosen for command_ (HOLD if invalid)
-  std::string command_problem_;   // why command_ cannot run, empty if it can
+  CommandSpec command_;              // last command received (valid or not)
+  int selected_type_ = kHold;        // controller chosen for command_ (HOLD if invalid)
+  std::string command_problem_;      // why command_ cannot run, empty if it can
   bool activation_pending_ = false;  // selected but not yet anchored (needs a fresh state)
   double hand_inflation_ = 0.0;
   RobotState state_;
+  uint64_t activation_id_ = 0;
+  std::shared_ptr<const IbvsActivation> ibvs_activation_;
 };
 
 }  // namespace obs_controllers

@@ -3,14 +3,14 @@
 // ViSP servo law evaluated every tick on those points projected through the current camera pose.
 #pragma once
 
+#include <visp3/visual_features/vpFeaturePoint.h>
+#include <visp3/vs/vpServo.h>
 #include <map>
 #include <memory>
 #include <opencv2/core.hpp>
 #include <opencv2/features2d.hpp>
 #include <string>
 #include <vector>
-#include <visp3/visual_features/vpFeaturePoint.h>
-#include <visp3/vs/vpServo.h>
 
 #include "online_behavior_selection/controllers/motion_controllers.h"
 #include "online_behavior_selection/controllers/types.h"
@@ -18,8 +18,8 @@
 namespace obs_controllers {
 
 struct GoalFeature {
-  Eigen::Vector2d pixel;       // goal image, full resolution
-  Eigen::Vector3d p_camera;    // goal camera frame (from the goal depth)
+  Eigen::Vector2d pixel;     // goal image, full resolution
+  Eigen::Vector3d p_camera;  // goal camera frame (from the goal depth)
 };
 
 // <views_dir>/<view_id>/{color.png, depth.png, view.yml}; see doc/controllers.md.
@@ -28,8 +28,8 @@ struct GoalView {
   CameraIntrinsics camera;
   Eigen::Isometry3d T_base_camera = Eigen::Isometry3d::Identity();
   double depth_scale = 0.001;
-  cv::Mat color;     // CV_8UC3 BGR
-  cv::Mat depth_m;   // CV_32F metres, 0 where unknown
+  cv::Mat color;                      // CV_8UC3 BGR
+  cv::Mat depth_m;                    // CV_32F metres, 0 where unknown
   std::vector<GoalFeature> features;  // SIFT keypoints with valid depth
   cv::Mat descriptors;                // one row per feature
 };
@@ -68,8 +68,8 @@ struct RememberedFeature {
 // Published by the image thread, read by the tick; immutable once published.
 struct FeatureSnapshot {
   int view_index = -1;
-  double image_time = 0;   // time of the image that produced it
-  int matched_now = 0;     // features matched in that image
+  double image_time = 0;                    // time of the image that produced it
+  int matched_now = 0;                      // features matched in that image
   std::vector<RememberedFeature> features;  // newest observations first, at most max_features
 };
 
@@ -94,6 +94,23 @@ class FeatureTracker {
   std::map<int, std::vector<RememberedFeature>> memory_;  // per view, indexed by goal feature
 };
 
+// Which IBVS activation is running (read by a servo-law thread, see IbvsLawResult).
+struct IbvsActivation {
+  uint64_t id = 0;  // changes with every activation of any controller
+  int view_index = -1;
+  CommandSpec command;
+};
+
+// Camera velocity from the servo law, for one activation and one robot state.
+struct IbvsLawResult {
+  uint64_t activation_id = 0;
+  double time = 0;                       // core clock, when computed
+  Vector6d v_camera = Vector6d::Zero();  // [v; w], camera frame
+  double pixel_rms = 0;
+  int used = 0;
+  std::string hold_reason;  // non-empty: no valid velocity
+};
+
 // Servo law (ViSP vpServo, eye-in-hand, point features) on the remembered points projected
 // through the current camera pose; result is the tool twist realising the camera velocity.
 class IbvsController {
@@ -101,8 +118,12 @@ class IbvsController {
   explicit IbvsController(const IbvsParams& params) : params_(params) {}
   void activate(const CommandSpec& cmd, int view_index, std::shared_ptr<const GoalView> view);
   int viewIndex() const { return view_index_; }
-  ControlResult compute(const RobotState& state, const FeatureSnapshot* features,
-                        double now) const;
+  // law() then toTwist(): what one tick does when the law runs in the tick.
+  ControlResult compute(const RobotState& state, const FeatureSnapshot* features, double now) const;
+  // The costly part (vpServo): camera velocity for this state.
+  IbvsLawResult law(const RobotState& state, const FeatureSnapshot* features, double now) const;
+  // Cheap part: camera velocity -> tool twist at the current state.
+  static ControlResult toTwist(const RobotState& state, const IbvsLawResult& law);
   // Camera velocity [v; w] in the camera frame (exposed for tests and the benchmark).
   bool cameraVelocity(const RobotState& state, const FeatureSnapshot& features, double now,
                       Vector6d* v_camera, double* pixel_rms, int* used) const;

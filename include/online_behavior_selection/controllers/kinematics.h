@@ -58,8 +58,7 @@ class ArmKinematics {
   ArmKinematics(KDL::Chain tool_chain, KDL::Chain camera_chain, JointLimits limits,
                 std::vector<std::string> joint_names, KinematicsFrames frames);
   static std::unique_ptr<ArmKinematics> build(const std::string& urdf_xml,
-                                              const KinematicsFrames& frames,
-                                              std::string* error);
+                                              const KinematicsFrames& frames, std::string* error);
   void loadJoints(const Eigen::VectorXd& q);
 
   KDL::Chain tool_chain_, camera_chain_;

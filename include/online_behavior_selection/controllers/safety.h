@@ -10,11 +10,11 @@
 namespace obs_controllers {
 
 struct SafetyParams {
-  double max_joint_velocity = 0.5;  // rad/s, additionally capped by each joint's URDF limit
-  double max_linear_speed = 0.15;   // m/s at the tool origin
-  double max_angular_speed = 0.5;   // rad/s
+  double max_joint_velocity = 0.5;   // rad/s, additionally capped by each joint's URDF limit
+  double max_linear_speed = 0.15;    // m/s at the tool origin
+  double max_angular_speed = 0.5;    // rad/s
   double joint_limit_margin = 0.05;  // rad kept free before each URDF limit
-  double dls_damping = 0.02;        // lambda of damped least squares (m, rad)
+  double dls_damping = 0.02;         // lambda of damped least squares (m, rad)
 };
 
 struct SaturationFlags {

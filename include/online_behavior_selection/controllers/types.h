@@ -42,32 +42,33 @@ std::string validateCommand(const CommandSpec& cmd,
 
 struct ImpedanceParams {
   Vector6d default_stiffness = (Vector6d() << 300, 300, 300, 10, 10, 10).finished();
-  double linear_damping = 100.0;   // N s/m: v = (K e + F) / D on held axes
-  double angular_damping = 5.0;    // N m s/rad
-  double force_gain = 0.004;       // m/s per N of force error on servoed axes
-  double torque_gain = 0.05;       // rad/s per N m of torque error on servoed axes
-  double force_deadband = 1.0;     // N, compliance ignores smaller forces (sensor noise)
-  double torque_deadband = 0.1;    // N m
+  double linear_damping = 100.0;  // N s/m: v = (K e + F) / D on held axes
+  double angular_damping = 5.0;   // N m s/rad
+  double force_gain = 0.004;      // m/s per N of force error on servoed axes
+  double torque_gain = 0.05;      // rad/s per N m of torque error on servoed axes
+  double force_deadband = 1.0;    // N, compliance ignores smaller forces (sensor noise)
+  double torque_deadband = 0.1;   // N m
 };
 
 struct BallServoParams {
-  double xy_gain = 1.0;             // 1/s, horizontal position servo over the ball
-  double orientation_gain = 1.0;    // 1/s, tool z toward world -z
-  double max_xy_speed = 0.08;       // m/s
-  double force_guard = 8.0;         // N, |F| above it stops the descent
-  double detection_timeout = 0.5;   // s, older detections are not servoed on
-  double ball_radius = 0.0335;      // m, depth from apparent radius when 3-D is missing
+  double xy_gain = 1.0;            // 1/s, horizontal position servo over the ball
+  double orientation_gain = 1.0;   // 1/s, tool z toward world -z
+  double max_xy_speed = 0.08;      // m/s
+  double force_guard = 8.0;        // N, |F| above it stops the descent
+  double detection_timeout = 0.5;  // s, older detections are not servoed on
+  double ball_radius = 0.0335;     // m, depth from apparent radius when 3-D is missing
 };
 
 struct IbvsParams {
-  double default_gain = 0.5;      // lambda (1/s) when the command's servo_gain is 0
-  double ratio_test = 0.6;        // Lowe ratio for SIFT matches
-  double image_scale = 0.5;       // SIFT runs on the image scaled by this (speed)
-  int sift_features = 1000;       // keypoints per image (0 = all)
-  int max_features = 16;          // point features in the servo law (tick cost grows with it)
-  int min_features = 4;           // fewer -> hold
-  double memory_max_age = 60.0;   // s, older remembered 3-D feature positions are dropped
-  double min_depth = 0.05;        // m, points nearer (or behind) the camera are not used
+  double default_gain = 0.5;     // lambda (1/s) when the command's servo_gain is 0
+  double ratio_test = 0.6;       // Lowe ratio for SIFT matches
+  double image_scale = 0.5;      // SIFT runs on the image scaled by this (speed)
+  int sift_features = 1000;      // keypoints per image (0 = all)
+  int max_features = 16;         // point features in the servo law (tick cost grows with it)
+  int min_features = 4;          // fewer -> hold
+  double memory_max_age = 60.0;  // s, older remembered 3-D feature positions are dropped
+  double min_depth = 0.05;       // m, points nearer (or behind) the camera are not used
+  double law_timeout = 0.02;     // s, an external servo-law result older than this holds
 };
 
 struct CoreParams {
@@ -110,7 +111,6 @@ struct RobotState {
 // Joint state: reorders by name into chain order; empty string if accepted, else why not.
 std::string jointStateToChainOrder(const std::vector<std::string>& names,
                                    const std::vector<double>& positions,
-                                   const std::vector<std::string>& chain_names,
-                                   Eigen::VectorXd* q);
+                                   const std::vector<std::string>& chain_names, Eigen::VectorXd* q);
 
 }  // namespace obs_controllers

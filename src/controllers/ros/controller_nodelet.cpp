@@ -7,6 +7,7 @@
 #include <deque>
 #include <memory>
 #include <mutex>
+#include <sstream>
 #include <stdexcept>
 #include <string>
 #include <thread>
@@ -14,7 +15,6 @@
 #include <cv_bridge/cv_bridge.h>
 #include <geometry_msgs/WrenchStamped.h>
 #include <nodelet/nodelet.h>
-#include <pluginlib/class_list_macros.hpp>
 #include <ros/ros.h>
 #include <sensor_msgs/CameraInfo.h>
 #include <sensor_msgs/Image.h>
@@ -23,6 +23,7 @@
 #include <std_msgs/Float64.h>
 #include <std_msgs/Float64MultiArray.h>
 #include <std_msgs/Header.h>
+#include <pluginlib/class_list_macros.hpp>
 
 #include "online_behavior_selection/BallDetections.h"
 #include "online_behavior_selection/ControllerCommand.h"
@@ -84,18 +85,26 @@ class ParamReader {
   void get(const std::string& key, T* value) const {
     if (!nh_.hasParam(key)) return;  // keep the documented default
     if (!nh_.getParam(key, *value))
-      throw ParamError("parameter " + nh_.resolveName(key) + " has the wrong type");
+      throw ParamError("parameter " + nh_.resolveName(key) + " = " + raw(key) + ": wrong type");
   }
-  void get(const std::string& key, int* value) const { get<int>(key, value); }
   void getVector6(const std::string& key, oc::Vector6d* value) const {
     std::vector<double> v;
     if (!nh_.hasParam(key)) return;
     if (!nh_.getParam(key, v) || v.size() != 6)
-      throw ParamError("parameter " + nh_.resolveName(key) + " must be a list of 6 numbers");
+      throw ParamError("parameter " + nh_.resolveName(key) + " = " + raw(key) +
+                       ": must be a list of 6 numbers");
     for (int i = 0; i < 6; ++i) (*value)[i] = v[i];
   }
 
  private:
+  std::string raw(const std::string& key) const {
+    XmlRpc::XmlRpcValue value;
+    nh_.getParam(key, value);
+    std::ostringstream text;
+    value.write(text);
+    return text.str();
+  }
+
   ros::NodeHandle nh_;
 };
 
@@ -144,6 +153,7 @@ NodeConfig readConfig(const ros::NodeHandle& pnh) {
   p.get("ibvs/min_features", &k.ibvs.min_features);
   p.get("ibvs/memory_max_age", &k.ibvs.memory_max_age);
   p.get("ibvs/min_depth", &k.ibvs.min_depth);
+  p.get("ibvs/law_timeout", &k.ibvs.law_timeout);
 
   auto bad = [&pnh](const std::string& key, const std::string& value, const std::string& why) {
     return ParamError("parameter " + pnh.resolveName(key) + " = " + value + ": " + why);
@@ -157,7 +167,7 @@ NodeConfig readConfig(const ros::NodeHandle& pnh) {
   if (!(c.image_pair_tolerance > 0.0))
     throw bad("image_pair_tolerance", std::to_string(c.image_pair_tolerance), "must be > 0");
   const std::string core_error = oc::validateParams(c.core);
-  if (!core_error.empty()) throw ParamError("parameter " + pnh.resolveName("") + core_error);
+  if (!core_error.empty()) throw ParamError("parameter " + pnh.getNamespace() + "/" + core_error);
   return c;
 }
 
@@ -181,6 +191,7 @@ class ControllerNodelet : public nodelet::Nodelet {
   void runTick(double now);
   void publishVelocities(const Eigen::VectorXd& qdot);
   void imageLoop();
+  void lawLoop();
   bool nearestJoints(const ros::Time& stamp, Eigen::VectorXd* q);
 
   void onJointState(const sensor_msgs::JointState::ConstPtr& msg);
@@ -190,12 +201,18 @@ class ControllerNodelet : public nodelet::Nodelet {
   void onCameraInfo(const sensor_msgs::CameraInfo::ConstPtr& msg);
   void onColor(const sensor_msgs::Image::ConstPtr& msg);
   void onDepth(const sensor_msgs::Image::ConstPtr& msg);
-  void reject(const char* input, std::atomic<uint64_t>* counter, const std::string& why);
+  // Rejections of one input: counted, warned at most once a second per input.
+  struct RejectCounter {
+    std::atomic<uint64_t> count{0};
+    std::atomic<double> last_warning{-1e9};
+  };
+  void reject(const char* input, RejectCounter* counter, const std::string& why);
 
   NodeConfig config_;
   std::unique_ptr<oc::ControllerCore> core_;
   std::vector<std::string> joint_names_;
   std::unique_ptr<oc::ArmKinematics> image_kinematics_;  // the image thread's own solvers
+  std::unique_ptr<oc::ArmKinematics> law_kinematics_;    // the servo-law thread's own solvers
   std::unique_ptr<oc::FeatureTracker> tracker_;
   std::vector<std::shared_ptr<const oc::GoalView>> views_;
 
@@ -206,10 +223,11 @@ class ControllerNodelet : public nodelet::Nodelet {
   LatestSlot<oc::CameraIntrinsics> camera_;
   LatestSlot<double> image_time_;
   LatestSlot<oc::FeatureSnapshot> features_;
+  LatestSlot<oc::IbvsActivation> ibvs_activation_;  // tick -> servo-law thread
+  LatestSlot<oc::IbvsLawResult> ibvs_law_;          // servo-law thread -> tick
   std::atomic<int> active_view_{-1};
 
-  std::atomic<uint64_t> bad_joint_states_{0}, bad_wrenches_{0}, bad_images_{0},
-      bad_camera_infos_{0}, bad_commands_{0};
+  RejectCounter bad_joint_states_, bad_wrenches_, bad_images_, bad_camera_infos_;
 
   // Joint-state history for the image thread (camera pose at the image time); not tick data.
   std::mutex history_mutex_;
@@ -230,7 +248,7 @@ class ControllerNodelet : public nodelet::Nodelet {
   double last_inflation_ = -1.0;
 
   std::atomic<bool> running_{false};
-  std::thread tick_thread_, image_thread_;
+  std::thread tick_thread_, image_thread_, law_thread_;
   std::chrono::steady_clock::time_point clock_zero_ = std::chrono::steady_clock::now();
 
   ros::Subscriber joint_sub_, wrench_sub_, command_sub_, balls_sub_, info_sub_, color_sub_,
@@ -265,6 +283,7 @@ void ControllerNodelet::onInit() {
   }
   joint_names_ = kinematics->jointNames();
   image_kinematics_ = std::make_unique<oc::ArmKinematics>(*kinematics);
+  law_kinematics_ = std::make_unique<oc::ArmKinematics>(*kinematics);
   loadViews();
   // The core (tick) and the tracker (image thread) share the same immutable views.
   core_ = std::make_unique<oc::ControllerCore>(*kinematics, config_.core, views_);
@@ -296,17 +315,23 @@ void ControllerNodelet::onInit() {
   // zeros from the start so that the first real command is never the ignored one.
   publishVelocities(Eigen::VectorXd::Zero(joint_names_.size()));
   image_thread_ = std::thread(&ControllerNodelet::imageLoop, this);
-  if (!config_.lockstep) tick_thread_ = std::thread(&ControllerNodelet::tickLoop, this);
+  if (!config_.lockstep) {
+    // The vpServo law (tens of microseconds) runs beside the tick so the tick stays short; in
+    // lockstep there is no deadline and the tick runs the law itself (deterministic).
+    law_thread_ = std::thread(&ControllerNodelet::lawLoop, this);
+    tick_thread_ = std::thread(&ControllerNodelet::tickLoop, this);
+  }
   NODELET_INFO("controller: %zu joints, %zu goal views, %s at %.0f Hz, backend %s",
                joint_names_.size(), views_.size(),
-               config_.lockstep ? "lockstep (one tick per joint state)" : "timer",
-               config_.rate, config_.backend.c_str());
+               config_.lockstep ? "lockstep (one tick per joint state)" : "timer", config_.rate,
+               config_.backend.c_str());
 }
 
 void ControllerNodelet::stop() {
   running_ = false;
   frame_ready_.notify_all();
   if (tick_thread_.joinable()) tick_thread_.join();
+  if (law_thread_.joinable()) law_thread_.join();
   if (image_thread_.joinable()) image_thread_.join();
 }
 
@@ -360,6 +385,7 @@ void ControllerNodelet::runTick(double now) {
   const auto camera = camera_.get();
   const auto image_time = image_time_.get();
   const auto features = features_.get();
+  const auto ibvs_law = ibvs_law_.get();
   oc::TickInputs in;
   in.now = now;
   if (joints) in.q = &joints->value, in.joint_time = joints->time;
@@ -369,19 +395,24 @@ void ControllerNodelet::runTick(double now) {
   in.camera = camera.get();
   in.features = features.get();
   if (image_time) in.have_image = true, in.image_time = *image_time;
+  in.ibvs_law_external = !config_.lockstep;
+  in.ibvs_law = ibvs_law.get();
 
   const oc::TickOutput out = core_->tick(in);
   active_view_.store(core_->activeViewIndex());
+  ibvs_activation_.put(core_->ibvsActivation());
   publishVelocities(out.qdot);
 
-  const bool log_change = out.switched || out.hold_reason != last_reason_;
+  // Log a change of what happens, not every new age of the same stale input.
+  const std::string reason_kind = out.hold_reason.substr(0, out.hold_reason.find(" ("));
+  const bool log_change = out.switched || reason_kind != last_reason_;
   if (log_change) {
     if (out.holding)
       NODELET_INFO("controller: holding (%s)", out.hold_reason.c_str());
     else
       NODELET_INFO("controller: running %s '%s' (sequence %u)", oc::controllerTypeName(out.type),
                    out.controller.c_str(), out.sequence);
-    last_reason_ = out.hold_reason;
+    last_reason_ = reason_kind;
   }
   if (out.hand_inflation != last_inflation_ || tick_count_ % state_every_ == 0) {
     std_msgs::Float64 hand;
@@ -416,28 +447,31 @@ void ControllerNodelet::publishVelocities(const Eigen::VectorXd& qdot) {
   }
 }
 
-void ControllerNodelet::reject(const char* input, std::atomic<uint64_t>* counter,
-                               const std::string& why) {
-  const uint64_t n = ++*counter;
-  NODELET_WARN_THROTTLE(1.0, "controller: rejected %s (%lu so far): %s", input,
-                        static_cast<unsigned long>(n), why.c_str());
+void ControllerNodelet::reject(const char* input, RejectCounter* counter, const std::string& why) {
+  const uint64_t n = ++counter->count;
+  const double now =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - clock_zero_).count();
+  double last = counter->last_warning.load();
+  if (now - last < 1.0 || !counter->last_warning.compare_exchange_strong(last, now)) return;
+  NODELET_WARN("controller: rejected %s (%lu so far): %s", input, static_cast<unsigned long>(n),
+               why.c_str());
 }
 
 void ControllerNodelet::onJointState(const sensor_msgs::JointState::ConstPtr& msg) {
   Eigen::VectorXd q;
   const std::string why = oc::jointStateToChainOrder(msg->name, msg->position, joint_names_, &q);
+  const double now = clockNow();
   if (!why.empty()) {
     reject("joint_states", &bad_joint_states_, why);
-    return;
-  }
-  const double now = clockNow();
-  joints_.put(std::make_shared<const Stamped<Eigen::VectorXd>>(Stamped<Eigen::VectorXd>{q, now}));
-  {
+  } else {
+    joints_.put(std::make_shared<const Stamped<Eigen::VectorXd>>(Stamped<Eigen::VectorXd>{q, now}));
     std::lock_guard<std::mutex> lock(history_mutex_);
     history_.emplace_back(msg->header.stamp, q);
     while (history_.size() > 200) history_.pop_front();  // 0.4 s at 500 Hz
   }
   if (config_.lockstep) {
+    // A rejected sample is processed too (the tick holds once the last good one is stale): the
+    // simulator must not wait for an ack that never comes.
     runTick(now);
     std_msgs::Header ack;
     ack.stamp = msg->header.stamp;
@@ -602,6 +636,38 @@ void ControllerNodelet::onColor(const sensor_msgs::Image::ConstPtr& msg) {
   frame_ready_.notify_one();
 }
 
+void ControllerNodelet::lawLoop() {
+  using clock = std::chrono::steady_clock;
+  const auto period = std::chrono::duration_cast<clock::duration>(
+      std::chrono::duration<double>(1.0 / config_.rate));
+  oc::IbvsController ibvs(config_.core.ibvs);
+  uint64_t activation_id = 0;
+  auto next = clock::now();
+  while (running_ && ros::ok()) {
+    const auto activation = ibvs_activation_.get();
+    const auto joints = joints_.get();
+    if (activation && joints) {
+      if (activation->id != activation_id) {
+        ibvs.activate(activation->command, activation->view_index, views_[activation->view_index]);
+        activation_id = activation->id;
+      }
+      oc::RobotState state;
+      state.q = joints->value;
+      state.tool = law_kinematics_->toolPose(state.q);
+      state.camera = state.tool * law_kinematics_->toolToCamera();
+      const auto features = features_.get();
+      auto result =
+          std::make_shared<oc::IbvsLawResult>(ibvs.law(state, features.get(), clockNow()));
+      result->activation_id = activation->id;
+      ibvs_law_.put(result);
+    }
+    next += period;
+    const auto now = clock::now();
+    if (now > next + 10 * period) next = now;
+    std::this_thread::sleep_until(next);
+  }
+}
+
 void ControllerNodelet::imageLoop() {
   while (running_) {
     std::shared_ptr<Frame> frame;
@@ -615,8 +681,8 @@ void ControllerNodelet::imageLoop() {
     const int view = active_view_.load();
     if (view < 0) continue;
     const Eigen::Isometry3d T_base_camera = image_kinematics_->cameraPose(frame->q);
-    features_.put(tracker_->process(view, frame->bgr, frame->depth_m, frame->camera,
-                                    T_base_camera, clockNow()));
+    features_.put(tracker_->process(view, frame->bgr, frame->depth_m, frame->camera, T_base_camera,
+                                    clockNow()));
   }
 }
 

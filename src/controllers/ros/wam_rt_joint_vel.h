@@ -2,9 +2,9 @@
 // (float32[] velocities), the same type name and the same MD5 as the driver's.
 #pragma once
 
-#include <boost/shared_ptr.hpp>
 #include <ros/message_traits.h>
 #include <ros/serialization.h>
+#include <boost/shared_ptr.hpp>
 
 #include <vector>
 

@@ -281,6 +281,11 @@ def main(argv=None):
     ap.add_argument("--plot", action="store_true", help="write a belief-over-time PNG")
     ap.add_argument("--print-timeline", action="store_true")
     a = ap.parse_args(argv)
+
+    def _terminate(signum, _frame):
+        raise SystemExit(128 + signum)  # unwinds through run_episode's finally: graph stopped
+
+    signal.signal(signal.SIGTERM, _terminate)
     scen = scenario_file(a.task, a.condition)
     if not scen.is_file():
         print(

@@ -11,6 +11,7 @@ import math
 import queue
 import threading
 import time
+import warnings
 
 import numpy as np
 import rospy
@@ -105,6 +106,20 @@ class CameraWorker:
         self.requests.put(None)
 
 
+class WallThrottle:
+    """At most one message per key every `period` wall seconds (rospy throttles on sim time)."""
+
+    def __init__(self, period):
+        self.period = period
+        self.last = {}
+
+    def warn(self, key, text):
+        now = time.monotonic()
+        if now - self.last.get(key, -math.inf) >= self.period:
+            self.last[key] = now
+            rospy.logwarn(text)
+
+
 class WamSim:
     def __init__(self):
         self.task = rospy.get_param("~task", "drawer")
@@ -114,6 +129,9 @@ class WamSim:
         scenario_file = rospy.get_param("~scenario", "")
         self.lockstep_nodes = list(rospy.get_param("~lockstep_nodes", []))
         self.lockstep_timeout = float(rospy.get_param("~lockstep_timeout", 2.0))
+        # Wait for acks every lockstep_period of sim time (default: every 2 ms sample, strict).
+        self.lockstep_period = rospy.get_param("~lockstep_period", 0.002)
+        self.publish_wrench_stamped = bool(rospy.get_param("~publish_wrench_stamped", False))
         self.duration = float(rospy.get_param("~duration", 0.0))  # 0: run until shutdown
         self.params = load_world_params(world_file)
         rate = rospy.get_param("~camera_rate", self.params.camera.rate_hz)
@@ -126,9 +144,15 @@ class WamSim:
             isinstance(n, str) for n in self.lockstep_nodes
         ):
             raise ParamError(f"~lockstep_nodes = {self.lockstep_nodes!r}: must be a list of names")
+        # node names with or without the leading slash of the global namespace
+        self.lockstep_nodes = [n.lstrip("/") for n in self.lockstep_nodes]
 
         self.world = World(self.params, self.task, self.seed)
         self.dt = self.world.model.opt.timestep
+        period = self.lockstep_period
+        if not isinstance(period, int | float) or not self.dt - 1e-12 <= period <= 1.0:
+            raise ParamError(f"~lockstep_period = {period!r}: must be in [{self.dt}, 1.0] s")
+        self.lockstep_every = max(1, round(period / self.dt))
         self.rules = DriverRules(
             7,
             self.params.robot.velocity_limit,
@@ -146,13 +170,20 @@ class WamSim:
         self.ack_cond = threading.Condition()
         self.bad_inflation = 0
         self.lockstep_timeouts = 0
+        self.throttle = WallThrottle(2.0)
+        self.startup_timeout = float(rospy.get_param("~lockstep_startup_timeout", 30.0))
 
-        latch = {"queue_size": 10, "tcp_nodelay": True}
-        self.pub_clock = rospy.Publisher("/clock", Clock, queue_size=10, tcp_nodelay=True)
-        self.pub_js = rospy.Publisher("/wam/joint_states", JointState, **latch)
-        self.pub_pose = rospy.Publisher("/wam/pose", PoseStamped, **latch)
-        self.pub_ft = rospy.Publisher("/fts/fts_states", Wrench, **latch)
-        self.pub_fts = rospy.Publisher("/fts/wrench_stamped", WrenchStamped, **latch)
+        # The 500 Hz topics publish synchronously (queue_size None): no queue thread and no
+        # thread switch per message, which is most of the per-step cost in rospy, and the
+        # samples of a step are on the wire before the simulator waits for acks.
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            sync = {"queue_size": None, "tcp_nodelay": True}
+            self.pub_clock = rospy.Publisher("/clock", Clock, **sync)
+            self.pub_js = rospy.Publisher("/wam/joint_states", JointState, **sync)
+            self.pub_pose = rospy.Publisher("/wam/pose", PoseStamped, **sync)
+            self.pub_ft = rospy.Publisher("/fts/fts_states", Wrench, **sync)
+            self.pub_fts = rospy.Publisher("/fts/wrench_stamped", WrenchStamped, **sync)
         self.pub_rgb = rospy.Publisher("/camera/color/image_raw", Image, queue_size=2)
         self.pub_info = rospy.Publisher("/camera/color/camera_info", CameraInfo, queue_size=2)
         self.pub_depth = rospy.Publisher(
@@ -201,8 +232,9 @@ class WamSim:
     def _on_ack(self, msg):
         with self.ack_cond:
             stamp = msg.stamp.to_sec()
-            if stamp >= self.acks.get(msg.frame_id, -math.inf):
-                self.acks[msg.frame_id] = stamp
+            name = msg.frame_id.lstrip("/")
+            if stamp >= self.acks.get(name, -math.inf):
+                self.acks[name] = stamp
             self.ack_cond.notify_all()
 
     def _srv_home(self, _req):
@@ -228,7 +260,7 @@ class WamSim:
             if kind == "vel":
                 why = self.rules.joint_velocity(t, q, payload)
                 if why:
-                    rospy.logwarn_throttle(1.0, f"wam_sim: /wam/jnt_vel_cmd ignored: {why}")
+                    self.throttle.warn("vel", f"wam_sim: /wam/jnt_vel_cmd ignored: {why}")
             elif kind == "move":
                 why = self.rules.joint_move(t, q, payload)
                 if why:
@@ -238,11 +270,11 @@ class WamSim:
             elif kind == "inflation":
                 if not math.isfinite(payload):
                     self.bad_inflation += 1
-                    rospy.logwarn_throttle(1.0, f"wam_sim: /hand/inflation ignored: {payload}")
+                    self.throttle.warn("infl", f"wam_sim: /hand/inflation ignored: {payload}")
                     continue
                 if not 0.0 <= payload <= 1.0:
-                    rospy.logwarn_throttle(
-                        1.0, f"wam_sim: /hand/inflation {payload} clipped to [0, 1]"
+                    self.throttle.warn(
+                        "clip", f"wam_sim: /hand/inflation {payload} clipped to [0, 1]"
                     )
                 self.world.set_inflation(payload)
 
@@ -288,7 +320,8 @@ class WamSim:
         info.P = [fx, 0.0, cx, 0.0, 0.0, fy, cy, 0.0, 0.0, 0.0, 1.0, 0.0]
         return info
 
-    def _publish_robot(self, stamp, silenced, ft_bias):
+    def _publish_robot(self, stamp, silenced, ft_bias, wrench=None):
+        """Publish the 500 Hz samples; returns the FT sample (pass it back to repeat it)."""
         w = self.world
         if "joint_states" not in silenced:
             js = JointState()
@@ -303,19 +336,22 @@ class WamSim:
             ps.header.stamp = stamp  # wam_node leaves frame_id empty; it is wam/base_link
             ps.pose = _pose(*w.tool_pose_in_base())
             self.pub_pose.publish(ps)
-        force, torque = w.ft_load()
-        self.ft.scripted_bias = ft_bias
-        wrench = self.ft.measure(force, torque, self.dt)
+        if wrench is None:  # a new sample draws noise; a repeated one must not (determinism)
+            force, torque = w.ft_load()
+            self.ft.scripted_bias = ft_bias
+            wrench = self.ft.measure(force, torque, self.dt)
         if "fts" not in silenced:
             msg = Wrench()
             msg.force.x, msg.force.y, msg.force.z = (float(v) for v in wrench[:3])
             msg.torque.x, msg.torque.y, msg.torque.z = (float(v) for v in wrench[3:])
             self.pub_ft.publish(msg)
-            stamped = WrenchStamped()
-            stamped.header.stamp = stamp
-            stamped.header.frame_id = "wam/ft_sensor_link"
-            stamped.wrench = msg
-            self.pub_fts.publish(stamped)
+            if self.publish_wrench_stamped:
+                stamped = WrenchStamped()
+                stamped.header.stamp = stamp
+                stamped.header.frame_id = "wam/ft_sensor_link"
+                stamped.wrench = msg
+                self.pub_fts.publish(stamped)
+        return wrench
 
     def _publish_frame(self, stamp_sec, rgb, depth, occluded):
         if occluded:
@@ -369,13 +405,32 @@ class WamSim:
                 remaining = deadline - time.monotonic()
                 if remaining <= 0:
                     self.lockstep_timeouts += 1
-                    rospy.logwarn_throttle(
-                        5.0,
+                    self.throttle.warn(
+                        "ack",
                         f"wam_sim: lockstep ack timeout at t={t:.3f} s from {late} "
                         f"({self.lockstep_timeouts} so far)",
                     )
                     return
                 self.ack_cond.wait(min(remaining, 0.05))
+
+    def _handshake(self):
+        """Repeat the t = 0 samples until every lockstep node has acked them, so that nodes
+        which connect late do not miss the first sample (bounded by ~lockstep_startup_timeout)."""
+        w = self.world
+        stamp = rospy.Time.from_sec(w.time)
+        deadline = time.monotonic() + self.startup_timeout
+        wrench = None
+        while not rospy.is_shutdown():
+            self.pub_clock.publish(Clock(clock=stamp))
+            wrench = self._publish_robot(stamp, set(), np.zeros(6), wrench)
+            with self.ack_cond:
+                late = [n for n in self.lockstep_nodes if n not in self.acks]
+                if not late:
+                    return
+                if time.monotonic() > deadline:
+                    rospy.logwarn(f"wam_sim: starting without acks from {late}")
+                    return
+                self.ack_cond.wait(0.1)
 
     def run(self):
         w = self.world
@@ -392,7 +447,7 @@ class WamSim:
             f"{'realtime' if self.realtime else 'lockstep'}, camera {cam.rate_hz:g} Hz, "
             f"lockstep nodes {self.lockstep_nodes}"
         )
-        self.pub_clock.publish(Clock(clock=rospy.Time.from_sec(w.time)))
+        self._handshake()
         while not rospy.is_shutdown():
             t = w.time
             self._apply_pending(t)
@@ -426,7 +481,7 @@ class WamSim:
                 lag = (t - sim0) - (time.monotonic() - wall0)
                 if lag > 0:
                     time.sleep(lag)
-            else:
+            elif round(t / self.dt) % self.lockstep_every == 0:
                 self._wait_for_acks(t)
             if t - report_sim >= RTF_REPORT_PERIOD:
                 now = time.monotonic()

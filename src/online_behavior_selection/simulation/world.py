@@ -479,11 +479,9 @@ class World:
     def gravity_torque(self):
         """Joint torques that cancel gravity on everything the arm carries (calibrated model)."""
         m, d = self.model, self.data
-        tau = np.empty(ARM_JOINTS)
-        for k, (j, b) in enumerate(zip(self.arm_joint, self.arm_body, strict=True)):
-            arm = d.subtree_com[b] - d.xanchor[j]
-            tau[k] = -d.xaxis[j] @ np.cross(arm, m.body_subtreemass[b] * m.opt.gravity)
-        return tau
+        lever = d.subtree_com[self.arm_body] - d.xanchor[self.arm_joint]
+        weight = m.body_subtreemass[self.arm_body][:, None] * m.opt.gravity[None, :]
+        return -np.einsum("ij,ij->i", d.xaxis[self.arm_joint], np.cross(lever, weight))
 
     def step(self, external=()):
         """Advance one timestep. external: (body id, force[3], torque[3]) in world, this step."""

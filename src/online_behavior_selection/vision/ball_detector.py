@@ -162,6 +162,7 @@ def save_histogram(path: str, histogram: BallHistogram) -> None:
             histogram=histogram.histogram.astype(np.float32),
             metadata_json=np.array(json.dumps(histogram.metadata)),
         )
+        os.chmod(tmp, 0o644)
         os.replace(tmp, path)
     except BaseException:
         if os.path.exists(tmp):
@@ -218,6 +219,7 @@ class BallDetector:
         self.params = params or BallDetectorParams()
         p = self.params
         self._kernel = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (p.kernel_px, p.kernel_px))
+        self._close = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (7, 7))
         self._smooth = (
             cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (p.smoothing_px, p.smoothing_px)).astype(
                 np.float32
@@ -266,40 +268,89 @@ class BallDetector:
             mask = cv2.dilate(mask, self._kernel, iterations=p.dilate_iterations)
         contours, _ = cv2.findContours(mask, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_SIMPLE)
         depth_m = _depth_in_metres(depth)
-        balls = []
-        candidates = []
-        for contour in contours:
-            (u, v), radius = cv2.minEnclosingCircle(contour)
-            if not p.min_radius_px <= radius <= p.max_radius_px:
-                continue
-            # Fill of the convex hull: a ball's seam or highlight cuts the blob but not its hull.
-            fill = cv2.contourArea(cv2.convexHull(contour)) / (np.pi * radius * radius)
-            if fill < p.min_fill:
-                continue
-            candidates.append((radius, u, v, fill, contour))
-        balls = []
-        for radius, u, v, fill, contour in sorted(candidates, key=lambda c: -c[0]):
-            # A piece inside an accepted ball (e.g. the cap cut off by the seam) is that ball.
-            if any(np.hypot(u - b.u, v - b.v) < b.radius_px for b in balls):
+        circles = [(cv2.minEnclosingCircle(c), c) for c in contours]
+        balls: list[Ball] = []
+
+        def inside_accepted(u, v):  # e.g. the cap that a ball's seam cuts off: that ball
+            return any(np.hypot(u - b.u, v - b.v) < b.radius_px for b in balls)
+
+        for ((u, v), radius), contour in sorted(circles, key=lambda c: -c[0][1]):
+            if radius < p.min_radius_px or inside_accepted(u, v):
                 continue
             x, y, w, h = cv2.boundingRect(contour)
-            blob = np.zeros((h, w), np.uint8)
-            cv2.drawContours(blob, [cv2.convexHull(contour) - [x, y]], -1, 255, -1)
-            strength = float(cv2.mean(back[y : y + h, x : x + w], blob)[0]) / 255.0
-            position = (float("nan"),) * 3
-            if depth_m is not None:
-                colour_blob = blob & mask[y : y + h, x : x + w]  # occluders in front excluded
-                surface = _blob_depth(depth_m[y : y + h, x : x + w], colour_blob)
-                if surface is not None:
-                    expected_px = K[0, 0] * p.ball_radius_m / surface
-                    lo, hi = p.radius_ratio_range
-                    if not lo <= radius / expected_px <= hi:
-                        continue
-                    position = _ball_centre(K, u, v, surface, p.ball_radius_m)
-            score = min(1.0, strength * min(1.0, fill / 0.785 + 0.215))
-            balls.append(Ball(float(u), float(v), float(radius), position, score))
+            roi = _Roi(x, y, w, h, mask, back, depth_m)
+            hull = np.zeros((h, w), np.uint8)
+            cv2.drawContours(hull, [cv2.convexHull(contour) - [x, y]], -1, 255, -1)
+            # Fill of the convex hull: a ball's seam or highlight cuts the blob but not its hull.
+            fill = cv2.countNonZero(hull) / (np.pi * radius * radius)
+            verdict = "not round"
+            if fill >= p.min_fill and radius <= p.max_radius_px:
+                ball, verdict = self._measure(u, v, radius, fill, hull, roi, K)
+                if ball is not None:
+                    balls.append(ball)
+                    continue
+            if verdict == "too small":
+                continue
+            # Too big or not round for one ball: touching balls. One ball per peak of the
+            # distance transform of the blob (its seams closed first).
+            solid = np.zeros((h + 2, w + 2), np.uint8)
+            cv2.drawContours(solid, [contour - [x - 1, y - 1]], -1, 255, -1)
+            solid = cv2.morphologyEx(solid, cv2.MORPH_CLOSE, self._close)
+            for pu, pv, pr in _distance_peaks(solid, p.min_radius_px):
+                pu, pv = pu + x - 1, pv + y - 1
+                if inside_accepted(pu, pv):
+                    continue
+                disc = np.zeros((h, w), np.uint8)
+                cv2.circle(disc, (int(round(pu - x)), int(round(pv - y))), int(pr), 255, -1)
+                ball, _ = self._measure(pu, pv, pr, 1.0, disc & hull, roi, K)
+                if ball is not None:
+                    balls.append(ball)
         balls.sort(key=lambda b: -b.score)
         return balls
+
+    def _measure(self, u, v, radius, fill, region, roi, K):
+        """(Ball, "ok"), or (None, "too small" | "too big") when the depth says the circle
+        cannot be one ball at that distance."""
+        p = self.params
+        strength = float(cv2.mean(roi.back, region)[0]) / 255.0
+        position = (float("nan"),) * 3
+        if roi.depth is not None:
+            colour_region = region & roi.mask  # occluders in front are not ball-coloured
+            surface = _blob_depth(roi.depth, colour_region)
+            if surface is not None:
+                ratio = radius / (K[0, 0] * p.ball_radius_m / surface)
+                lo, hi = p.radius_ratio_range
+                if ratio < lo:
+                    return None, "too small"
+                if ratio > hi:
+                    return None, "too big"
+                position = _ball_centre(K, u, v, surface, p.ball_radius_m)
+        score = min(1.0, strength * min(1.0, fill / 0.785 + 0.215))
+        return Ball(float(u), float(v), float(radius), position, score), "ok"
+
+
+class _Roi:
+    """Views of the full-image arrays inside one blob's bounding box."""
+
+    def __init__(self, x, y, w, h, mask, back, depth_m):
+        self.mask = mask[y : y + h, x : x + w]
+        self.back = back[y : y + h, x : x + w]
+        self.depth = None if depth_m is None else depth_m[y : y + h, x : x + w]
+
+
+def _distance_peaks(solid: np.ndarray, min_radius_px: float, max_peaks: int = 8):
+    """(u, v, inscribed radius) of the discs that make up a blob, largest first."""
+    dist = cv2.distanceTransform(solid, cv2.DIST_L2, 5)
+    peaks = []
+    first = None
+    for _ in range(max_peaks):
+        _, value, _, (pu, pv) = cv2.minMaxLoc(dist)
+        first = value if first is None else first
+        if value < max(min_radius_px, 0.5 * first):
+            break
+        peaks.append((float(pu), float(pv), float(value)))
+        cv2.circle(dist, (pu, pv), int(1.5 * value), 0, -1)  # touching balls are 2 r apart
+    return peaks
 
 
 def _depth_in_metres(depth):

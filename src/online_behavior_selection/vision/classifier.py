@@ -133,6 +133,7 @@ class VisionModel:
             with os.fdopen(fd, "wb") as f:
                 pickle.dump(header, f, protocol=pickle.HIGHEST_PROTOCOL)
                 pickle.dump(payload, f, protocol=pickle.HIGHEST_PROTOCOL)
+            os.chmod(tmp, 0o644)  # mkstemp makes 0600; a model is an ordinary data file
             os.replace(tmp, path)
         except BaseException:
             if os.path.exists(tmp):

@@ -19,7 +19,7 @@ class DescriptorParams:
     """Preprocessing that must be identical at training and at run time (stored in the model)."""
 
     image_scale: float = 0.5  # downscale before SIFT: 640x480 -> 320x240 keeps >= 30 Hz on a core
-    max_keypoints: int = 300  # SIFT keeps the strongest ones
+    max_keypoints: int = 200  # SIFT keeps the strongest; describing them is half the cost
     vocabulary_size: int = 200
     min_keypoints: int = 5  # fewer keypoints than this is no evidence, not a confident class
     expected_width: int = 0  # 0: any size; otherwise images of another size are rejected

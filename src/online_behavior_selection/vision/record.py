@@ -13,6 +13,8 @@ Modes (first argument):
               the camera pose from tf, written as <views_dir>/<view_id>/ (views.py format).
   patches     (real robot) save ball patches: hold a tennis ball at the image centre so that
               it fills the circle of --patch-radius-px; each capture is one patch PNG.
+  render-patches  save ball patches from a renderer (`--renderer module:factory`, factory
+              returns rng -> list of BGR patches centred on balls); default: synthetic scenes.
   histogram   build the ball detector's hue-saturation histogram from patch PNGs (offline).
 """
 
@@ -135,11 +137,43 @@ def write_png_atomic(path: str, image: np.ndarray) -> None:
     try:
         if not cv2.imwrite(tmp, image):
             raise VisionDataError(f"{path}: cannot write PNG")
+        os.chmod(tmp, 0o644)
         os.replace(tmp, path)
     except BaseException:
         if os.path.exists(tmp):
             os.unlink(tmp)
         raise
+
+
+def synthetic_ball_patches(_config: dict | None = None):
+    """Patch source from the synthetic top-down scenes: crops of fully visible balls."""
+    from .synthetic import render_ball_scene
+
+    def patches(rng: np.random.Generator) -> list[np.ndarray]:
+        scene = render_ball_scene(rng, occluders=0)
+        h, w = scene.image.shape[:2]
+        out = []
+        for b in scene.balls:
+            r, u, v = int(round(b.radius_px)), int(round(b.u)), int(round(b.v))
+            if r <= u <= w - r and r <= v <= h - r:
+                out.append(scene.image[v - r : v + r, u - r : u + r].copy())
+        return out
+
+    return patches
+
+
+def record_rendered_patches(source, out_dir: str, count: int, seed: int) -> int:
+    os.makedirs(out_dir, exist_ok=True)
+    rng = np.random.default_rng(seed)
+    written = 0
+    for _attempt in range(100 * count):
+        for patch in source(rng):
+            if written < count:
+                write_png_atomic(os.path.join(out_dir, f"patch_{seed}_{written:04d}.png"), patch)
+                written += 1
+        if written >= count:
+            break
+    return written
 
 
 def histogram_from_patch_dir(patch_dir: str, out_path: str) -> int:
@@ -185,6 +219,13 @@ def _parser() -> argparse.ArgumentParser:
     patches.add_argument("--count", type=int, default=20)
     patches.add_argument("--patch-radius-px", type=int, default=40)
     patches.add_argument("--period", type=float, default=1.0, help="seconds between captures")
+    rpatches = sub.add_parser("render-patches", help="renderer -> ball patch PNGs")
+    rpatches.add_argument("--out-dir", required=True)
+    rpatches.add_argument("--count", type=int, default=60)
+    rpatches.add_argument("--seed", type=int, default=0)
+    rpatches.add_argument(
+        "--renderer", default="online_behavior_selection.vision.record:synthetic_ball_patches"
+    )
     hist = sub.add_parser("histogram", help="ball patch PNGs -> detector histogram (.npz)")
     hist.add_argument("--patches", required=True, help="directory of patch PNGs")
     hist.add_argument("--out", required=True)
@@ -215,6 +256,10 @@ def main(argv=None) -> int:
                 render, view_sets, args.bag, args.seed, randomize, args.view_sets, True
             )
             print(f"wrote {args.bag}: {counts}")
+        elif args.mode == "render-patches":
+            source, _ = load_renderer(args.renderer, {})
+            n = record_rendered_patches(source, args.out_dir, args.count, args.seed)
+            print(f"wrote {n} patches to {args.out_dir}")
         elif args.mode == "histogram":
             n = histogram_from_patch_dir(args.patches, args.out)
             print(f"wrote {args.out} from {n} patches")

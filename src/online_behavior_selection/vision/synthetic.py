@@ -15,8 +15,8 @@ import numpy as np
 
 from .geometry import intrinsics
 
-# Simulator tennis ball colour (RGB 0.80, 0.95, 0.20) in OpenCV's BGR order.
-BALL_BGR = np.array([0.20, 0.95, 0.80])
+# Simulator tennis ball colour (config/sim/world.yaml rgba 0.80, 1.0, 0.10) in BGR order.
+BALL_BGR = np.array([0.10, 1.0, 0.80])
 BALL_RADIUS_M = 0.0335
 
 
@@ -146,6 +146,7 @@ def render_ball_scene(
     camera_height_m: float | None = None,
     occluders: int = 2,
     ball_bgr: np.ndarray = BALL_BGR,
+    min_separation: float = 2.3,
 ) -> BallScene:
     """A top-down view onto a drawer floor with 0..4 tennis balls, distractors and occluders.
 
@@ -179,28 +180,38 @@ def render_ball_scene(
             z = h - r
             x = (rng.uniform(0.05, 0.95) * width - K[0, 2]) * z / f
             y = (rng.uniform(0.05, 0.95) * height - K[1, 2]) * z / f
-            if all(np.hypot(x - cx, y - cy) > 2.3 * r for cx, cy in centres):
+            if all(np.hypot(x - cx, y - cy) > min_separation * r for cx, cy in centres):
                 break
         else:
             continue
         centres.append((x, y))
         uc, vc = f * x / z + K[0, 2], f * y / z + K[1, 2]
         rp = f * r / np.sqrt(z * z - r * r)
-        d2 = (uu - uc) ** 2 + (vv - vc) ** 2
-        inside = d2 <= rp * rp
+        # shade only the ball's bounding window (speed); `inside` is kept full size
+        u0, u1 = max(0, int(uc - rp) - 1), min(width, int(uc + rp) + 2)
+        v0, v1 = max(0, int(vc - rp) - 1), min(height, int(vc + rp) + 2)
+        uw, vw = uu[v0:v1, u0:u1], vv[v0:v1, u0:u1]
+        d2 = (uw - uc) ** 2 + (vw - vc) ** 2
+        window = d2 <= rp * rp
+        inside = np.zeros((height, width), bool)
+        inside[v0:v1, u0:u1] = window
         # surface normal from the disc coordinate (orthographic approximation per ball)
-        nx, ny = (uu - uc) / rp, (vv - vc) / rp
+        nx, ny = (uw - uc) / rp, (vw - vc) / rp
         nz = -np.sqrt(np.clip(1.0 - nx * nx - ny * ny, 0.0, 1.0))
         lambert = np.clip(nx * light[0] + ny * light[1] + nz * light[2], 0, 1)
         shade = 0.35 + 0.65 * lambert
-        ball_rgb = ball_bgr * 255.0 * rng.uniform(0.85, 1.05)
+        # brightness and a little desaturation (specular, white balance) differ per ball
+        white = rng.uniform(0.0, 0.2)
+        ball_rgb = ((1 - white) * ball_bgr + white) * 255.0 * rng.uniform(0.85, 1.0)
         colour = shade[..., None] * ball_rgb[None, None, :]
         colour += rng.normal(0, 6, colour.shape)
-        image[inside] = colour[inside]
-        seam = inside & (np.abs(np.hypot(nx - 0.3, ny + 0.2) - 0.7) < 0.05)
-        image[seam] = image[seam] * 0.85 + 255 * 0.15
+        seam = window & (np.abs(np.hypot(nx - 0.3, ny + 0.2) - 0.7) < 0.05)
+        colour[seam] = colour[seam] * 0.85 + 255 * 0.15
+        patch = image[v0:v1, u0:u1]
+        patch[window] = colour[window]
         surface = z - np.sqrt(np.clip(r * r - d2 * (z / f) ** 2, 0, None))
-        depth[inside] = np.minimum(depth[inside], surface[inside])
+        dpatch = depth[v0:v1, u0:u1]
+        dpatch[window] = np.minimum(dpatch[window], surface[window])
         truths.append((uc, vc, rp, np.array([x, y, z]), inside))
     occluded = np.zeros((height, width), bool)
     for _ in range(int(rng.integers(0, occluders + 1))):

@@ -124,6 +124,7 @@ def write_confusion_png(path: str, report: TrainingReport, title: str) -> None:
     os.close(fd)
     try:
         fig.savefig(tmp, dpi=100)
+        os.chmod(tmp, 0o644)
         os.replace(tmp, path)
     finally:
         plt.close(fig)
@@ -147,25 +148,22 @@ def load_descriptor_params(path: str | None) -> DescriptorParams:
 
 
 def task_vision_classes(path: str) -> list[str]:
-    """Vision classes a task file expects: `vision_classes`, or each state's `vision_class`
-    (default: the state's name) - the supervisor checks the same against the model."""
+    """Vision classes a task file expects: `vision.classes` (as the supervisor reads them), else
+    each state's `vision_class` (default: the state's name)."""
     try:
         with open(path) as f:
             task = yaml.safe_load(f)
     except (OSError, yaml.YAMLError) as e:
         raise VisionDataError(f"{path}: cannot read task file: {e}") from None
-    if isinstance(task, dict) and isinstance(task.get("vision_classes"), list):
-        return [str(c) for c in task["vision_classes"]]
+    vision = task.get("vision") if isinstance(task, dict) else None
+    if isinstance(vision, dict) and isinstance(vision.get("classes"), list):
+        return [str(c) for c in vision["classes"]]
     states = task.get("states") if isinstance(task, dict) else None
-    if not isinstance(states, list | dict) or not states:
-        raise VisionDataError(f"{path}: task file has no 'states' (or 'vision_classes') list")
-    items = states.items() if isinstance(states, dict) else enumerate(states)
+    if not isinstance(states, list) or not states:
+        raise VisionDataError(f"{path}: task file has neither vision.classes nor a states list")
     classes = []
-    for key, state in items:
-        if isinstance(state, dict):
-            name = state.get("vision_class", state.get("name", key))
-        else:
-            name = state
+    for state in states:
+        name = state.get("vision_class", state.get("name")) if isinstance(state, dict) else state
         if str(name) not in classes:
             classes.append(str(name))
     return classes

@@ -59,7 +59,7 @@ def validate_view_set(spec: dict, source: str) -> None:
     require(kind in KINDS, source, f"{label}.kind", kind, f"need one of {sorted(KINDS)}")
     for key in spec:
         require(key in KINDS[kind] | OPTIONAL, source, f"{label}.{key}", spec[key], "unknown key")
-    for key in KINDS[kind]:
+    for key in sorted(KINDS[kind]):
         require(key in spec, source, f"{label}.{key}", None, f"missing for kind {kind}")
     count = spec.get("count", 0)
     require(isinstance(count, int) and count >= 1, source, f"{label}.count", count, "need >= 1")

@@ -75,6 +75,7 @@ def write_goal_view(views_dir: str, view: GoalView) -> str:
         fs.write("task", view.task)
         fs.write("view_id", view.view_id)
         fs.release()
+        os.chmod(tmp, 0o755)  # mkdtemp makes 0700
         if os.path.isdir(target):  # replace: move the old one aside, then swap in the new one
             old = tempfile.mkdtemp(prefix=f".{view.view_id}.old.", dir=views_dir)
             os.replace(target, os.path.join(old, "view"))

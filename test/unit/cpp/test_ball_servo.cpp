@@ -22,8 +22,7 @@ oc::CommandSpec ballCommand(double speed) {
 
 // A detector that sees balls (base frame) through the simulated camera.
 oc::BallDetectionSet detect(const std::vector<Eigen::Vector3d>& balls_base,
-                            const Eigen::Isometry3d& T_base_camera, double now,
-                            bool with_depth) {
+                            const Eigen::Isometry3d& T_base_camera, double now, bool with_depth) {
   const oc::CameraIntrinsics c = testCamera();
   oc::BallDetectionSet set;
   set.time = now;
@@ -43,7 +42,7 @@ oc::BallDetectionSet detect(const std::vector<Eigen::Vector3d>& balls_base,
 
 struct BallRun {
   Eigen::Isometry3d end;
-  double min_gap = INFINITY;
+  double final_offset = INFINITY;  // horizontal distance of the tool origin from the near ball
 };
 
 // Tool tilted ~17 degrees from pointing down, over the drawer.
@@ -71,7 +70,8 @@ BallRun run(bool with_depth, double floor_z) {
     // floor contact: a spring pushing the tool up (environment force on the tool, tool frame)
     const double depth = floor_z - tool.translation().z();
     in.wrench.setZero();
-    if (depth > 0) in.wrench.head<3>() = tool.linear().transpose() * Eigen::Vector3d(0, 0, 3000 * depth);
+    if (depth > 0)
+      in.wrench.head<3>() = tool.linear().transpose() * Eigen::Vector3d(0, 0, 3000 * depth);
     const oc::BallDetectionSet balls =
         detect({near_ball, far_ball}, kin->cameraPose(in.q), k * dt, with_depth);
     oc::TickInputs ti = in.at(k * dt);
@@ -81,11 +81,9 @@ BallRun run(bool with_depth, double floor_z) {
     EXPECT_FALSE(out.holding) << out.hold_reason;
     if (out.holding) break;
     in.q += out.qdot * dt;
-    r.min_gap = std::min(r.min_gap, (tool.translation() - near_ball).head<2>().norm());
   }
   r.end = kin->toolPose(in.q);
-  const Eigen::Vector2d offset = (r.end.translation() - near_ball).head<2>();
-  r.min_gap = offset.norm();
+  r.final_offset = (r.end.translation() - near_ball).head<2>().norm();
   return r;
 }
 
@@ -93,13 +91,13 @@ BallRun run(bool with_depth, double floor_z) {
 
 TEST(BallServo, PointsDownDescendsAndCentresOverTheClosestBall) {
   const BallRun r = run(true, -10.0);
-  EXPECT_LT(r.min_gap, 5e-3);  // over the near ball, not the far one
+  EXPECT_LT(r.final_offset, 5e-3);  // over the near ball, not the far one
   EXPECT_GT(r.end.linear().col(2).dot(Eigen::Vector3d(0, 0, -1)), std::cos(0.02));
 }
 
 TEST(BallServo, DepthFromApparentRadiusWhenTheDetectorHasNoDepth) {
   const BallRun r = run(false, -10.0);
-  EXPECT_LT(r.min_gap, 5e-3);
+  EXPECT_LT(r.final_offset, 5e-3);
 }
 
 TEST(BallServo, ForceGuardStopsTheDescentOnContact) {

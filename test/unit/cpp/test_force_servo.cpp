@@ -69,8 +69,8 @@ TEST(ForceServo, ApproachesThePlateAndSettlesAtMinusFiveNewtons) {
   EXPECT_NEAR(run.final_wrench[2], -5.0, 0.05);
   EXPECT_NEAR(run.final_wrench[0], 0.0, 1e-6);
   // the other axes were held by the stiffness: no lateral drift, no rotation
-  const Eigen::Vector3d moved = run.start.linear().transpose() *
-                                (run.end.translation() - run.start.translation());
+  const Eigen::Vector3d moved =
+      run.start.linear().transpose() * (run.end.translation() - run.start.translation());
   EXPECT_LT(moved.head<2>().norm(), 1e-3);
   EXPECT_NEAR(moved.z(), 0.01 + 5.0 / 2000.0, 1e-3);  // gap + spring compression
   EXPECT_LT(Eigen::AngleAxisd(run.start.linear().transpose() * run.end.linear()).angle(), 0.01);
@@ -88,8 +88,8 @@ TEST(ForceServo, SlidesAlongXWhileKeepingTheContactForce) {
   c.speed = 0.02;
   const ServoRun run = simulate(c, 5.0, 0.005);
   EXPECT_NEAR(run.final_wrench[2], -5.0, 0.1);
-  const Eigen::Vector3d moved = run.start.linear().transpose() *
-                                (run.end.translation() - run.start.translation());
+  const Eigen::Vector3d moved =
+      run.start.linear().transpose() * (run.end.translation() - run.start.translation());
   EXPECT_NEAR(moved.x(), 0.02 * 5.0, 0.01);
   EXPECT_LT(std::abs(moved.y()), 2e-3);
 }

@@ -264,3 +264,64 @@ TEST_F(RenderedScene, ClosedLoopOnRenderedImagesConverges) {
   EXPECT_LT(last_px, 1.5);
   EXPECT_LT((kin_->cameraPose(in.q).translation() - T_goal_.translation()).norm(), 5e-3);
 }
+
+TEST(Ibvs, ExternalServoLawIsUsedOnlyForItsOwnActivationAndWhileFresh) {
+  auto kin = loadKinematics();
+  const Eigen::Isometry3d T_goal = kin->cameraPose(workingConfiguration());
+  const auto points = pointScene(T_goal);
+  auto view = pointGoalView(points, T_goal);
+  oc::CoreParams params;
+  oc::ControllerCore core(*kin, params, {view});
+  auto snapshot = std::make_shared<oc::FeatureSnapshot>();
+  snapshot->view_index = 0;
+  for (size_t i = 0; i < points.size(); ++i)
+    snapshot->features.push_back({static_cast<int>(i), points[i], 0.0});
+  IbvsInputs in;
+  in.q = workingConfiguration();
+  in.q[0] += 0.05;
+  in.command = ibvsCommand("goal");
+  in.features = snapshot;
+  oc::TickInputs ti = in.at(1.0);
+  ti.ibvs_law_external = true;
+  oc::TickOutput out = core.tick(ti);  // activates; no law result yet
+  EXPECT_NE(out.hold_reason.find("servo law not computed yet"), std::string::npos);
+  const auto activation = core.ibvsActivation();
+  ASSERT_TRUE(activation);
+  EXPECT_EQ(activation->view_index, 0);
+  EXPECT_EQ(core.activeViewIndex(), 0);
+
+  // What the servo-law thread computes, with its own controller instance.
+  oc::IbvsController ibvs(params.ibvs);
+  ibvs.activate(activation->command, activation->view_index, view);
+  oc::RobotState state;
+  state.q = in.q;
+  state.tool = kin->toolPose(in.q);
+  state.camera = kin->cameraPose(in.q);
+  oc::IbvsLawResult law = ibvs.law(state, snapshot.get(), 1.0);
+  law.activation_id = activation->id;
+  ti.ibvs_law = &law;
+  out = core.tick(ti);
+  EXPECT_FALSE(out.holding) << out.hold_reason;
+  // Same output as the law run inside the tick.
+  oc::ControllerCore sync(*kin, params, {view});
+  sync.tick(in.at(1.0));
+  const oc::TickOutput reference = sync.tick(in.at(1.0));
+  EXPECT_LT((out.qdot - reference.qdot).norm(), 1e-9);
+  EXPECT_GT(out.qdot.norm(), 1e-3);
+
+  ti.now = 1.0 + params.ibvs.law_timeout + 0.001;  // the law thread stalled
+  ti.joint_time = ti.command_time = ti.image_time = ti.now;
+  EXPECT_NE(core.tick(ti).hold_reason.find("servo law stale"), std::string::npos);
+
+  // A new activation (switch away and back) never uses the old activation's result.
+  oc::CommandSpec other = ibvsCommand("goal");
+  other.sequence = 2;
+  in.command = other;
+  oc::TickInputs switched = in.at(1.0);
+  switched.ibvs_law_external = true;
+  switched.ibvs_law = &law;
+  out = core.tick(switched);
+  EXPECT_TRUE(out.holding);
+  EXPECT_NE(out.hold_reason.find("servo law not computed yet"), std::string::npos);
+  EXPECT_NE(core.ibvsActivation()->id, activation->id);
+}

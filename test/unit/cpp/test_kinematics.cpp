@@ -13,7 +13,7 @@ using obs_controllers::KinematicsFrames;
 namespace {
 
 // libbarrett wam7w.conf, T_i = Rz(theta) Tz(d) Tx(a) Rx(alpha); (alpha, a, d).
-const double kDh[7][3] = {{-M_PI / 2, 0, 0},      {M_PI / 2, 0, 0},  {-M_PI / 2, 0.045, 0.55},
+const double kDh[7][3] = {{-M_PI / 2, 0, 0},     {M_PI / 2, 0, 0},    {-M_PI / 2, 0.045, 0.55},
                           {M_PI / 2, -0.045, 0}, {-M_PI / 2, 0, 0.3}, {M_PI / 2, 0, 0},
                           {0, 0, 0.0609}};
 

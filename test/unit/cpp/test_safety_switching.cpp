@@ -98,8 +98,8 @@ class CoreTest : public ::testing::Test {
  protected:
   void SetUp() override {
     kin_ = loadKinematics();
-    core_ = std::make_unique<oc::ControllerCore>(*kin_, params_,
-                                                 std::vector<std::shared_ptr<const oc::GoalView>>());
+    core_ = std::make_unique<oc::ControllerCore>(
+        *kin_, params_, std::vector<std::shared_ptr<const oc::GoalView>>());
     in_.q = workingConfiguration();
   }
   oc::TickOutput send(const oc::CommandSpec& cmd, double now) {

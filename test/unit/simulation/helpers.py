@@ -1,5 +1,6 @@
 """Shared set-ups for the simulation tests (no ROS)."""
 
+import mujoco
 import numpy as np
 
 from online_behavior_selection.simulation.kinematics import solve_tool_pose
@@ -22,8 +23,6 @@ def place_arm(world, position, rotation, starts):
             world.data.qpos[world.arm_qpos] = q
             world.data.qvel[:] = 0.0
             world.set_arm_reference(q, np.zeros(7))
-            import mujoco
-
             mujoco.mj_forward(world.model, world.data)
             return q
     raise AssertionError(f"no IK solution for {position}")

@@ -72,7 +72,10 @@ def test_deflated_hand_drops_the_ball(params):
     assert not ground_truth.ball_grasped(world, ground_truth.ContactSummary(world), 0)
 
 
-HORIZONTAL_STARTS = [[0.0, 1.04, 0.0, 1.17, 0.0, -0.64, 0.0], [0.0, 0.72, 0.0, 2.21, 0.0, -1.36, 0.0]]
+HORIZONTAL_STARTS = [
+    [0.0, 1.04, 0.0, 1.17, 0.0, -0.64, 0.0],
+    [0.0, 0.72, 0.0, 2.21, 0.0, -1.36, 0.0],
+]
 PRE_CURL = 0.35  # DESIGN.md §6: pre-curled so the fingertips point down
 
 
@@ -99,7 +102,12 @@ def test_hand_grasps_the_handle_and_pulls_the_drawer_open(params):
         world.step()
     tare = np.concatenate(world.ft_load())
     stage, since = "approach", 0
+    phases = []
     for k in range(6000):
+        if k % 50 == 0:
+            now = ground_truth.phase(world, ground_truth.ContactSummary(world))
+            if not phases or phases[-1] != now:
+                phases.append(now)
         if k % 5 == 0:  # 100 Hz controller
             load = np.concatenate(world.ft_load()) - tare
             up = (d.site_xmat[world.ft_site].reshape(3, 3) @ load[:3])[2]
@@ -127,3 +135,7 @@ def test_hand_grasps_the_handle_and_pulls_the_drawer_open(params):
     assert world.drawer_opening() > 0.25
     assert ground_truth.finger_links_touching(world, contacts, world.handle_geoms) >= 4
     assert ground_truth.phase(world, contacts) == "drawer_open"
+    # the true phase went through the task's states in order (contact may flicker in between)
+    order = ["pregrasp", "front_plate_contact", "handle_grasped", "drawer_open"]
+    firsts = [phases.index(state) for state in order]
+    assert firsts == sorted(firsts), phases

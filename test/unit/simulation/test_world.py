@@ -4,6 +4,7 @@ import mujoco
 import numpy as np
 from helpers import frame, place_arm
 
+from online_behavior_selection.simulation.kinematics import solve_tool_pose
 from online_behavior_selection.simulation.world import Drawer, World
 
 HORIZONTAL_STARTS = [
@@ -60,7 +61,6 @@ def test_ft_reads_hand_weight_in_free_air(params):
 
 def test_pressing_the_plate_reads_the_contact_force_on_the_ft_sensor(params):
     world = World(params, "drawer", seed=3)
-    plate_x = world.drawer_front_distance  # noqa: F841 (documented helper)
     axis = world.drawer_axis_world()  # out of the cabinet, toward the robot
     front = world.data.xpos[world.drawer_body]
     tip = params.hand.link_count * params.hand.link_length + params.hand.link_radius
@@ -71,9 +71,6 @@ def test_pressing_the_plate_reads_the_contact_force_on_the_ft_sensor(params):
         world.step()
     tare, tare_t = world.ft_load()
     # drive the servo 2 cm further in: the fingertips press on the plate
-    q_in = q.copy()
-    from online_behavior_selection.simulation.kinematics import solve_tool_pose
-
     q_in = solve_tool_pose(world, target - axis * 0.02, R, q_start=q)
     world.set_arm_reference(q_in, np.zeros(7))
     for _ in range(1000):

@@ -130,11 +130,11 @@ def test_check_classes_names_missing_extra_and_task_file(trained):
     model, _ = trained
     model.check_classes(list(reversed(CLASSES)), "drawer.yaml")  # order does not matter
     with pytest.raises(VisionModelError) as error:
-        model.check_classes(["free_space", "pre_grasp", "handle_grasped"], "tasks/drawer.yaml")
+        model.check_classes(["drawer_far", "pregrasp_view", "handle_grasped"], "tasks/drawer.yaml")
     message = str(error.value)
     assert "tasks/drawer.yaml" in message
     assert "missing from model: ['handle_grasped']" in message
-    assert "not in task: ['front_plate']" in message
+    assert "not in task: ['front_plate_view']" in message
 
 
 @pytest.mark.parametrize(

@@ -13,7 +13,7 @@ UP = [0.0, 1.0, 0.0]
 HANDLE = [0.0, 0.165, 0.0]
 VIEW_SETS = [
     {
-        "label": "free_space",
+        "label": "drawer_far",
         "kind": "distance",
         "count": 40,
         "target": [0.0, 0.1, 0.0],
@@ -26,7 +26,7 @@ VIEW_SETS = [
         "up": UP,
     },
     {
-        "label": "pre_grasp",
+        "label": "pregrasp_view",
         "kind": "sphere",
         "count": 40,
         "eye": [0.0, 0.165, 0.25],
@@ -36,7 +36,7 @@ VIEW_SETS = [
         "up": UP,
     },
     {
-        "label": "front_plate",
+        "label": "front_plate_view",
         "kind": "disk",
         "count": 40,
         "eye": [0.0, 0.23, 0.09],

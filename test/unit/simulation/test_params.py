@@ -1,0 +1,74 @@
+"""World parameter files: a bad value stops the simulator with one line naming file, key, value;
+the same seed gives the same episode, different seeds different layouts."""
+
+import pathlib
+
+import numpy as np
+import pytest
+import yaml
+
+from online_behavior_selection.simulation.params import ParamError
+from online_behavior_selection.simulation.world import World, WorldLayout
+from online_behavior_selection.simulation.world_params import DEFAULT_WORLD_FILE, load_world_params
+
+
+def write_variant(tmp_path, section, key, value):
+    data = yaml.safe_load(pathlib.Path(DEFAULT_WORLD_FILE).read_text())
+    if value is None:
+        del data[section][key]
+    else:
+        data[section][key] = value
+    path = tmp_path / "world.yaml"
+    path.write_text(yaml.safe_dump(data))
+    return path
+
+
+@pytest.mark.parametrize(
+    "section, key, value, shown",
+    [
+        ("physics", "timestep", 0.5, "0.5"),
+        ("physics", "timestep", "fast", "'fast'"),
+        ("robot", "kp", [1.0, 2.0], "[1.0, 2.0]"),
+        ("hand", "finger_count", 2.5, "2.5"),
+        ("camera", "width", 0, "0"),
+        ("balls", "colour", "green", "'green'"),
+        ("drawer", "travel", None, "missing"),
+    ],
+)
+def test_bad_world_values_are_refused(tmp_path, section, key, value, shown):
+    path = write_variant(tmp_path, section, key, value)
+    with pytest.raises(ParamError) as err:
+        load_world_params(path)
+    message = str(err.value)
+    assert str(path) in message and f"{section}.{key}" in message and shown in message
+    assert "\n" not in message
+
+
+def test_unreadable_world_file_is_named(tmp_path):
+    with pytest.raises(ParamError, match="nothing.yaml"):
+        load_world_params(tmp_path / "nothing.yaml")
+
+
+def test_same_seed_same_episode_other_seed_other_layout():
+    params = load_world_params()
+    a, b, c = (WorldLayout(params, "balls", s) for s in (3, 3, 4))
+    assert np.array_equal(a.arm_q, b.arm_q) and np.array_equal(a.balls_xy, b.balls_xy)
+    assert not np.array_equal(a.arm_q, c.arm_q)
+    assert not np.allclose(a.balls_xy, c.balls_xy)
+    worlds = [World(params, "drawer", seed=7) for _ in range(2)]
+    push = [(worlds[0].palm_body, np.array([0.0, 20.0, 0.0]), np.zeros(3))]
+    for _ in range(300):
+        for w in worlds:
+            w.step([(w.palm_body, push[0][1], push[0][2])])
+    assert np.array_equal(worlds[0].data.qpos, worlds[1].data.qpos)
+
+
+def test_seeded_ranges_are_respected():
+    params = load_world_params()
+    for seed in range(20):
+        layout = WorldLayout(params, "drawer", seed)
+        nominal = np.array(params.robot.start_drawer)
+        assert np.all(np.abs(layout.arm_q - nominal) <= params.robot.start_jitter)
+        front = np.array(params.cabinet.front_xyz_drawer[:2])
+        assert np.all(np.abs(layout.cabinet_xy - front) <= params.cabinet.jitter_xy)
+        assert abs(layout.cabinet_yaw - params.cabinet.yaw) <= params.cabinet.jitter_yaw
