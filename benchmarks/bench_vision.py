@@ -9,6 +9,8 @@
 
 Usage (after `source tools/env.sh`):
     python benchmarks/bench_vision.py [--frames 200]
+    python benchmarks/bench_vision.py --model M.pkl --bags held_out.bag   # e.g. simulator views
+With --model/--bags, (1) times that model on the bags' images instead (and reports accuracy).
 One core: OpenCV and BLAS are limited to one thread and the process is pinned to one CPU.
 """
 
@@ -18,6 +20,7 @@ for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
     os.environ[_var] = "1"
 
 import argparse  # noqa: E402
+import itertools  # noqa: E402
 import pathlib  # noqa: E402
 import sys  # noqa: E402
 import time  # noqa: E402
@@ -75,6 +78,30 @@ def bench_likelihoods(frames: int):
     return rate
 
 
+def bench_likelihoods_on_bags(model_path: str, bags: list, frames: int):
+    from online_behavior_selection.vision.bag_io import read_labelled_images
+    from online_behavior_selection.vision.classifier import VisionModel
+
+    model = VisionModel.load(model_path)
+    samples = [(s.image, s.label) for s in itertools.islice(read_labelled_images(bags), frames)]
+    model.predict_log_proba(samples[0][0])  # warm-up
+    times, correct = [], 0
+    for image, label in samples:
+        t = time.perf_counter()
+        log_p = model.predict_log_proba(image)
+        times.append(time.perf_counter() - t)
+        correct += log_p is not None and model.classes[int(np.argmax(log_p))] == label
+    rate = len(times) / sum(times)
+    p = model.params
+    print(
+        f"vision likelihoods: {rate:6.1f} /s on one core ({percentiles(times)}), "
+        f"{len(times)} frames of {[os.path.basename(b) for b in bags]}, scale {p.image_scale}, "
+        f"<= {p.max_keypoints} keypoints, {p.vocabulary_size} words; accuracy "
+        f"{correct / len(samples):.3f}"
+    )
+    return rate
+
+
 def bench_detections(frames: int):
     from online_behavior_selection.vision.ball_detector import (
         BallDetector,
@@ -108,11 +135,19 @@ def bench_detections(frames: int):
 def main():
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--frames", type=int, default=200)
+    parser.add_argument("--model", help="time this vision model ...")
+    parser.add_argument("--bags", nargs="+", help="... on these labelled bags' images")
     args = parser.parse_args()
+    if bool(args.model) != bool(args.bags):
+        parser.error("--model and --bags go together")
     if hasattr(os, "sched_setaffinity"):
         os.sched_setaffinity(0, {sorted(os.sched_getaffinity(0))[0]})
     cv2.setNumThreads(1)
-    rates = [bench_likelihoods(args.frames), bench_detections(args.frames)]
+    if args.model:
+        likelihoods = bench_likelihoods_on_bags(args.model, args.bags, args.frames)
+    else:
+        likelihoods = bench_likelihoods(args.frames)
+    rates = [likelihoods, bench_detections(args.frames)]
     ok = all(r >= TARGET_PER_S for r in rates)
     print(f"target >= {TARGET_PER_S:.0f}/s each: {'met' if ok else 'NOT met'}")
     return 0 if ok else 1

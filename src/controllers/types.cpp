@@ -38,7 +38,10 @@ std::string validateCommand(const CommandSpec& cmd,
                             const std::function<bool(const std::string&)>& known_view) {
   if (cmd.type != kHold && cmd.type != kIbvs && cmd.type != kBallServo && cmd.type != kImpedance)
     return "unknown controller type " + std::to_string(cmd.type);
-  if (!std::isfinite(cmd.hand_inflation) || cmd.hand_inflation < 0.0 || cmd.hand_inflation > 1.0)
+  // HOLD may carry a negative inflation: "keep the hand as it is" (msg/ControllerCommand.msg).
+  const bool keep_hand = cmd.type == kHold && cmd.hand_inflation < 0.0;
+  if (!std::isfinite(cmd.hand_inflation) ||
+      (!keep_hand && (cmd.hand_inflation < 0.0 || cmd.hand_inflation > 1.0)))
     return "hand_inflation " + num(cmd.hand_inflation) + " outside [0, 1]";
   if (cmd.type == kIbvs) {
     if (!std::isfinite(cmd.servo_gain) || cmd.servo_gain < 0.0)

@@ -162,6 +162,7 @@ TEST_F(CoreTest, HoldCommandStopsImmediatelyAndKeepsTheHandInflated) {
   hold.sequence = 2;
   hold.type = oc::kHold;
   hold.reason = "supervisor lost";
+  hold.hand_inflation = -1.0;  // the supervisor's HOLD: "keep the hand as it is"
   const oc::TickOutput out = send(hold, 0.002);
   EXPECT_TRUE(out.holding);
   EXPECT_EQ(out.qdot.norm(), 0.0);
