@@ -71,7 +71,7 @@ balls:
   mass: 0.10
   friction: 1.0
   rgba: [0.80, 1.0, 0.10, 1.0]   # fluorescent yellow-green, absent from every texture
-  max_distance_from_plate: 0.13  # balls start within this of the front plate (within reach)
+  max_distance_from_plate: 0.11  # balls start within this of the front plate (in reach top-down)
 camera:
   width: 640
   height: 480

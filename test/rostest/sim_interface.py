@@ -18,6 +18,7 @@ from online_behavior_selection.simulation.node import WamRTJointVel
 VELOCITY = np.array([0.10, -0.10, 0.08, 0.12, 0.15, -0.15, 0.20])
 COMMAND_PERIOD = 0.01  # 100 Hz, like a controller
 STREAM_UNTIL = 2.0  # s sim time
+BAD_FROM, BAD_UNTIL = 1.3, 1.4  # wrong length / NaN commands in the middle of the stream
 END = 3.0
 
 
@@ -85,7 +86,11 @@ class SimInterfaceTest(unittest.TestCase):
             self.joint_log.append((t, np.array(msg.position)))
             self.stamps["joint_states"].append(t)
         if t <= STREAM_UNTIL and t >= self.next_command - 1e-9:
-            self.cmd.publish(WamRTJointVel(velocities=VELOCITY.tolist()))
+            velocities = VELOCITY.tolist()
+            if BAD_FROM <= t < BAD_UNTIL:  # a careful driver ignores these, keeps streaming
+                k = round(t / COMMAND_PERIOD)
+                velocities = [5.0] * 6 if k % 2 else [5.0] * 6 + [float("nan")]
+            self.cmd.publish(WamRTJointVel(velocities=velocities))
             self.next_command += COMMAND_PERIOD
         self.ack.publish(Header(stamp=msg.header.stamp, frame_id="sim_interface_test"))
         if t >= END:

@@ -57,8 +57,9 @@ class CameraRenderer:
         mujoco.mjr_readPixels(self._rgb, self._depth, self.rect, self.context)
         rgb = np.flipud(self._rgb).copy()
         # zero-far depth map: d = n (f - z) / (z (f - n)), so z = n f / (n + d (f - n))
-        raw = np.flipud(self._depth).astype(np.float64)
-        z = self.near * self.far / (self.near + raw * (self.far - self.near))
+        raw = np.flipud(self._depth)
+        n, f = np.float32(self.near), np.float32(self.far)
+        z = (n * f) / (n + raw * (f - n))
         valid = (z >= self.cam.depth_min) & (z <= self.cam.depth_max)
         depth_mm = np.where(valid, np.round(z * 1000.0), 0).astype(np.uint16)
         return rgb, depth_mm

@@ -153,11 +153,14 @@ class SupervisorNode:
 
     def _on_wrench(self, msg):
         now = rospy.get_time()
-        if self.params.wrench_type == "stamped":
-            stamp = msg.header.stamp.to_sec() or now
-            w = msg.wrench
+        # Header stamps are kept as rospy.Time: a float round trip truncates nanoseconds, and
+        # the simulator's lockstep compares ack stamps exactly.
+        if self.params.wrench_type == "stamped" and not msg.header.stamp.is_zero():
+            stamp_ros, w = msg.header.stamp, msg.wrench
         else:
-            stamp, w = now, msg
+            stamp_ros = rospy.Time.now()
+            w = msg.wrench if self.params.wrench_type == "stamped" else msg
+        stamp = stamp_ros.to_sec()
         raw = [w.force.x, w.force.y, w.force.z, w.torque.x, w.torque.y, w.torque.z]
         self._last["wrench"] = now
         self._received["wrench"] += 1
@@ -167,7 +170,7 @@ class SupervisorNode:
             problem = self.wrench_proc.check_reading(raw)
             if problem is not None:
                 self._reject("wrench", f"{self.params.wrench_topic}: {problem}")
-            self._ack_wrench(stamp)
+            self._ack_wrench(stamp_ros)
             return
         with self._lock:
             env = self.wrench_proc.process(raw, R, stamp)
@@ -182,15 +185,16 @@ class SupervisorNode:
         if rejection is not None:
             self._reject("wrench", f"{self.params.wrench_topic}: {rejection}")
         elif env is not None:
-            self._publish_wrench(env, stamp)
-            self._publish_decision(decision, stamp)
+            self._publish_wrench(env, stamp_ros)
+            self._publish_decision(decision, stamp_ros)
         else:
             self._publish_hold(self._hold_reason)
-        self._ack_wrench(stamp)
+        self._ack_wrench(stamp_ros)
 
     def _on_image(self, msg: Image):
-        stamp = msg.header.stamp.to_sec() or rospy.get_time()
-        self._image_pending_stamp = stamp
+        self._image_pending_stamp = (
+            msg.header.stamp if not msg.header.stamp.is_zero() else rospy.Time.now()
+        )
         self._received["image"] += 1
         img, problem = image_to_bgr(msg)
         log_proba = None
@@ -254,12 +258,12 @@ class SupervisorNode:
             k for k, lim in limits.items() if self._last[k] is None or now - self._last[k] > lim
         ]
 
-    def _publish_decision(self, d, stamp):
+    def _publish_decision(self, d, stamp_ros):
         stale = self.stale_inputs()
         stale = [s for s in stale if s != "wrench"]  # this sample is fresh by definition
         names = self.core.state_names
         b = Belief()
-        b.header.stamp = rospy.Time.from_sec(stamp)
+        b.header.stamp = stamp_ros
         b.task, b.method, b.states = self.task.task, self.params.method, names
         b.probabilities = d.belief.tolist()
         b.ft_log_likelihood = d.ft_log_likelihood.tolist()
@@ -275,9 +279,9 @@ class SupervisorNode:
         elif d.changed or self._command_msg is None or self._command_msg.type == 0:
             self._publish_command(command_fields(spec, names[d.selected_index]), d.sequence)
 
-    def _publish_wrench(self, env, stamp):
+    def _publish_wrench(self, env, stamp_ros):
         m = WrenchStamped()
-        m.header.stamp = rospy.Time.from_sec(stamp)
+        m.header.stamp = stamp_ros
         m.header.frame_id = self.params.tool_frame
         f, t = m.wrench.force, m.wrench.torque
         f.x, f.y, f.z, t.x, t.y, t.z = (float(v) for v in env)
@@ -323,7 +327,7 @@ class SupervisorNode:
         pending = self._image_pending_stamp
         if pending is not None and pending <= stamp:
             return  # an image of this time is still being classified
-        h = Header(stamp=rospy.Time.from_sec(stamp), frame_id=rospy.get_name())
+        h = Header(stamp=stamp, frame_id=rospy.get_name())
         self.pub_ack.publish(h)
 
 

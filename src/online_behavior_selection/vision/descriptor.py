@@ -18,7 +18,7 @@ SIFT_DESCRIPTOR_SIZE = 128
 class DescriptorParams:
     """Preprocessing that must be identical at training and at run time (stored in the model)."""
 
-    image_scale: float = 0.5  # downscale before SIFT: 640x480 -> 320x240 keeps >= 30 Hz on a core
+    image_scale: float = 0.4  # downscale before SIFT: 640x480 -> 256x192 keeps >= 30 Hz on a core
     max_keypoints: int = 200  # SIFT keeps the strongest; describing them is half the cost
     vocabulary_size: int = 200
     min_keypoints: int = 5  # fewer keypoints than this is no evidence, not a confident class

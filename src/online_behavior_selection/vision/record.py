@@ -186,7 +186,7 @@ def histogram_from_patch_dir(patch_dir: str, out_path: str) -> int:
         patches.append(patch)
     if not patches:
         raise VisionDataError(f"{patch_dir}: no patch PNGs")
-    hist = histogram_from_patches(patches, metadata={"patch_dir": os.path.abspath(patch_dir)})
+    hist = histogram_from_patches(patches, metadata={"patch_dir": patch_dir})
     save_histogram(out_path, hist)
     return len(patches)
 

@@ -106,7 +106,10 @@ def _record_bag(args) -> None:
     rospy.loginfo(f"record_views: recording to {args.bag}; Ctrl-C to stop")
     try:
         while not rospy.is_shutdown():
-            rospy.sleep(0.01)
+            try:
+                rospy.sleep(0.01)
+            except rospy.ROSInterruptException:  # Ctrl-C: finish the bag below
+                break
             if camera.latest is None:
                 continue
             msg, _ = camera.latest

@@ -2,6 +2,7 @@
 the train_vision CLI end to end, and its one-line errors for bad bags, topics and classes."""
 
 import os
+import pathlib
 
 import cv2
 import numpy as np
@@ -147,4 +148,52 @@ def test_histogram_mode_builds_the_detector_file_from_patch_pngs(tmp_path):
     assert (
         record.main(["histogram", "--patches", str(tmp_path), "--out", str(tmp_path / "x.npz")])
         == 1
+    )
+
+
+def test_renderer_hooks_poses_and_scene_randomisation(tmp_path):
+    """The simulator plugs in as render(T) -> image (or a tuple led by it) plus
+    randomize_scene(rng) before each top-down view; the bag holds the poses it was given."""
+    seen, shuffles = [], []
+
+    def render(T):
+        seen.append(T)
+        return np.full((48, 64, 3), len(seen) % 256, np.uint8), np.zeros((48, 64), np.uint16)
+
+    view_sets = [
+        {"label": "top_down", "kind": "top_down", "count": 3, "centre": [0.8, 0.0, 0.2]}
+        | {"height_m": [0.2, 0.3], "half_extent_m": [0.05, 0.05]},
+        {"label": "view_front", "kind": "sphere", "count": 2, "eye": [0.3, 0.0, 0.6]}
+        | {"target": [0.8, 0.0, 0.3], "radius_m": 0.02},
+    ]
+    bag = str(tmp_path / "hooks.bag")
+    counts = record.record_rendered_views(render, view_sets, bag, 5, shuffles.append)
+    assert counts == {"top_down": 3, "view_front": 2}
+    assert len(shuffles) == 3  # only before the top-down views
+    samples = list(read_labelled_images([bag]))
+    assert [s.label for s in samples] == ["top_down"] * 3 + ["view_front"] * 2
+    assert [int(s.image[0, 0, 0]) for s in samples] == [1, 2, 3, 4, 5]
+    from rosbags.highlevel import AnyReader
+
+    with AnyReader([pathlib.Path(bag)]) as reader:
+        conns = [c for c in reader.connections if c.topic == "/vision/camera_pose"]
+        poses = [reader.deserialize(raw, c.msgtype).pose for c, _, raw in reader.messages(conns)]
+    for pose, T in zip(poses, seen, strict=True):
+        np.testing.assert_allclose([pose.position.x, pose.position.y, pose.position.z], T[:3, 3])
+        q = pose.orientation
+        R = rotation_from_quaternion(q.x, q.y, q.z, q.w)
+        np.testing.assert_allclose(R, T[:3, :3], atol=1e-9)
+    with pytest.raises(VisionDataError, match="no BGR uint8 image for top_down"):
+        record.record_rendered_views(lambda T: None, view_sets, str(tmp_path / "bad.bag"))
+    assert not os.path.exists(tmp_path / "bad.bag")
+    assert not os.path.exists(tmp_path / "bad.bag.partial")
+
+
+def rotation_from_quaternion(x, y, z, w):
+    return np.array(
+        [
+            [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+            [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+            [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
+        ]
     )

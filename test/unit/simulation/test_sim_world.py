@@ -2,7 +2,7 @@
 
 import mujoco
 import numpy as np
-from helpers import frame, place_arm
+from sim_helpers import frame, place_arm
 
 from online_behavior_selection.simulation.kinematics import solve_tool_pose
 from online_behavior_selection.simulation.world import Drawer, World
@@ -70,8 +70,8 @@ def test_pressing_the_plate_reads_the_contact_force_on_the_ft_sensor(params):
     for _ in range(300):
         world.step()
     tare, tare_t = world.ft_load()
-    # drive the servo 2 cm further in: the fingertips press on the plate
-    q_in = solve_tool_pose(world, target - axis * 0.02, R, q_start=q)
+    # drive the servo 13 mm further in (3 mm past touching): the fingertips press on the plate
+    q_in = solve_tool_pose(world, target - axis * 0.013, R, q_start=q)
     world.set_arm_reference(q_in, np.zeros(7))
     for _ in range(1000):
         world.step()

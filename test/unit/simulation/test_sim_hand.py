@@ -3,7 +3,7 @@ inflated it carries the ball while the arm lifts, deflated the ball falls out.""
 
 import mujoco
 import numpy as np
-from helpers import frame, place_arm
+from sim_helpers import frame, place_arm
 
 from online_behavior_selection.simulation import ground_truth
 from online_behavior_selection.simulation.kinematics import solve_tool_pose
