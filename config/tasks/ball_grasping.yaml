@@ -18,7 +18,7 @@ ft:
   # free-space covariance I6(2, 2, 2, 1/2, 1/2, 1/2): contact here is less predictable
   default_covariance_diagonal: [2, 2, 2, 0.5, 0.5, 0.5]
 vision:
-  model: null                   # FT-only until a model is trained (see doc/vision.md)
+  model: config/vision/ball_grasping.pkl    # doc/vision_training_sim.md; null = FT only
   classes: [view_front, view_high, view_steep, top_down]
 views_dir: config/views/ball_grasping
 states:

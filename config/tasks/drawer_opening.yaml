@@ -20,7 +20,7 @@ ft:
   # free-space covariance I6(1/5, 1/5, 1/5, 1/20, 1/20, 1/20); used by every state below
   default_covariance_diagonal: [0.2, 0.2, 0.2, 0.05, 0.05, 0.05]
 vision:
-  model: null                   # FT-only until a model is trained (see doc/vision.md)
+  model: config/vision/drawer_opening.pkl   # doc/vision_training_sim.md; null = FT only
   classes: [drawer_far, pregrasp_view, front_plate_view]
 views_dir: config/views/drawer_opening
 states:

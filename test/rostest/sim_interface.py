@@ -9,6 +9,7 @@ import numpy as np
 import rosgraph
 import rospy
 import rostest
+from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import PoseStamped, Wrench
 from sensor_msgs.msg import CameraInfo, Image, JointState
 from std_msgs.msg import Header
@@ -47,6 +48,8 @@ class SimInterfaceTest(unittest.TestCase):
         rospy.Subscriber("/camera/color/image_raw", Image, self._on_color)
         rospy.Subscriber("/camera/aligned_depth_to_color/image_raw", Image, self._stamp("depth"))
         rospy.Subscriber("/camera/color/camera_info", CameraInfo, self._on_info)
+        self.diagnostics = None
+        rospy.Subscriber("/diagnostics", DiagnosticArray, self._on_diag)
         # wait until the publishers are connected before the first ack releases the sim
         while self.cmd.get_num_connections() == 0 or self.ack.get_num_connections() == 0:
             time.sleep(0.05)  # wall clock: sim time does not advance before the first ack
@@ -72,6 +75,11 @@ class SimInterfaceTest(unittest.TestCase):
         with self.lock:
             self.stamps["color"].append(msg.header.stamp.to_sec())
             self.color = msg
+
+    def _on_diag(self, msg):
+        for status in msg.status:
+            if status.name == "wam_sim: driver":
+                self.diagnostics = {kv.key: kv.value for kv in status.values}
 
     def _on_info(self, msg):
         with self.lock:
@@ -128,6 +136,11 @@ class SimInterfaceTest(unittest.TestCase):
             self.assertAlmostEqual(rates[key], 30.0, delta=1.5, msg=key)
         self.assertEqual((self.info.width, self.info.height), (self.color.width, self.color.height))
         self.assertEqual(self.color.encoding, "rgb8")
+        # the bad commands were counted (5 wrong length, 5 NaN in 0.1 s at 100 Hz), none applied
+        counts = self.diagnostics
+        self.assertIsNotNone(counts)
+        self.assertEqual((int(counts["bad_length"]), int(counts["not_finite"])), (5, 5))
+        self.assertEqual(int(counts["first_ignored"]), 1)
 
 
 if __name__ == "__main__":

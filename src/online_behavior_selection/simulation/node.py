@@ -15,6 +15,7 @@ import warnings
 
 import numpy as np
 import rospy
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import Pose, PoseArray, PoseStamped, TransformStamped, Wrench, WrenchStamped
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import CameraInfo, Image, JointState
@@ -52,6 +53,7 @@ class WamJointMove(JointMove):
 
 GROUND_TRUTH_PERIOD = 0.02  # s of sim time (50 Hz)
 RTF_REPORT_PERIOD = 10.0  # s of sim time
+DIAGNOSTICS_PERIOD = 1.0  # s of sim time
 
 
 def _pose(pos, quat_wxyz):
@@ -202,6 +204,7 @@ class WamSim:
         self.pub_phase = rospy.Publisher(gt + "phase", String, queue_size=5)
         self.pub_drawer_pose = rospy.Publisher(gt + "drawer_pose", PoseStamped, queue_size=5)
         self.pub_rtf = rospy.Publisher("/sim/real_time_factor", Float64, queue_size=5)
+        self.pub_diag = rospy.Publisher("/diagnostics", DiagnosticArray, queue_size=5)
         self._setup_tf()
 
         rospy.Subscriber(
@@ -392,6 +395,19 @@ class WamSim:
         self.pub_drawer_pose.publish(dp)
         self.tf.sendTransform(self._transform("world", "drawer", dpos, dquat, stamp))
 
+    def _publish_counts(self, stamp, rtf):
+        counts = dict(self.rules.counts)
+        counts.update(bad_inflation=self.bad_inflation, lockstep_timeouts=self.lockstep_timeouts)
+        status = DiagnosticStatus(name="wam_sim: driver", hardware_id="wam_sim")
+        ignored = counts["bad_length"] + counts["not_finite"] + counts["bad_inflation"]
+        status.level = DiagnosticStatus.WARN if ignored or counts["lockstep_timeouts"] else 0
+        status.message = f"{ignored} bad commands ignored, {counts['lockstep_timeouts']} timeouts"
+        status.values = [KeyValue(k, str(v)) for k, v in counts.items()]
+        status.values.append(KeyValue("real_time_factor", f"{rtf:.3f}"))
+        arr = DiagnosticArray(status=[status])
+        arr.header.stamp = stamp
+        self.pub_diag.publish(arr)
+
     # -- time ---------------------------------------------------------------------------------
     def _wait_for_acks(self, t):
         if not self.lockstep_nodes:
@@ -439,6 +455,7 @@ class WamSim:
         next_frame = 0.0
         in_flight = []  # (capture stamp, occluded)
         next_gt = 0.0
+        next_diag, last_rtf = DIAGNOSTICS_PERIOD, float("nan")
         wall0, sim0 = time.monotonic(), w.time
         report_wall, report_sim = wall0, sim0
         contacts = ground_truth.ContactSummary(w)
@@ -483,9 +500,12 @@ class WamSim:
                     time.sleep(lag)
             elif round(t / self.dt) % self.lockstep_every == 0:
                 self._wait_for_acks(t)
+            if t >= next_diag - 1e-9:
+                self._publish_counts(stamp, last_rtf)
+                next_diag += DIAGNOSTICS_PERIOD
             if t - report_sim >= RTF_REPORT_PERIOD:
                 now = time.monotonic()
-                rtf = (t - report_sim) / max(now - report_wall, 1e-9)
+                rtf = last_rtf = (t - report_sim) / max(now - report_wall, 1e-9)
                 self.pub_rtf.publish(Float64(rtf))
                 rospy.loginfo(f"wam_sim: t={t:.1f} s, real-time factor {rtf:.2f}")
                 report_wall, report_sim = now, t
