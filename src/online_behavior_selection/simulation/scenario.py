@@ -23,7 +23,9 @@ import numpy as np
 
 from online_behavior_selection.simulation import ground_truth
 from online_behavior_selection.simulation.params import Checker, ParamError, load_yaml
+from online_behavior_selection.simulation.world import Drawer
 
+PULL_GAP = 0.3  # s below the pull force that end one pull
 SILENCEABLE_TOPICS = ("joint_states", "pose", "fts", "camera")
 CONDITIONS = ("time", "ee_within", "first_pull", "ball_grasped", "balls_removed", "ee_over_drawer")
 ACTIONS = (
@@ -127,6 +129,7 @@ class ScenarioRunner:
         self.active = []  # [action, start, end]
         self.pull_count = 0
         self._was_pulling = False
+        self._last_pull_time = -math.inf
         self.first_pull_seen = False
         self.grasp_count = 0
         self._grasped = set()
@@ -147,19 +150,24 @@ class ScenarioRunner:
         if key == "balls_removed":
             return len(ground_truth.balls_removed(w)) == value
         if key == "ee_over_drawer":
-            return (
-                w.drawer_front_distance(w.tool_position_world()) < 0.0
-                and w.tool_position_world()[2] > 0.34 + w.data.xpos[w.drawer_body][2]
-            )
+            tool = w.tool_position_world()
+            floor = w.data.xpos[w.drawer_body][2] + Drawer.FLOOR_Z
+            return w.drawer_front_distance(tool) < 0.0 and tool[2] > floor
         raise KeyError(key)
 
     def _track(self, contacts):
         w = self.world
-        now_pulling = ground_truth.pulling(w, contacts)
-        if now_pulling and not self._was_pulling:
-            self.pull_count += 1
-            self.first_pull_seen = True
-        self._was_pulling = now_pulling
+        t = w.time
+        # a pull lasts until the force has stayed below threshold for PULL_GAP (contact chatter
+        # would otherwise count one pull many times)
+        if ground_truth.pulling(w, contacts):
+            if not self._was_pulling:
+                self.pull_count += 1
+                self.first_pull_seen = True
+            self._was_pulling = True
+            self._last_pull_time = t
+        elif self._was_pulling and t - self._last_pull_time > PULL_GAP:
+            self._was_pulling = False
         grasped = {
             i for i in range(len(w.ball_bodies)) if ground_truth.ball_grasped(w, contacts, i)
         }

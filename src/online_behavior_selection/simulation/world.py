@@ -8,7 +8,8 @@ only (no welds, no equality constraints).
 
 Frames (see doc/interfaces.md and doc/simulation.md): world z up, the robot base at
 robot.base_xyz facing +x; the cabinet frame has x along the front face's outward normal (toward
-the robot), z up, origin at the front face centre on the floor; the drawer slides along it.
+the robot), z up, origin at the front face centre at the cabinet foot (on its plinth, if
+any); the drawer slides along x.
 """
 
 import math

@@ -254,6 +254,7 @@ class BallDetector:
             return None
         p = self.params
         K = np.asarray(K, float)
+        image_bgr = np.ascontiguousarray(image_bgr)  # views (flipped, cropped) are fine too
         back = self.backprojection(image_bgr)
         _, mask = cv2.threshold(back, p.backprojection_threshold, 255, cv2.THRESH_BINARY)
         if p.seed_threshold > p.backprojection_threshold:

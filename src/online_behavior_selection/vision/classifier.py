@@ -80,7 +80,7 @@ class VisionModel:
         if reason is not None:
             self.last_rejection = reason
             return None
-        descriptors = self._extractor.descriptors(image)
+        descriptors = self._extractor.descriptors(np.ascontiguousarray(image))
         if len(descriptors) < self.params.min_keypoints:
             self.last_rejection = (
                 f"{len(descriptors)} SIFT keypoints (need {self.params.min_keypoints})"

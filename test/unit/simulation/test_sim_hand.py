@@ -7,6 +7,7 @@ from sim_helpers import frame, place_arm
 
 from online_behavior_selection.simulation import ground_truth
 from online_behavior_selection.simulation.kinematics import solve_tool_pose
+from online_behavior_selection.simulation.scenario import ScenarioRunner, load_scenario
 from online_behavior_selection.simulation.world import Drawer, World
 
 DOWN_STARTS = [[0.5, 0.3, 0.0, 2.2, 0.0, 0.6, 0.0], [0.0, 0.14, 0.0, 2.5, 0.0, -0.27, 0.0]]
@@ -79,12 +80,11 @@ HORIZONTAL_STARTS = [
 PRE_CURL = 0.35  # DESIGN.md §6: pre-curled so the fingertips point down
 
 
-def test_hand_grasps_the_handle_and_pulls_the_drawer_open(params):
+def scripted_handle_pull(world, steps=6000, runner=None):
     """The DESIGN.md §6 recipe, scripted on what the robot senses (tared FT) plus the servo:
     approach the plate, slide down it compliantly, stop when the bar pushes the fingers up,
-    inflate fully, pull straight back."""
-    world = World(params, "drawer", seed=2)
-    assert world.model.neq == 0
+    inflate fully, pull straight back. Returns (final stage, phases seen, opening per 10 ms)."""
+    params = world.params
     m, d = world.model, world.data
     axis = world.drawer_axis_world()  # out of the cabinet, toward the robot
     front = d.xpos[world.drawer_body].copy()
@@ -102,13 +102,15 @@ def test_hand_grasps_the_handle_and_pulls_the_drawer_open(params):
         world.step()
     tare = np.concatenate(world.ft_load())
     stage, since = "approach", 0
-    phases = []
-    for k in range(6000):
+    phases, openings = [], []
+    for k in range(steps):
+        contacts = ground_truth.ContactSummary(world) if runner or k % 50 == 0 else None
         if k % 50 == 0:
-            now = ground_truth.phase(world, ground_truth.ContactSummary(world))
+            now = ground_truth.phase(world, contacts)
             if not phases or phases[-1] != now:
                 phases.append(now)
         if k % 5 == 0:  # 100 Hz controller
+            openings.append(world.drawer_opening())
             load = np.concatenate(world.ft_load()) - tare
             up = (d.site_xmat[world.ft_site].reshape(3, 3) @ load[:3])[2]
             if stage == "approach":
@@ -129,7 +131,15 @@ def test_hand_grasps_the_handle_and_pulls_the_drawer_open(params):
             q_new = q if q_new is None else q_new
             world.set_arm_reference(q_new, (q_new - q) / 0.01)
             q = q_new
-        world.step()
+        external = runner.step(world.time, contacts).external if runner else ()
+        world.step(external)
+    return stage, phases, np.array(openings)
+
+
+def test_hand_grasps_the_handle_and_pulls_the_drawer_open(params):
+    world = World(params, "drawer", seed=2)
+    assert world.model.neq == 0
+    stage, phases, _ = scripted_handle_pull(world)
     contacts = ground_truth.ContactSummary(world)
     assert stage == "pull"
     assert world.drawer_opening() > 0.25
@@ -139,3 +149,21 @@ def test_hand_grasps_the_handle_and_pulls_the_drawer_open(params):
     order = ["pregrasp", "front_plate_contact", "handle_grasped", "drawer_open"]
     firsts = [phases.index(state) for state in order]
     assert firsts == sorted(firsts), phases
+
+
+def test_scenario_holds_the_drawer_shut_at_the_first_pull(params, tmp_path):
+    path = tmp_path / "hold.yaml"
+    path.write_text(
+        "task: drawer\nevents:\n  - when: {first_pull: true}\n"
+        "    do: {hold_drawer: {duration: 1.5, max_force: 100.0}}\n"
+    )
+    world = World(params, "drawer", seed=2)
+    runner = ScenarioRunner(load_scenario(path), world, log=lambda _m: None)
+    _, _, openings = scripted_handle_pull(world, steps=6000, runner=runner)
+    assert len(runner.fired_log) == 1
+    assert runner.pull_count == 1  # one continuous pull, however the contact chatters
+    fired = runner.fired_log[0][0]
+    # while held (1.5 s from the first pull) the drawer stays shut; afterwards it opens
+    held = openings[int((fired - 0.4) / 0.01) : int((fired - 0.4 + 1.4) / 0.01)]
+    assert held.max() < 0.01
+    assert openings[-1] > 0.1
