@@ -39,8 +39,11 @@ PALM_MASS = 0.30
 # Tool (end-effector) frame: front edge of the palm, where the fingers start. Axes as the
 # sensor's: z approach, x toward the palm side (fingers curl toward +x), y = z cross x.
 TOOL_OFFSET = PALM_OFFSET + PALM_LENGTH
-# Camera below the hand (on the +x side), facing forward. Optical frame: z forward, y = tool x.
-CAMERA_XYZ = (0.075, 0.0, 0.045)
+# Camera beside the hand (tool -y side, slightly toward +x), facing forward. Optical frame:
+# z forward, y = tool x. The paper mounts it "below the hand"; our fingers curl toward +x, and a
+# camera below them looked into the pre-curled fingers (measured: 40-60 % of the image). From the
+# side, the curled finger tips stay below the image and straight fingers touch only its edge.
+CAMERA_XYZ = (0.06, -0.085, 0.045)
 CAMERA_RPY = (0.0, 0.0, -PI / 2)
 
 

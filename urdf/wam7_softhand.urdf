@@ -258,7 +258,7 @@
   <joint name="camera_color_optical_frame_joint" type="fixed">
     <parent link="wam/ft_sensor_link"/>
     <child link="camera_color_optical_frame"/>
-    <origin xyz="0.075 0 0.045" rpy="0 0 -1.570796327"/>
+    <origin xyz="0.06 -0.085 0.045" rpy="0 0 -1.570796327"/>
   </joint>
   <link name="camera_color_optical_frame">
     <visual>

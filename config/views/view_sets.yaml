@@ -7,7 +7,8 @@
 # axis is at (0.035, 0, 0.40), the drawer floor at z 0.34, plate top 0.477, slot top 0.48).
 # eye/target/up give the centre view of the camera optical frame (z toward target, image top
 # toward up). In the drawer task (tool z toward the cabinet, tool x down) the camera sits
-# 0.08 m behind and 0.075 m below the tool origin: camera eye = tool + (0.08, 0, -0.075).
+# 0.08 m behind, 0.085 m to the side and 0.06 m below the tool origin:
+# camera eye = tool + (0.08, 0.085, -0.06) (urdf: CAMERA_XYZ in tools/generate_urdf.py).
 # Sizes in metres, angles in degrees. seed / held_out_seed draw the training and the held-out
 # poses; world seeds (cabinet pose jitter, ball places) follow from them, views_per_world
 # consecutive samples share one world.
@@ -22,8 +23,8 @@ tasks:
       # front-plate views)
       drawer_far:
         kind: range
-        eye: [0.70, 0.0, 0.50]
-        target: [0.0, 0.0, 0.40]
+        eye: [0.7, 0.085, 0.515]
+        target: [0, 0.085, 0.415]
         distance: [0.30, 0.95]
         azimuth_deg: 25
         elevation_deg: 12
@@ -38,8 +39,8 @@ tasks:
       # tool z toward the cabinet, tool x down; a small sphere around it
       pregrasp_view:
         kind: sphere
-        eye: [0.20, 0.0, 0.445]
-        target: [0.0, 0.0, 0.445]
+        eye: [0.2, 0.085, 0.46]
+        target: [0, 0.085, 0.46]
         radius: 0.025
         angle_deg: 3
         hand_inflation: 0.35
@@ -51,8 +52,8 @@ tasks:
       # the plate (tool at x 0.065), anywhere on a disk above the handle
       front_plate_view:
         kind: disk
-        eye: [0.145, 0.0, 0.46]
-        target: [0.0, 0.0, 0.46]
+        eye: [0.145, 0.085, 0.475]
+        target: [0, 0.085, 0.475]
         disk_axes: [y, z]
         radius: 0.06
         angle_deg: 2
