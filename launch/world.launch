@@ -30,5 +30,5 @@
   </node>
 
   <node if="$(eval record != '')" pkg="rosbag" type="record" name="record"
-        args="-O $(arg record) /wam/joint_states /wam/pose /fts/fts_states /fts/wrench_stamped /hand/inflation /wam/jnt_vel_cmd /camera/color/image_raw /camera/color/camera_info /camera/aligned_depth_to_color/image_raw /camera/aligned_depth_to_color/camera_info /sim/ground_truth/drawer_opening /sim/ground_truth/ball_poses /sim/ground_truth/balls_removed /sim/ground_truth/phase /supervisor/belief /supervisor/command /tf /tf_static /clock"/>
+        args="-O $(arg record) /wam/joint_states /wam/pose /fts/fts_states /fts/wrench_stamped /hand/inflation /wam/jnt_vel_cmd /camera/color/image_raw /camera/color/camera_info /camera/aligned_depth_to_color/image_raw /camera/aligned_depth_to_color/camera_info /sim/ground_truth/drawer_opening /sim/ground_truth/ball_poses /sim/ground_truth/balls_removed /sim/ground_truth/phase /supervisor/belief /supervisor/command /supervisor/wrench /controller/state /ball_detector/balls /tf /tf_static /clock"/>
 </launch>

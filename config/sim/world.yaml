@@ -58,8 +58,10 @@ cabinet:
   height: 0.50
 drawer:
   mass: 2.0
-  slide_friction: 5.0      # N, frictionloss of the prismatic joint
-  slide_damping: 5.0       # N·s/m
+  # A drawer on rollers: pulling it open must read well below the 5 N of the paper's 'drawer
+  # fully opened' model (its 'handle grasped' model expects Fz = 0 while pulling).
+  slide_friction: 1.5      # N, frictionloss of the prismatic joint
+  slide_damping: 2.0       # N·s/m
   travel: 0.30             # m, joint limit
   handle_radius: 0.010
   handle_length: 0.150

@@ -31,6 +31,7 @@ states:
       name: ibvs_to_pregrasp
       type: ibvs
       target_view: pregrasp       # recorded view with the hand in front of the handle
+      servo_gain: 1.0             # 1/s; the controller's default 0.5 took ~30 s in the simulator
       hand_inflation: 0.35        # pre-curl: finger tips point toward +x (down)
   - name: pregrasp
     ft: {mean: [0, 0, 0, 0, 0, 0]}
@@ -63,7 +64,7 @@ states:
       name: grasp_and_pull
       type: impedance
       motion_direction: [0, 0, -1]
-      speed: 0.05
+      speed: 0.03                 # slow enough for the fingers to close (valves: ~0.8/s)
       desired_wrench: [-5, 0, 0, 0, 0, 0]
       servo_axes: [fx]
       stiffness: [300, 300, 300, 15, 15, 15]
