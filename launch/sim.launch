@@ -42,6 +42,10 @@
     <arg name="load_robot_description" value="false"/>  <!-- world.launch loads it -->
   </include>
 
+  <!-- The ball detector feeds the controller's ball servo. It is not a lockstep node: it acks
+       per camera frame only, and the simulator waits for acks at every 2 ms step. -->
+  <include if="$(eval task == 'ball_grasping')" file="$(find online_behavior_selection)/launch/vision.launch"/>
+
   <node if="$(arg rviz)" pkg="rviz" type="rviz" name="rviz"
         args="-d $(find online_behavior_selection)/config/rviz/inspect.rviz"/>
 </launch>

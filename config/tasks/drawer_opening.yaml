@@ -50,7 +50,9 @@ states:
       name: slide_down_to_handle
       type: impedance
       motion_direction: [1, 0, 0]
-      speed: 0.03
+      # Blocked by the handle, the admittance settles where speed x damping (100 N s/m) plus
+      # the 1 N deadband balance the push: 0.06 m/s presses the handle with about 7 N.
+      speed: 0.06
       desired_wrench: [0, 0, -5, 0, 0, 0]
       servo_axes: [fz]
       stiffness: [300, 300, 300, 15, 15, 15]
