@@ -11,13 +11,14 @@ Starts its own ROS master on a free port, so it does not disturb other graphs.
 import argparse
 import os
 import pathlib
-import socket
 import subprocess
 import sys
 import threading
 import time
 
 import numpy as np
+
+from online_behavior_selection.private_master import start_master
 
 REPO = pathlib.Path(__file__).resolve().parents[1]
 
@@ -52,25 +53,11 @@ def physics_and_render():
     return step, contacts, render
 
 
-def free_port():
-    with socket.socket() as s:
-        s.bind(("localhost", 0))
-        return s.getsockname()[1]
-
-
 def lockstep_rtf(rate, sim_seconds, period):
     """Run wam_sim in lockstep with one acking consumer; returns (RTF, frames, timeouts)."""
-    port = free_port()
-    env = dict(os.environ, ROS_MASTER_URI=f"http://localhost:{port}")
-    master = subprocess.Popen(
-        ["rosmaster", "--core", "-p", str(port)],
-        env=env,
-        stdout=subprocess.DEVNULL,
-        stderr=subprocess.DEVNULL,
-    )
+    master, env = start_master()
     sim = None
     try:
-        os.environ["ROS_MASTER_URI"] = env["ROS_MASTER_URI"]
         import rosgraph
 
         for _ in range(100):

@@ -10,9 +10,7 @@ Usage: tools/bench.sh supervisor   (or: source tools/env.sh; python benchmarks/b
 """
 
 import argparse
-import os
 import pathlib
-import socket
 import subprocess
 import sys
 import time
@@ -42,22 +40,10 @@ def bench_core(task_name, n):
     return (n - 1) / dt
 
 
-def free_port():
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
-
-
 def bench_node(seconds, rate_hz):
-    port = free_port()
-    env = dict(os.environ, ROS_MASTER_URI=f"http://127.0.0.1:{port}")
-    os.environ["ROS_MASTER_URI"] = env["ROS_MASTER_URI"]
-    master = subprocess.Popen(
-        ["rosmaster", "--core", "-p", str(port)],
-        env=env,
-        stdout=subprocess.DEVNULL,
-        stderr=subprocess.DEVNULL,
-    )
+    from online_behavior_selection.private_master import start_master
+
+    master, env = start_master()
     node = None
     try:
         time.sleep(1.0)

@@ -15,12 +15,12 @@ import pathlib
 import platform
 import shutil
 import signal
-import socket
 import subprocess
 import sys
 import tempfile
 import time
 
+from ..private_master import free_port
 from .monitor import EpisodeLimits, EpisodeMonitor
 from .records import RECORD_VERSION, atomic_write_json, condition_label, trial_path
 
@@ -49,12 +49,6 @@ def scenario_file(task: str, condition: str) -> pathlib.Path:
     if condition in ("light", "strong"):
         return SCENARIO_DIR / f"{SIM_TASK[task]}_{condition}.yaml"
     return pathlib.Path(condition).resolve()
-
-
-def free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
 
 
 def _wait_for_param(name, timeout):
