@@ -37,11 +37,17 @@ tasks:
         held_out_seed: 111
       # pre-grasp: the hand just in front of the handle (tool at x 0.12, 0.12 above the bar),
       # tool z toward the cabinet, tool x down; a small sphere around it
+      # pre-grasp: around the pre-grasp view and along the approach corridor up to the plate
+      # (camera 0.145 m = finger tips touching). Near the plate this overlaps front_plate_view on
+      # purpose: there the two look alike (the paper, §IV-B) and the FT contact force decides.
       pregrasp_view:
-        kind: sphere
+        kind: range
         eye: [0.2, 0.085, 0.46]
         target: [0, 0.085, 0.46]
-        radius: 0.025
+        distance: [0.145, 0.225]
+        azimuth_deg: 4
+        elevation_deg: 4
+        target_jitter: 0.02
         angle_deg: 3
         hand_inflation: 0.35
         count: 120
