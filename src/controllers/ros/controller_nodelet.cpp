@@ -235,6 +235,9 @@ class ControllerNodelet : public nodelet::Nodelet {
 
   std::mutex depth_mutex_;  // callbacks only
   std::deque<cv_bridge::CvImageConstPtr> depth_queue_;
+  // A colour image whose depth had not arrived yet (cameras and the simulator publish colour
+  // first): paired when that depth comes, instead of being dropped.
+  sensor_msgs::Image::ConstPtr unpaired_color_;
 
   std::mutex frame_mutex_;  // callbacks <-> image thread only
   std::condition_variable frame_ready_;
@@ -562,9 +565,16 @@ void ControllerNodelet::onDepth(const sensor_msgs::Image::ConstPtr& msg) {
     reject("depth image", &bad_images_, e.what());
     return;
   }
-  std::lock_guard<std::mutex> lock(depth_mutex_);
-  depth_queue_.push_back(depth);
-  while (depth_queue_.size() > 4) depth_queue_.pop_front();
+  sensor_msgs::Image::ConstPtr color;
+  {
+    std::lock_guard<std::mutex> lock(depth_mutex_);
+    depth_queue_.push_back(depth);
+    while (depth_queue_.size() > 4) depth_queue_.pop_front();
+    if (unpaired_color_ && std::abs((unpaired_color_->header.stamp - msg->header.stamp).toSec()) <=
+                               config_.image_pair_tolerance)
+      color.swap(unpaired_color_);
+  }
+  if (color) onColor(color);  // outside the lock: onColor takes it again to pair
 }
 
 bool ControllerNodelet::nearestJoints(const ros::Time& stamp, Eigen::VectorXd* q) {
@@ -605,7 +615,11 @@ void ControllerNodelet::onColor(const sensor_msgs::Image::ConstPtr& msg) {
       if (dt <= best) best = dt, depth = d;
     }
   }
-  if (!depth) return;  // depth for this frame not here (yet): not an error, the next one pairs
+  if (!depth) {  // depth for this frame not here yet: not an error, onDepth pairs it
+    std::lock_guard<std::mutex> lock(depth_mutex_);
+    unpaired_color_ = msg;
+    return;
+  }
   if (depth->image.cols != camera->width || depth->image.rows != camera->height) {
     reject("depth image", &bad_images_, "size differs from camera_info");
     return;

@@ -163,8 +163,12 @@ class WamSim:
         )
         self.ft = FtSensorModel(self.params.ft_sensor, self.seed)
         self.scenario = None
+        # Every disturbance the scenario applies is also published, for episode records.
+        self.pub_disturbance = rospy.Publisher("/sim/disturbances", String, queue_size=20)
         if scenario_file:
-            self.scenario = ScenarioRunner(load_scenario(scenario_file), self.world, rospy.loginfo)
+            self.scenario = ScenarioRunner(
+                load_scenario(scenario_file), self.world, self._log_disturbance
+            )
 
         self.lock = threading.Lock()
         self.pending = []  # (kind, payload) from callbacks, applied at the next step
@@ -222,6 +226,10 @@ class WamSim:
         if self.params.camera.rate_hz > 0:
             self.camera = CameraWorker(self.world.model, self.params.camera)
         self.camera_info = self._camera_info()
+
+    def _log_disturbance(self, text):
+        rospy.loginfo(text)
+        self.pub_disturbance.publish(String(text))
 
     # -- callbacks (other threads): queue for the physics loop ------------------------------
     def _on_jnt_vel(self, msg):
