@@ -98,6 +98,9 @@ class LockstepTest(unittest.TestCase):
 
         ack = self.step(Q_WORKING)
         self.assertEqual(ack.frame_id, "/controller")
+        # The command of that step travels on another connection than its ack and may land
+        # after it: let it arrive before counting, or it is counted among the next 200.
+        time.sleep(0.2)
         with self.cond:
             start_commands = self.commands
         steps = 200
