@@ -3,7 +3,7 @@ OBS_REPO="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 OBS_BUILD_ROOT="${OBS_BUILD_ROOT:-${XDG_CACHE_HOME:-$HOME/.cache}/online_behavior_selection/$(printf %s "$OBS_REPO" | sha1sum | cut -c1-12)}"
 OBS_WS="${OBS_WS:-$OBS_BUILD_ROOT/ws}"
 OBS_VENV="${OBS_VENV:-$OBS_BUILD_ROOT/venv}"
-export PATH="$OBS_VENV/bin:/usr/local/sbin:/usr/sbin:/usr/bin:/sbin:/bin"
+export PATH="$OBS_VENV/bin:/usr/local/sbin:/usr/sbin:/usr/bin:/sbin:/bin:$PATH"  # system dirs before pyenv/conda
 unset PYTHONPATH PYENV_VERSION
 export MUJOCO_GL="${MUJOCO_GL:-egl}"
 export ROS_PYTHON_VERSION=3

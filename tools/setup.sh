@@ -16,7 +16,7 @@ die() { echo "setup.sh: error: $*" >&2; exit 1; }
 say() { echo "setup.sh: $*"; }
 
 # Another interpreter earlier on PATH (pyenv, conda) cannot see Debian's ROS Python.
-export PATH="$VENV/bin:/usr/local/sbin:/usr/sbin:/usr/bin:/sbin:/bin"
+export PATH="$VENV/bin:/usr/local/sbin:/usr/sbin:/usr/bin:/sbin:/bin:$PATH"
 # A workspace sourced in the calling shell would become an underlay of this one: start clean.
 unset PYTHONPATH PYENV_VERSION CMAKE_PREFIX_PATH ROS_PACKAGE_PATH LD_LIBRARY_PATH PKG_CONFIG_PATH
 
