@@ -48,6 +48,15 @@ def image_to_bgr(msg: Image):
     return np.ascontiguousarray(img[:, :, :3]), None
 
 
+# A stale image only removes vision evidence; any other stale input means HOLD.
+EVIDENCE_ONLY_INPUTS = ("image",)
+
+
+def inputs_that_hold(stale):
+    """The stale inputs that stop the arm."""
+    return [s for s in stale if s not in EVIDENCE_ONLY_INPUTS]
+
+
 class SupervisorNode:
     def __init__(self):
         try:
@@ -85,7 +94,6 @@ class SupervisorNode:
         self._image_pending_stamp = None  # stamp of a received image not yet classified
         self._wrench_done_stamp = None
         self._last_decision = None
-        self._hold_reason = "waiting for wrench and pose"
         self._command_msg = None
 
         self.pub_belief = rospy.Publisher("~belief", Belief, queue_size=20)
@@ -95,7 +103,7 @@ class SupervisorNode:
             rospy.Publisher("/lockstep/ack", Header, queue_size=20) if p.lockstep else None
         )
         rospy.Service("~tare", Trigger, self._on_tare)
-        self._publish_hold(self._hold_reason)
+        self._publish_hold("waiting for wrench and pose")
 
         rospy.Subscriber(p.pose_topic, PoseStamped, self._on_pose, queue_size=5, tcp_nodelay=True)
         wrench_type = WrenchStamped if p.wrench_type == "stamped" else Wrench
@@ -176,7 +184,6 @@ class SupervisorNode:
             env = self.wrench_proc.process(raw, R, stamp)
             rejection = self.wrench_proc.last_rejection
             if env is None:
-                self._hold_reason = "taring the FT sensor"
                 decision = None
             else:
                 decision = self.core.update(env, stamp)
@@ -188,7 +195,7 @@ class SupervisorNode:
             self._publish_wrench(env, stamp_ros)
             self._publish_decision(decision, stamp_ros)
         else:
-            self._publish_hold(self._hold_reason)
+            self._publish_hold("taring the FT sensor")
         self._ack_wrench(stamp_ros)
 
     def _on_image(self, msg: Image):
@@ -221,7 +228,7 @@ class SupervisorNode:
         dt = max(now - t_prev, 1e-9)
         self._diag_counts = (dict(self._received), now)
         stale = self.stale_inputs()
-        hard = [s for s in stale if s != "image"]
+        hard = inputs_that_hold(stale)
         level = (
             DiagnosticStatus.ERROR
             if hard
@@ -269,7 +276,7 @@ class SupervisorNode:
         b.ft_log_likelihood = d.ft_log_likelihood.tolist()
         b.vision_log_likelihood = d.vision_log_likelihood.tolist()
         b.map_state = names[d.map_index]
-        hard_stale = [s for s in stale if s != "image"]
+        hard_stale = inputs_that_hold(stale)
         spec = self.task.states[d.selected_index].controller
         b.active_controller = "hold" if hard_stale else spec.name
         b.stale_inputs = stale
@@ -310,7 +317,7 @@ class SupervisorNode:
     def _on_timer(self, _event):
         # Steady low-rate repeat for late joiners and watchdogs; also where stale FT is noticed,
         # since a silent wrench topic produces no callbacks.
-        stale = [s for s in self.stale_inputs() if s != "image"]
+        stale = inputs_that_hold(self.stale_inputs())
         if stale:
             self._publish_hold(f"stale input: {', '.join(stale)}")
         elif self._command_msg is not None:
