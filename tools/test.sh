@@ -27,7 +27,10 @@ rc=$?
 [ $rc -eq 0 ] || status=1
 
 echo "== catkin run_tests (gtest, rostest)"
-(cd "$OBS_WS" && catkin_make run_tests -j"$(nproc)" >"$OBS_WS/run_tests.log" 2>&1) || {
+# Build in parallel, run one test at a time: several rostests time 500 Hz streams, and two of them
+# sharing 2 cores made those timings flaky.
+(cd "$OBS_WS" && catkin_make tests -j"$(nproc)" >"$OBS_WS/run_tests.log" 2>&1 &&
+  catkin_make run_tests -j1 >>"$OBS_WS/run_tests.log" 2>&1) || {
   tail -60 "$OBS_WS/run_tests.log"; status=1; }
 if [ -d "$OBS_WS/build/test_results" ]; then
   catkin_test_results --verbose "$OBS_WS/build/test_results" >"$OBS_WS/catkin_test_results.log" 2>&1 || status=1

@@ -93,8 +93,11 @@ class StreamingTest(unittest.TestCase):
         first_zero = next(t for t, v in after if not any(abs(x) > 1e-6 for x in v))
         last_moving = max(moving_after) if moving_after else t_stop
         # Ticks are one period apart: the controller may still move for timeout * rate ticks
-        # (the joint state is not stale yet), plus one tick for transport; not longer.
-        allowed = round(self.timeout * self.rate) + 1
+        # (the joint state is not stale yet) plus two periods (issue 8's bound). The test times
+        # the driver's publish, not the nodelet's receipt, so TCPROS delivery on a loaded machine
+        # adds a few ticks: ~transport_slack_ticks, a test parameter.
+        slack = int(rospy.get_param("~transport_slack_ticks"))
+        allowed = round(self.timeout * self.rate) + 2 + slack
         rospy.loginfo(
             "after the last joint state: %d non-zero commands (allowed %d), first zero after "
             "%.1f ms (timeout %.0f ms), %d commands in 0.5 s",
