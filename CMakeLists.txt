@@ -8,7 +8,7 @@ if(NOT CMAKE_BUILD_TYPE)
 endif()
 
 find_package(catkin REQUIRED COMPONENTS
-  roscpp rospy std_msgs std_srvs sensor_msgs geometry_msgs message_generation
+  roscpp rospy std_msgs std_srvs sensor_msgs geometry_msgs diagnostic_msgs message_generation
   nodelet pluginlib cv_bridge kdl_parser)
 
 catkin_python_setup()

@@ -20,6 +20,7 @@
   <depend>std_srvs</depend>
   <depend>sensor_msgs</depend>
   <depend>geometry_msgs</depend>
+  <depend>diagnostic_msgs</depend>
   <depend>nodelet</depend>
   <depend>pluginlib</depend>
   <depend>cv_bridge</depend>

@@ -25,6 +25,9 @@ max_linear_speed: 0.15       # m/s at the tool origin
 max_angular_speed: 0.5       # rad/s
 joint_limit_margin: 0.05     # rad kept free before every URDF joint limit
 dls_damping: 0.02            # damped least squares lambda
+max_contact_force: 60.0      # N, above it: stop pushing, back off (0 = off; on: every controller
+                             # needs a fresh wrench, so a silent FT sensor holds the arm)
+force_backoff_speed: 0.02    # m/s, back-off speed along the contact force
 
 impedance:
   default_stiffness: [300.0, 300.0, 300.0, 10.0, 10.0, 10.0]  # used where the command says 0

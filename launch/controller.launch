@@ -3,9 +3,10 @@
   <arg name="manager" default="" doc="nodelet manager to load into; empty = standalone node"/>
   <arg name="views_dir" default="" doc="IBVS goal views directory"/>
   <arg name="rate" default="500" doc="command rate (Hz)"/>
-  <arg name="lockstep" default="false" doc="one tick per joint state and /lockstep/ack (sim)"/>
+  <arg name="lockstep" default="false" doc="one tick per joint state and /lockstep/ack; every colour frame acked on /lockstep/frame_ack (sim)"/>
   <arg name="backend" default="wam_driver" doc="wam_driver | ros_control"/>
   <arg name="load_robot_description" default="true"/>
+  <arg name="respawn" default="false" doc="nodelet only: the loader respawns (reloads it) when it exits"/>
   <arg name="config" default="$(find online_behavior_selection)/config/controller.yaml"/>
 
   <param if="$(arg load_robot_description)" name="robot_description"
@@ -21,6 +22,7 @@
   <remap from="jnt_vel_cmd" to="/wam/jnt_vel_cmd"/>
   <remap from="hand_inflation" to="/hand/inflation"/>
   <remap from="lockstep_ack" to="/lockstep/ack"/>
+  <remap from="lockstep_frame_ack" to="/lockstep/frame_ack"/>
 
   <node if="$(eval manager == '')" pkg="online_behavior_selection" type="controller_node"
         name="controller" output="screen" required="true">
@@ -31,7 +33,8 @@
     <param name="backend" value="$(arg backend)"/>
   </node>
   <node unless="$(eval manager == '')" pkg="nodelet" type="nodelet" name="controller"
-        args="load online_behavior_selection/ControllerNodelet $(arg manager)" output="screen">
+        args="load online_behavior_selection/ControllerNodelet $(arg manager)" output="screen"
+        respawn="$(arg respawn)">
     <rosparam command="load" file="$(arg config)"/>
     <param name="views_dir" value="$(arg views_dir)"/>
     <param name="rate" value="$(arg rate)"/>

@@ -10,11 +10,19 @@
   <arg name="rviz" default="false"/>
   <arg name="record" default="" doc="bag file to record to ('' = none)"/>
   <arg name="vision_model" default=""/>
+  <arg name="restartable" default="false" doc="true: the supervisor respawns and the controller is a nodelet in /nodelet_manager whose loader respawns (process-fault scenarios)"/>
+  <arg name="safety" default="$(find online_behavior_selection)/config/safety.yaml"/>
   <arg name="lockstep" value="$(eval not realtime)"/>
 
   <param name="/use_sim_time" value="true"/>
   <!-- the supervisor reads the stamped copy of the FT stream (exact sample times in lockstep) -->
   <param name="/wam_sim/publish_wrench_stamped" value="true"/>
+  <!-- Lockstep frame nodes (doc/interfaces.md): every consumer of camera frames that steers the
+       robot (supervisor vision, controller IBVS, ball detector) acks each frame, and the
+       simulator steps on only when all have processed it. The supervisor must have a vision
+       model (both shipped tasks do): one without it never says ready, costing the 30 s
+       start-up timeout. -->
+  <rosparam if="$(arg lockstep)" param="/wam_sim/lockstep_frame_nodes" subst_value="true">$(eval '[/supervisor, /controller, /ball_detector]' if task == 'ball_grasping' else '[/supervisor, /controller]')</rosparam>
 
   <include file="$(find online_behavior_selection)/launch/world.launch">
     <arg name="task" value="$(eval {'drawer_opening': 'drawer', 'ball_grasping': 'balls'}[task])"/>
@@ -34,17 +42,30 @@
          wam_node carries the same data -->
     <arg name="wrench_topic" value="/fts/wrench_stamped"/>
     <arg name="wrench_type" value="stamped"/>
+    <arg name="respawn" value="$(arg restartable)"/>
   </include>
 
   <include file="$(find online_behavior_selection)/launch/controller.launch">
     <arg name="views_dir" value="$(find online_behavior_selection)/config/views/$(arg task)"/>
     <arg name="lockstep" value="$(arg lockstep)"/>
     <arg name="load_robot_description" value="false"/>  <!-- world.launch loads it -->
+    <arg name="manager" value="$(eval 'nodelet_manager' if restartable else '')"/>
+    <arg name="respawn" value="$(arg restartable)"/>
   </include>
+  <node if="$(arg restartable)" pkg="nodelet" type="nodelet" name="nodelet_manager" args="manager"
+        output="screen" required="true"/>
 
-  <!-- The ball detector feeds the controller's ball servo. It is not a lockstep node: it acks
-       per camera frame only, and the simulator waits for acks at every 2 ms step. -->
-  <include if="$(eval task == 'ball_grasping')" file="$(find online_behavior_selection)/launch/vision.launch"/>
+  <!-- The safety envelope monitor (config/safety.yaml): counts violations for every episode. -->
+  <node pkg="online_behavior_selection" type="safety_monitor" name="safety_monitor" output="screen">
+    <param name="config" value="$(arg safety)"/>
+    <remap from="wrench" to="/supervisor/wrench"/>
+  </node>
+
+  <!-- The ball detector feeds the controller's ball servo: a lockstep frame node (acks each
+       frame on /lockstep/frame_ack), not a per-step lockstep node. -->
+  <include if="$(eval task == 'ball_grasping')" file="$(find online_behavior_selection)/launch/vision.launch">
+    <arg name="lockstep" value="$(arg lockstep)"/>
+  </include>
 
   <node if="$(arg rviz)" pkg="rviz" type="rviz" name="rviz"
         args="-d $(find online_behavior_selection)/config/rviz/inspect.rviz"/>

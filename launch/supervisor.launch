@@ -6,8 +6,10 @@
   <arg name="wrench_type" default="wrench"/>  <!-- wrench (wam_node) | stamped (e.g. netft) -->
   <arg name="vision_model" default=""/>        <!-- '' = as the task file says -->
   <arg name="lockstep" default="false"/>
+  <arg name="respawn" default="false" doc="true: restarted when it dies (fault episodes); false: it is required"/>
   <arg name="config" default="$(find online_behavior_selection)/config/supervisor.yaml"/>
-  <node pkg="online_behavior_selection" type="supervisor" name="supervisor" output="screen" required="true">
+  <node pkg="online_behavior_selection" type="supervisor" name="supervisor" output="screen"
+        required="$(eval not respawn)" respawn="$(arg respawn)">
     <rosparam command="load" file="$(arg config)"/>
     <param name="task" value="$(arg task)"/>
     <param name="method" value="$(arg method)"/>

@@ -59,7 +59,8 @@ std::string ControllerCore::staleReason(const TickInputs& in) const {
     return age("joint_states", in.now - in.joint_time);
   if (params_.command_timeout > 0.0 && in.now - in.command_time > params_.command_timeout)
     return age("command", in.now - in.command_time);
-  if (selected_type_ == kImpedance || selected_type_ == kBallServo) {
+  // The contact force guard (safety.h) needs the wrench whatever the controller.
+  if (selected_type_ == kImpedance || selected_type_ == kBallServo || safety_.forceGuardEnabled()) {
     if (!in.wrench) return "no valid wrench yet";
     if (in.now - in.wrench_time > params_.wrench_timeout)
       return age("wrench", in.now - in.wrench_time);
@@ -141,8 +142,11 @@ TickOutput ControllerCore::tick(const TickInputs& in) {
       out.controller = command_.controller;
       out.hand_inflation = hand_inflation_;
       out.error_norm = result.error_norm;
+      Eigen::Vector3d force_base = Eigen::Vector3d::Zero();  // environment on tool, base axes
+      if (safety_.forceGuardEnabled()) force_base = state_.tool.linear() * in.wrench->head<3>();
       out.qdot = safety_.toJointVelocities(state_.q, kinematics_.toolJacobian(state_.q),
-                                           result.twist, &out.saturation);
+                                           result.twist, &out.saturation,
+                                           safety_.forceGuardEnabled() ? &force_base : nullptr);
     }
   }
   out.switched = switched;

@@ -11,6 +11,19 @@ SafetyLimiter::SafetyLimiter(const JointLimits& limits, const SafetyParams& para
   velocity_limits_ = limits_.velocity.cwiseMin(params_.max_joint_velocity);
 }
 
+Vector6d SafetyLimiter::guardContactForce(const Vector6d& twist, const Eigen::Vector3d& force,
+                                          SaturationFlags* flags) const {
+  const double magnitude = force.norm();
+  if (!forceGuardEnabled() || !(magnitude > params_.max_contact_force)) return twist;
+  flags->force_guard = true;
+  const Eigen::Vector3d away = force / magnitude;  // the environment pushes the tool this way
+  Vector6d out = twist;
+  const double along = out.head<3>().dot(away);
+  if (along < 0.0) out.head<3>() -= along * away;  // no motion into the contact
+  out.head<3>() += params_.force_backoff_speed * away;
+  return out;
+}
+
 Vector6d SafetyLimiter::capTwist(const Vector6d& twist, SaturationFlags* flags) const {
   const double linear = twist.head<3>().norm();
   const double angular = twist.tail<3>().norm();
@@ -56,9 +69,12 @@ Eigen::VectorXd SafetyLimiter::limitJoints(const Eigen::VectorXd& q, const Eigen
 
 Eigen::VectorXd SafetyLimiter::toJointVelocities(const Eigen::VectorXd& q,
                                                  const Matrix6Xd& jacobian, const Vector6d& twist,
-                                                 SaturationFlags* flags) const {
+                                                 SaturationFlags* flags,
+                                                 const Eigen::Vector3d* contact_force) const {
   if (!twist.allFinite() || !q.allFinite()) return Eigen::VectorXd::Zero(q.size());
-  const Vector6d capped = capTwist(twist, flags);
+  if (contact_force && !contact_force->allFinite()) return Eigen::VectorXd::Zero(q.size());
+  const Vector6d guarded = contact_force ? guardContactForce(twist, *contact_force, flags) : twist;
+  const Vector6d capped = capTwist(guarded, flags);
   const Eigen::VectorXd qdot = limitJoints(q, dampedLeastSquares(jacobian, capped), flags);
   if (!qdot.allFinite()) return Eigen::VectorXd::Zero(q.size());
   return qdot;

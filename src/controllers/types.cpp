@@ -77,6 +77,8 @@ std::string validateParams(const CoreParams& p) {
       positive("max_angular_speed", p.safety.max_angular_speed),
       non_negative("joint_limit_margin", p.safety.joint_limit_margin),
       non_negative("dls_damping", p.safety.dls_damping),
+      non_negative("max_contact_force", p.safety.max_contact_force),
+      non_negative("force_backoff_speed", p.safety.force_backoff_speed),
       positive("joint_state_timeout", p.joint_state_timeout),
       positive("wrench_timeout", p.wrench_timeout),
       positive("image_timeout", p.image_timeout),

@@ -31,7 +31,7 @@ class BallDetectorNodeTest(unittest.TestCase):
         self.detections, self.acks = {}, set()
         self.lock = threading.Lock()
         rospy.Subscriber("/ball_detector/balls", BallDetections, self.on_balls)
-        rospy.Subscriber("/lockstep/ack", Header, self.on_ack)
+        rospy.Subscriber("/lockstep/frame_ack", Header, self.on_ack)
         self.colour = rospy.Publisher("/camera/color/image_raw", Image, queue_size=5)
         self.depth = rospy.Publisher(
             "/camera/aligned_depth_to_color/image_raw", Image, queue_size=5

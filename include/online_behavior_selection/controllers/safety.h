@@ -1,6 +1,6 @@
-// From a desired tool twist to safe joint velocities: Cartesian speed cap, damped least squares
-// through the Jacobian, joint-limit margin and joint velocity limits. Always applied, whatever
-// controller produced the twist.
+// From a desired tool twist to safe joint velocities: contact force guard, Cartesian speed cap,
+// damped least squares through the Jacobian, joint-limit margin and joint velocity limits.
+// Always applied, whatever controller produced the twist.
 #pragma once
 
 #include <Eigen/Core>
@@ -15,19 +15,31 @@ struct SafetyParams {
   double max_angular_speed = 0.5;    // rad/s
   double joint_limit_margin = 0.05;  // rad kept free before each URDF limit
   double dls_damping = 0.02;         // lambda of damped least squares (m, rad)
+  // Contact force guard: above this |F| (N) the tool stops pushing into the contact and backs
+  // off along the force. 0 = off. When on, every controller needs a fresh wrench to move.
+  double max_contact_force = 0.0;
+  double force_backoff_speed = 0.02;  // m/s, away from the contact while the guard is active
 };
 
 struct SaturationFlags {
   bool cartesian = false;       // the tool twist was scaled down to the speed cap
   bool joint_velocity = false;  // joint velocities were scaled down to their limits
   bool joint_limit = false;     // a joint inside its margin was stopped or slowed
-  bool any() const { return cartesian || joint_velocity || joint_limit; }
+  bool force_guard = false;     // the contact force was above the limit: pushing removed
+  bool any() const { return cartesian || joint_velocity || joint_limit || force_guard; }
 };
 
 class SafetyLimiter {
  public:
   SafetyLimiter(const JointLimits& limits, const SafetyParams& params);
 
+  // Contact force guard on a [v; w] twist (base axes), given the force the environment exerts on
+  // the tool (base axes): at or below max_contact_force (or with the guard off) the twist is
+  // unchanged; above it, the linear velocity component against the force (pushing into the
+  // contact) is removed and force_backoff_speed along the force is added.
+  Vector6d guardContactForce(const Vector6d& twist, const Eigen::Vector3d& force,
+                             SaturationFlags* flags) const;
+  bool forceGuardEnabled() const { return params_.max_contact_force > 0.0; }
   // Scales a [v; w] twist (base axes) down uniformly to the linear and angular caps.
   Vector6d capTwist(const Vector6d& twist, SaturationFlags* flags) const;
   // qdot = J^T (J J^T + lambda^2 I)^-1 twist.
@@ -37,9 +49,11 @@ class SafetyLimiter {
   // at limit - margin and stays zero beyond (motion away from the limit stays allowed).
   Eigen::VectorXd limitJoints(const Eigen::VectorXd& q, const Eigen::VectorXd& qdot,
                               SaturationFlags* flags) const;
-  // The whole chain: cap, DLS, limits. Non-finite input gives zeros.
+  // The whole chain: force guard (if contact_force is given), cap, DLS, limits. Non-finite
+  // input gives zeros.
   Eigen::VectorXd toJointVelocities(const Eigen::VectorXd& q, const Matrix6Xd& jacobian,
-                                    const Vector6d& twist, SaturationFlags* flags) const;
+                                    const Vector6d& twist, SaturationFlags* flags,
+                                    const Eigen::Vector3d* contact_force = nullptr) const;
 
   const Eigen::VectorXd& velocityLimits() const { return velocity_limits_; }
 

@@ -1,6 +1,7 @@
 // Thin ROS 1 wrapper of the controller core: reads and validates parameters, converts messages,
 // runs the 500 Hz tick on its own thread (or one tick per joint state in lockstep), SIFT matching
 // on an image thread, and streams joint velocities to the Barrett driver.
+#include <array>
 #include <atomic>
 #include <chrono>
 #include <condition_variable>
@@ -11,8 +12,10 @@
 #include <stdexcept>
 #include <string>
 #include <thread>
+#include <tuple>
 
 #include <cv_bridge/cv_bridge.h>
+#include <diagnostic_msgs/DiagnosticArray.h>
 #include <geometry_msgs/WrenchStamped.h>
 #include <nodelet/nodelet.h>
 #include <ros/ros.h>
@@ -57,7 +60,55 @@ class LatestSlot {
 template <typename T>
 struct Stamped {
   T value;
-  double time;  // receipt time on the controller clock
+  double time;  // receipt time on the controller clock (lockstep: the message's stamp)
+  ros::Time stamp = ros::Time(0);  // the message's header stamp
+};
+
+// Lockstep: the inputs another node publishes while it processes the samples of sim time t
+// (the supervisor's wrench and command) may reach this node before or after its own joint
+// state of t. A tick at t therefore uses only messages stamped before t, which were published
+// before the simulator advanced to t: the same messages whatever the load.
+template <typename T>
+class StampedHistory {
+ public:
+  void put(const std::shared_ptr<const Stamped<T>>& value) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    items_.push_back(value);
+    while (items_.size() > 16) items_.pop_front();
+  }
+  // Newest received whose stamp is before `before` (zero stamps count as before anything).
+  std::shared_ptr<const Stamped<T>> before(const ros::Time& before) const {
+    std::lock_guard<std::mutex> lock(mutex_);
+    for (auto it = items_.rbegin(); it != items_.rend(); ++it)
+      if ((*it)->stamp < before) return *it;
+    return nullptr;
+  }
+
+ private:
+  mutable std::mutex mutex_;
+  std::deque<std::shared_ptr<const Stamped<T>>> items_;
+};
+
+// Counts and timings for /diagnostics: written on the hot paths with relaxed atomics, read and
+// reset by the diagnostics timer.
+struct DurationStats {
+  std::mutex mutex;
+  double sum = 0.0, max = 0.0;
+  uint64_t count = 0;
+  void add(double seconds) {
+    std::lock_guard<std::mutex> lock(mutex);
+    sum += seconds;
+    max = std::max(max, seconds);
+    ++count;
+  }
+  // mean, max (s) and count since the previous call
+  std::tuple<double, double, uint64_t> take() {
+    std::lock_guard<std::mutex> lock(mutex);
+    const auto out = std::make_tuple(count ? sum / count : 0.0, max, count);
+    sum = max = 0.0;
+    count = 0;
+    return out;
+  }
 };
 
 struct NodeConfig {
@@ -71,6 +122,7 @@ struct NodeConfig {
   std::string robot_description = "robot_description";
   std::string wrench_frame = "wam/tool";
   double image_pair_tolerance = 0.02;  // s between colour and depth stamps
+  double diagnostics_period = 1.0;     // wall s between /diagnostics messages (0 = none)
 };
 
 // Why a parameter is unusable: one line naming it and its value.
@@ -119,6 +171,7 @@ NodeConfig readConfig(const ros::NodeHandle& pnh) {
   p.get("robot_description_param", &c.robot_description);
   p.get("wrench_frame", &c.wrench_frame);
   p.get("image_pair_tolerance", &c.image_pair_tolerance);
+  p.get("diagnostics_period", &c.diagnostics_period);
   p.get("base_frame", &c.frames.base);
   p.get("tool_frame", &c.frames.tool);
   p.get("camera_frame", &c.frames.camera);
@@ -132,6 +185,8 @@ NodeConfig readConfig(const ros::NodeHandle& pnh) {
   p.get("max_angular_speed", &k.safety.max_angular_speed);
   p.get("joint_limit_margin", &k.safety.joint_limit_margin);
   p.get("dls_damping", &k.safety.dls_damping);
+  p.get("max_contact_force", &k.safety.max_contact_force);
+  p.get("force_backoff_speed", &k.safety.force_backoff_speed);
   p.getVector6("impedance/default_stiffness", &k.impedance.default_stiffness);
   p.get("impedance/linear_damping", &k.impedance.linear_damping);
   p.get("impedance/angular_damping", &k.impedance.angular_damping);
@@ -166,6 +221,8 @@ NodeConfig readConfig(const ros::NodeHandle& pnh) {
     throw bad("backend", c.backend, "must be wam_driver or ros_control");
   if (!(c.image_pair_tolerance > 0.0))
     throw bad("image_pair_tolerance", std::to_string(c.image_pair_tolerance), "must be > 0");
+  if (!(c.diagnostics_period >= 0.0 && c.diagnostics_period <= 60.0))
+    throw bad("diagnostics_period", std::to_string(c.diagnostics_period), "must be in [0, 60] s");
   const std::string core_error = oc::validateParams(c.core);
   if (!core_error.empty()) throw ParamError("parameter " + pnh.getNamespace() + "/" + core_error);
   return c;
@@ -188,18 +245,26 @@ class ControllerNodelet : public nodelet::Nodelet {
   double clockNow() const;
   void loadViews();
   void tickLoop();
-  void runTick(double now);
+  // `stamp`: the joint state that triggers a lockstep tick (zero in timer mode)
+  void runTick(double now, const ros::Time& stamp = ros::Time(0));
   void publishVelocities(const Eigen::VectorXd& qdot);
   void imageLoop();
   void lawLoop();
   bool nearestJoints(const ros::Time& stamp, Eigen::VectorXd* q);
+  // Lockstep: this colour frame is done with (features published, or nothing to do).
+  void ackFrame(const ros::Time& stamp);
+  void announceFrameReady(const ros::WallTimerEvent&);
+  void publishDiagnostics(const ros::WallTimerEvent&);
 
   void onJointState(const sensor_msgs::JointState::ConstPtr& msg);
   void onWrench(const geometry_msgs::WrenchStamped::ConstPtr& msg);
   void onCommand(const ControllerCommand::ConstPtr& msg);
   void onBalls(const BallDetections::ConstPtr& msg);
   void onCameraInfo(const sensor_msgs::CameraInfo::ConstPtr& msg);
+  void onColorMessage(const sensor_msgs::Image::ConstPtr& msg);
   void onColor(const sensor_msgs::Image::ConstPtr& msg);
+  // every rejection of a colour frame is also the end of its processing (lockstep frame ack)
+  void rejectColor(const sensor_msgs::Image::ConstPtr& msg, const std::string& why);
   void onDepth(const sensor_msgs::Image::ConstPtr& msg);
   // Rejections of one input: counted, warned at most once a second per input.
   struct RejectCounter {
@@ -219,6 +284,8 @@ class ControllerNodelet : public nodelet::Nodelet {
   LatestSlot<Stamped<Eigen::VectorXd>> joints_;
   LatestSlot<Stamped<oc::Vector6d>> wrench_;
   LatestSlot<Stamped<oc::CommandSpec>> command_;
+  StampedHistory<oc::Vector6d> wrench_history_;      // lockstep only
+  StampedHistory<oc::CommandSpec> command_history_;  // lockstep only
   LatestSlot<oc::BallDetectionSet> balls_;
   LatestSlot<oc::CameraIntrinsics> camera_;
   LatestSlot<double> image_time_;
@@ -228,6 +295,16 @@ class ControllerNodelet : public nodelet::Nodelet {
   std::atomic<int> active_view_{-1};
 
   RejectCounter bad_joint_states_, bad_wrenches_, bad_images_, bad_camera_infos_;
+
+  // /diagnostics: messages received per input, tick and IBVS frame timing.
+  struct InputCounts {
+    std::atomic<uint64_t> joint_states{0}, wrench{0}, command{0}, color{0}, depth{0}, balls{0};
+  } received_;
+  DurationStats tick_stats_, frame_stats_;
+  std::array<uint64_t, 6> diag_last_counts_{};
+  double diag_last_time_ = 0.0;
+  std::atomic<uint64_t> commands_published_{0};  // lockstep: Header.seq of each ack
+  std::atomic<bool> got_frame_{false};
 
   // Joint-state history for the image thread (camera pose at the image time); not tick data.
   std::mutex history_mutex_;
@@ -247,6 +324,7 @@ class ControllerNodelet : public nodelet::Nodelet {
   uint64_t tick_count_ = 0;
   int state_every_ = 10;
   std::string last_reason_;
+  std::string last_controller_ = "none yet";  // for /diagnostics
   uint32_t last_sequence_ = 0;
   double last_inflation_ = -1.0;
 
@@ -256,7 +334,8 @@ class ControllerNodelet : public nodelet::Nodelet {
 
   ros::Subscriber joint_sub_, wrench_sub_, command_sub_, balls_sub_, info_sub_, color_sub_,
       depth_sub_;
-  ros::Publisher velocity_pub_, hand_pub_, state_pub_, ack_pub_;
+  ros::Publisher velocity_pub_, hand_pub_, state_pub_, ack_pub_, frame_ack_pub_, diag_pub_;
+  ros::WallTimer ready_timer_, diag_timer_;
   DriverJointVel velocity_msg_;
   std_msgs::Float64MultiArray velocity_array_msg_;
 };
@@ -301,7 +380,19 @@ void ControllerNodelet::onInit() {
   }
   hand_pub_ = nh.advertise<std_msgs::Float64>("hand_inflation", 5, true);
   state_pub_ = pnh.advertise<ControllerState>("state", 5);
-  if (config_.lockstep) ack_pub_ = nh.advertise<std_msgs::Header>("lockstep_ack", 10);
+  if (config_.lockstep) {
+    ack_pub_ = nh.advertise<std_msgs::Header>("lockstep_ack", 10);
+    frame_ack_pub_ = nh.advertise<std_msgs::Header>("lockstep_frame_ack", 10);
+    // Wall timer: sim time stands still until the simulator has heard from every node.
+    ready_timer_ =
+        nh.createWallTimer(ros::WallDuration(0.2), &ControllerNodelet::announceFrameReady, this);
+  }
+  if (config_.diagnostics_period > 0.0) {
+    diag_pub_ = nh.advertise<diagnostic_msgs::DiagnosticArray>("/diagnostics", 5);
+    diag_last_time_ = clockNow();
+    diag_timer_ = nh.createWallTimer(ros::WallDuration(config_.diagnostics_period),
+                                     &ControllerNodelet::publishDiagnostics, this);
+  }
   velocity_msg_.velocities.assign(joint_names_.size(), 0.0f);
   velocity_array_msg_.data.assign(joint_names_.size(), 0.0);
 
@@ -310,7 +401,7 @@ void ControllerNodelet::onInit() {
   command_sub_ = nh.subscribe("command", 5, &ControllerNodelet::onCommand, this, fast);
   balls_sub_ = nh.subscribe("balls", 2, &ControllerNodelet::onBalls, this, fast);
   info_sub_ = nh.subscribe("camera_info", 2, &ControllerNodelet::onCameraInfo, this);
-  color_sub_ = nh.subscribe("color_image", 2, &ControllerNodelet::onColor, this);
+  color_sub_ = nh.subscribe("color_image", 2, &ControllerNodelet::onColorMessage, this);
   depth_sub_ = nh.subscribe("depth_image", 2, &ControllerNodelet::onDepth, this);
 
   running_ = true;
@@ -332,6 +423,8 @@ void ControllerNodelet::onInit() {
 
 void ControllerNodelet::stop() {
   running_ = false;
+  ready_timer_.stop();
+  diag_timer_.stop();
   frame_ready_.notify_all();
   if (tick_thread_.joinable()) tick_thread_.join();
   if (law_thread_.joinable()) law_thread_.join();
@@ -379,11 +472,13 @@ void ControllerNodelet::tickLoop() {
   }
 }
 
-void ControllerNodelet::runTick(double now) {
+void ControllerNodelet::runTick(double now, const ros::Time& stamp) {
   std::lock_guard<std::mutex> lock(tick_mutex_);
+  const auto tick_start = std::chrono::steady_clock::now();
+  const bool by_stamp = config_.lockstep && !stamp.isZero();
   const auto joints = joints_.get();
-  const auto wrench = wrench_.get();
-  const auto command = command_.get();
+  const auto wrench = by_stamp ? wrench_history_.before(stamp) : wrench_.get();
+  const auto command = by_stamp ? command_history_.before(stamp) : command_.get();
   const auto balls = balls_.get();
   const auto camera = camera_.get();
   const auto image_time = image_time_.get();
@@ -416,17 +511,23 @@ void ControllerNodelet::runTick(double now) {
       NODELET_INFO("controller: running %s '%s' (sequence %u)", oc::controllerTypeName(out.type),
                    out.controller.c_str(), out.sequence);
     last_reason_ = reason_kind;
+    last_controller_ = out.holding ? "hold (" + out.hold_reason + ")" : out.controller;
   }
   if (out.hand_inflation != last_inflation_ || tick_count_ % state_every_ == 0) {
     std_msgs::Float64 hand;
     hand.data = out.hand_inflation;
     hand_pub_.publish(hand);
+    ++commands_published_;
     last_inflation_ = out.hand_inflation;
   }
-  if (tick_count_ % state_every_ == 0 || log_change || out.sequence != last_sequence_) {
+  // The first tick of a new command reports at once (switch latency, issue 6).
+  const bool first_tick = command && out.sequence != last_sequence_;
+  if (tick_count_ % state_every_ == 0 || log_change || first_tick) {
     ControllerState state;
-    state.header.stamp = ros::Time::now();
+    state.header.stamp = by_stamp ? stamp : ros::Time::now();
     state.command_sequence = out.sequence;
+    if (command) state.command_stamp = command->stamp;
+    state.first_tick = first_tick;
     state.active_controller = out.controller;
     state.type = static_cast<uint8_t>(out.type);
     state.error_norm = out.error_norm;
@@ -438,9 +539,12 @@ void ControllerNodelet::runTick(double now) {
     last_sequence_ = out.sequence;
   }
   ++tick_count_;
+  tick_stats_.add(
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - tick_start).count());
 }
 
 void ControllerNodelet::publishVelocities(const Eigen::VectorXd& qdot) {
+  ++commands_published_;
   if (config_.backend == "wam_driver") {
     for (int i = 0; i < qdot.size(); ++i) velocity_msg_.velocities[i] = static_cast<float>(qdot[i]);
     velocity_pub_.publish(velocity_msg_);
@@ -463,7 +567,10 @@ void ControllerNodelet::reject(const char* input, RejectCounter* counter, const 
 void ControllerNodelet::onJointState(const sensor_msgs::JointState::ConstPtr& msg) {
   Eigen::VectorXd q;
   const std::string why = oc::jointStateToChainOrder(msg->name, msg->position, joint_names_, &q);
-  const double now = clockNow();
+  ++received_.joint_states;
+  // Lockstep: the sample's own stamp is "now" (the /clock message may still be on its way).
+  const bool by_stamp = config_.lockstep && !msg->header.stamp.isZero();
+  const double now = by_stamp ? msg->header.stamp.toSec() : clockNow();
   if (!why.empty()) {
     reject("joint_states", &bad_joint_states_, why);
   } else {
@@ -475,15 +582,18 @@ void ControllerNodelet::onJointState(const sensor_msgs::JointState::ConstPtr& ms
   if (config_.lockstep) {
     // A rejected sample is processed too (the tick holds once the last good one is stale): the
     // simulator must not wait for an ack that never comes.
-    runTick(now);
+    runTick(now, msg->header.stamp);
     std_msgs::Header ack;
     ack.stamp = msg->header.stamp;
     ack.frame_id = getName();
+    // the simulator applies the step only once the commands published so far have arrived
+    ack.seq = static_cast<uint32_t>(commands_published_.load());
     ack_pub_.publish(ack);
   }
 }
 
 void ControllerNodelet::onWrench(const geometry_msgs::WrenchStamped::ConstPtr& msg) {
+  ++received_.wrench;
   if (msg->header.frame_id != config_.wrench_frame) {
     reject("wrench", &bad_wrenches_,
            "frame_id '" + msg->header.frame_id + "', expected '" + config_.wrench_frame + "'");
@@ -497,10 +607,15 @@ void ControllerNodelet::onWrench(const geometry_msgs::WrenchStamped::ConstPtr& m
     reject("wrench", &bad_wrenches_, "NaN/inf component");
     return;
   }
-  wrench_.put(std::make_shared<const Stamped<oc::Vector6d>>(Stamped<oc::Vector6d>{w, clockNow()}));
+  const bool by_stamp = config_.lockstep && !msg->header.stamp.isZero();
+  auto stamped = std::make_shared<const Stamped<oc::Vector6d>>(Stamped<oc::Vector6d>{
+      w, by_stamp ? msg->header.stamp.toSec() : clockNow(), msg->header.stamp});
+  wrench_.put(stamped);
+  if (config_.lockstep) wrench_history_.put(stamped);
 }
 
 void ControllerNodelet::onCommand(const ControllerCommand::ConstPtr& msg) {
+  ++received_.command;
   oc::CommandSpec c;
   c.sequence = msg->sequence;
   c.state = msg->state;
@@ -518,11 +633,15 @@ void ControllerNodelet::onCommand(const ControllerCommand::ConstPtr& msg) {
   c.hand_inflation = msg->hand_inflation;
   c.reason = msg->reason;
   // Validity is judged by the core (a bad command selects HOLD with the reason in ~state).
-  command_.put(
-      std::make_shared<const Stamped<oc::CommandSpec>>(Stamped<oc::CommandSpec>{c, clockNow()}));
+  const bool by_stamp = config_.lockstep && !msg->header.stamp.isZero();
+  auto stamped = std::make_shared<const Stamped<oc::CommandSpec>>(Stamped<oc::CommandSpec>{
+      c, by_stamp ? msg->header.stamp.toSec() : clockNow(), msg->header.stamp});
+  command_.put(stamped);
+  if (config_.lockstep) command_history_.put(stamped);
 }
 
 void ControllerNodelet::onBalls(const BallDetections::ConstPtr& msg) {
+  ++received_.balls;
   auto set = std::make_shared<oc::BallDetectionSet>();
   set->time = clockNow();
   for (const auto& b : msg->balls) {
@@ -553,6 +672,7 @@ void ControllerNodelet::onCameraInfo(const sensor_msgs::CameraInfo::ConstPtr& ms
 
 void ControllerNodelet::onDepth(const sensor_msgs::Image::ConstPtr& msg) {
   namespace enc = sensor_msgs::image_encodings;
+  ++received_.depth;
   if (msg->encoding != enc::TYPE_16UC1 && msg->encoding != enc::TYPE_32FC1 &&
       msg->encoding != enc::MONO16) {
     reject("depth image", &bad_images_, "encoding '" + msg->encoding + "' (16UC1 or 32FC1)");
@@ -587,24 +707,29 @@ bool ControllerNodelet::nearestJoints(const ros::Time& stamp, Eigen::VectorXd* q
   return best < 0.1;
 }
 
+void ControllerNodelet::onColorMessage(const sensor_msgs::Image::ConstPtr& msg) {
+  ++received_.color;
+  onColor(msg);
+}
+
+void ControllerNodelet::rejectColor(const sensor_msgs::Image::ConstPtr& msg,
+                                    const std::string& why) {
+  reject("colour image", &bad_images_, why);
+  ackFrame(msg->header.stamp);
+}
+
 void ControllerNodelet::onColor(const sensor_msgs::Image::ConstPtr& msg) {
   namespace enc = sensor_msgs::image_encodings;
   const auto camera = camera_.get();
-  if (!camera) {
-    reject("colour image", &bad_images_, "no camera_info received yet");
-    return;
-  }
-  if (msg->encoding != enc::BGR8 && msg->encoding != enc::RGB8) {
-    reject("colour image", &bad_images_, "encoding '" + msg->encoding + "' (bgr8 or rgb8)");
-    return;
-  }
+  if (!camera) return rejectColor(msg, "no camera_info received yet");
+  if (msg->encoding != enc::BGR8 && msg->encoding != enc::RGB8)
+    return rejectColor(msg, "encoding '" + msg->encoding + "' (bgr8 or rgb8)");
   if (static_cast<int>(msg->width) != camera->width ||
       static_cast<int>(msg->height) != camera->height) {
-    reject("colour image", &bad_images_,
-           "size " + std::to_string(msg->width) + "x" + std::to_string(msg->height) +
-               " differs from camera_info " + std::to_string(camera->width) + "x" +
-               std::to_string(camera->height));
-    return;
+    return rejectColor(msg, "size " + std::to_string(msg->width) + "x" +
+                                std::to_string(msg->height) + " differs from camera_info " +
+                                std::to_string(camera->width) + "x" +
+                                std::to_string(camera->height));
   }
   cv_bridge::CvImageConstPtr depth;
   {
@@ -616,22 +741,30 @@ void ControllerNodelet::onColor(const sensor_msgs::Image::ConstPtr& msg) {
     }
   }
   if (!depth) {  // depth for this frame not here yet: not an error, onDepth pairs it
-    std::lock_guard<std::mutex> lock(depth_mutex_);
-    unpaired_color_ = msg;
+    sensor_msgs::Image::ConstPtr dropped;
+    {
+      std::lock_guard<std::mutex> lock(depth_mutex_);
+      dropped.swap(unpaired_color_);
+      unpaired_color_ = msg;
+    }
+    if (dropped) ackFrame(dropped->header.stamp);  // its depth never came: done with it
     return;
   }
   if (depth->image.cols != camera->width || depth->image.rows != camera->height) {
     reject("depth image", &bad_images_, "size differs from camera_info");
+    ackFrame(msg->header.stamp);
     return;
   }
   image_time_.put(std::make_shared<const double>(clockNow()));
-  if (active_view_.load() < 0) return;  // no IBVS running: skip the SIFT work
+  if (active_view_.load() < 0) {  // no IBVS running: skip the SIFT work
+    ackFrame(msg->header.stamp);
+    return;
+  }
   auto frame = std::make_shared<Frame>();
   try {
     frame->bgr = cv_bridge::toCvCopy(msg, enc::BGR8)->image;
   } catch (const cv_bridge::Exception& e) {
-    reject("colour image", &bad_images_, e.what());
-    return;
+    return rejectColor(msg, e.what());
   }
   if (depth->image.type() == CV_32FC1)
     frame->depth_m = depth->image.clone();
@@ -639,15 +772,114 @@ void ControllerNodelet::onColor(const sensor_msgs::Image::ConstPtr& msg) {
     depth->image.convertTo(frame->depth_m, CV_32F, 0.001);  // 16UC1 is millimetres
   frame->stamp = msg->header.stamp;
   frame->camera = *camera;
-  if (!nearestJoints(msg->header.stamp, &frame->q)) {
-    reject("colour image", &bad_images_, "no joint state within 0.1 s of the image stamp");
-    return;
-  }
+  if (!nearestJoints(msg->header.stamp, &frame->q))
+    return rejectColor(msg, "no joint state within 0.1 s of the image stamp");
+  std::shared_ptr<Frame> dropped;
   {
     std::lock_guard<std::mutex> lock(frame_mutex_);
+    dropped.swap(pending_frame_);
     pending_frame_ = frame;  // newest wins: never queue stale frames
   }
   frame_ready_.notify_one();
+  if (dropped) ackFrame(dropped->stamp);
+}
+
+void ControllerNodelet::ackFrame(const ros::Time& stamp) {
+  got_frame_ = true;
+  if (!config_.lockstep) return;
+  std_msgs::Header ack;
+  ack.stamp = stamp;
+  ack.frame_id = getName();
+  frame_ack_pub_.publish(ack);
+}
+
+void ControllerNodelet::announceFrameReady(const ros::WallTimerEvent&) {
+  // Until the first frame: tell the simulator (stamp 0) once this node would not miss one.
+  if (got_frame_) {
+    ready_timer_.stop();
+    return;
+  }
+  if (color_sub_.getNumPublishers() == 0 || depth_sub_.getNumPublishers() == 0 || !camera_.get())
+    return;
+  std_msgs::Header ready;
+  ready.frame_id = getName();
+  frame_ack_pub_.publish(ready);
+}
+
+void ControllerNodelet::publishDiagnostics(const ros::WallTimerEvent&) {
+  // On a wall timer, so a crawling or stopped sim clock still gets its report; rates are per
+  // second of the controller clock (sim time in lockstep).
+  const double now = clockNow();
+  const double dt = std::max(now - diag_last_time_, 1e-9);
+  diag_last_time_ = now;
+  const std::array<std::pair<const char*, uint64_t>, 6> counts{{
+      {"joint_states", received_.joint_states.load()},
+      {"wrench", received_.wrench.load()},
+      {"command", received_.command.load()},
+      {"color_image", received_.color.load()},
+      {"depth_image", received_.depth.load()},
+      {"balls", received_.balls.load()},
+  }};
+  diagnostic_msgs::DiagnosticStatus status;
+  status.name = getName() + ": inputs and tick";
+  status.hardware_id = "online_behavior_selection/controller";
+  auto add = [&status](const std::string& key, const std::string& value) {
+    diagnostic_msgs::KeyValue kv;
+    kv.key = key;
+    kv.value = value;
+    status.values.push_back(kv);
+  };
+  auto number = [](double v, int precision) {
+    std::ostringstream text;
+    text.setf(std::ios::fixed);
+    text.precision(precision);
+    text << v;
+    return text.str();
+  };
+  for (size_t i = 0; i < counts.size(); ++i) {
+    const double rate = static_cast<double>(counts[i].second - diag_last_counts_[i]) / dt;
+    diag_last_counts_[i] = counts[i].second;
+    add(std::string(counts[i].first) + " rate (Hz)", number(rate, 1));
+  }
+  // Stale: older than the timeout the core applies (whether or not the running controller
+  // needs that input right now).
+  std::vector<std::string> stale;
+  const oc::CoreParams& k = config_.core;
+  const auto joints = joints_.get();
+  const auto wrench = wrench_.get();
+  const auto command = command_.get();
+  const auto image_time = image_time_.get();
+  if (!joints || now - joints->time > k.joint_state_timeout) stale.emplace_back("joint_states");
+  if (!wrench || now - wrench->time > k.wrench_timeout) stale.emplace_back("wrench");
+  if (!command || (k.command_timeout > 0 && now - command->time > k.command_timeout))
+    stale.emplace_back("command");
+  if (!image_time || now - *image_time > k.image_timeout) stale.emplace_back("image");
+  std::string stale_text;
+  for (const auto& name : stale) stale_text += (stale_text.empty() ? "" : ", ") + name;
+  add("stale inputs", stale_text.empty() ? "none" : stale_text);
+  add("joint_states rejected (total)", std::to_string(bad_joint_states_.count.load()));
+  add("wrench rejected (total)", std::to_string(bad_wrenches_.count.load()));
+  add("images rejected (total)", std::to_string(bad_images_.count.load()));
+  add("camera_info rejected (total)", std::to_string(bad_camera_infos_.count.load()));
+  const auto [tick_mean, tick_max, ticks] = tick_stats_.take();
+  add("ticks", std::to_string(ticks));
+  add("tick time mean (ms)", number(1e3 * tick_mean, 3));
+  add("tick time max (ms)", number(1e3 * tick_max, 3));
+  const auto [frame_mean, frame_max, frames] = frame_stats_.take();
+  add("ibvs frames", std::to_string(frames));
+  add("ibvs frame time mean (ms)", number(1e3 * frame_mean, 1));
+  add("ibvs frame time max (ms)", number(1e3 * frame_max, 1));
+  {
+    std::lock_guard<std::mutex> lock(tick_mutex_);
+    add("active controller", last_controller_);
+  }
+  status.level = stale.empty() ? diagnostic_msgs::DiagnosticStatus::OK
+                               : diagnostic_msgs::DiagnosticStatus::WARN;
+  status.message = stale.empty() ? "inputs fresh" : "stale: " + stale_text;
+  diagnostic_msgs::DiagnosticArray array;
+  array.header.stamp = ros::Time::now();
+  array.status.push_back(status);
+  diag_pub_.publish(array);
 }
 
 void ControllerNodelet::lawLoop() {
@@ -693,10 +925,15 @@ void ControllerNodelet::imageLoop() {
     }
     if (!frame) continue;
     const int view = active_view_.load();
-    if (view < 0) continue;
-    const Eigen::Isometry3d T_base_camera = image_kinematics_->cameraPose(frame->q);
-    features_.put(tracker_->process(view, frame->bgr, frame->depth_m, frame->camera, T_base_camera,
-                                    clockNow()));
+    if (view >= 0) {
+      const auto start = std::chrono::steady_clock::now();
+      const Eigen::Isometry3d T_base_camera = image_kinematics_->cameraPose(frame->q);
+      features_.put(tracker_->process(view, frame->bgr, frame->depth_m, frame->camera,
+                                      T_base_camera, clockNow()));
+      frame_stats_.add(
+          std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
+    }
+    ackFrame(frame->stamp);  // after features_.put: the next tick sees this frame's features
   }
 }
 

@@ -35,6 +35,8 @@ TOPICS = {
     "balls_removed": "/sim/ground_truth/balls_removed",
     "phase": "/sim/ground_truth/phase",
     "disturbance": "/sim/disturbances",
+    "controller_state": "/controller/state",
+    "velocity": "/wam/jnt_vel_cmd",
 }
 DEFAULT_SIM_TIMEOUT = {"drawer_opening": 60.0, "ball_grasping": 120.0}
 
@@ -65,7 +67,10 @@ def _wait_for_param(name, timeout):
 
 
 def _launch_args(task, method, condition, seed, bag):
-    args = [
+    from ..simulation.scenario import launch_requirements, load_scenario
+
+    needs = launch_requirements(load_scenario(scenario_file(task, condition)))
+    args = [f"{k}:={v}" for k, v in needs.items()] + [
         f"task:={task}",
         f"method:={method}",
         f"scenario:={scenario_file(task, condition)}",
@@ -124,7 +129,7 @@ def _monitor(task, launch, sim_timeout, record):
     import rospy
     from std_msgs.msg import Float64, Int32, String
 
-    from online_behavior_selection.msg import Belief, ControllerCommand
+    from online_behavior_selection.msg import Belief, ControllerCommand, ControllerState, RTJointVel
 
     rospy.init_node("episode_monitor", disable_signals=True)
     travel = rospy.get_param("/wam_sim/drawer/travel", 0.30)
@@ -134,11 +139,15 @@ def _monitor(task, launch, sim_timeout, record):
     def now():
         return rospy.get_time()
 
+    def on_belief(b):
+        m.on_belief(b.header.stamp.to_sec(), b.states, b.probabilities, b.map_state)
+        m.on_stale_inputs(b.header.stamp.to_sec(), list(b.stale_inputs))
+
     subs = [
         rospy.Subscriber(
             TOPICS["belief"],
             Belief,
-            lambda b: m.on_belief(b.header.stamp.to_sec(), b.states, b.probabilities, b.map_state),
+            on_belief,
             queue_size=200,
         ),
         rospy.Subscriber(
@@ -165,6 +174,20 @@ def _monitor(task, launch, sim_timeout, record):
         rospy.Subscriber(
             TOPICS["disturbance"], String, lambda x: m.on_disturbance(now(), x.data), queue_size=50
         ),
+        rospy.Subscriber(
+            TOPICS["controller_state"],
+            ControllerState,
+            lambda s: m.on_controller_state(s.header.stamp.to_sec(), s.holding, s.hold_reason),
+            queue_size=200,
+        ),
+        # receipt time: the driver message has no stamp (ms accuracy; the hold itself is timed
+        # from the stamped ControllerState)
+        rospy.Subscriber(
+            TOPICS["velocity"],
+            RTJointVel,
+            lambda v: m.on_velocity_command(now(), v.velocities),
+            queue_size=1000,
+        ),
     ]
     # A stuck graph must not hang the evaluation: the wall-clock limit is generous because
     # lockstep may run slower than real time on a loaded machine.
@@ -182,7 +205,13 @@ def _monitor(task, launch, sim_timeout, record):
         time.sleep(0.05)
     for s in subs:
         s.unregister()
-    record["safety_violations"] = int(rospy.get_param("/safety_monitor/violations", 0))
+    # None (not 0) when the monitor did not run: a missing monitor must not read as "safe"
+    violations = rospy.get_param("/safety_monitor/violations", None)
+    record["safety_violations"] = None if violations is None else int(violations)
+    record["safety_violations_by_kind"] = rospy.get_param(
+        "/safety_monitor/violations_by_kind", None
+    )
+    record["safety_worst"] = rospy.get_param("/safety_monitor/worst", None)
     rospy.signal_shutdown("episode finished")
     return m
 

@@ -38,6 +38,12 @@ class EpisodeMonitor:
     balls_removed: int = 0
     success_t: float | None = None
     holds: int = 0
+    # fault analysis (evaluation/reliability.py): changes only
+    controller_state_timeline: list = field(default_factory=list)  # [t, holding, reason]
+    stale_timeline: list = field(default_factory=list)  # [t, [stale inputs]] from the belief
+    velocity_timeline: list = field(default_factory=list)  # [t, "moving"|"zero"|"silent"]
+    velocity_gap_s: float = 0.01  # no command for this long = the stream stopped
+    _last_velocity_t: float | None = None
 
     def _tick(self, t):
         if self.start_t is None:
@@ -58,6 +64,29 @@ class EpisodeMonitor:
         if not self.controller_timeline or self.controller_timeline[-1][1] != controller:
             self.controller_timeline.append([round(t, 4), controller, int(sequence)])
             self.holds += int(is_hold)
+
+    def on_controller_state(self, t, holding, reason):
+        self._tick(t)
+        kind = reason.split(" (")[0]  # "wrench stale (0.102 s old)" -> "wrench stale"
+        row = self.controller_state_timeline[-1] if self.controller_state_timeline else None
+        if row is None or row[1] != bool(holding) or row[2] != kind:
+            self.controller_state_timeline.append([round(t, 4), bool(holding), kind])
+
+    def on_stale_inputs(self, t, stale):
+        stale = sorted(stale)
+        if not self.stale_timeline or self.stale_timeline[-1][1] != stale:
+            self.stale_timeline.append([round(t, 4), stale])
+
+    def on_velocity_command(self, t, velocities):
+        last = self._last_velocity_t
+        if last is not None and t - last > self.velocity_gap_s:
+            self.velocity_timeline.append([round(last, 4), "silent"])
+        state = "moving" if any(abs(v) > 0.0 for v in velocities) else "zero"
+        if (last is not None and t - last > self.velocity_gap_s) or (
+            not self.velocity_timeline or self.velocity_timeline[-1][1] != state
+        ):
+            self.velocity_timeline.append([round(t, 4), state])
+        self._last_velocity_t = t
 
     def on_true_phase(self, t, phase):
         self._tick(t)
@@ -131,4 +160,7 @@ class EpisodeMonitor:
             "true_phase": self.true_phase_timeline,
             "disturbances": self.disturbances,
             "belief": self.belief_trace,
+            "controller_state": self.controller_state_timeline,
+            "stale_inputs": self.stale_timeline,
+            "velocity": self.velocity_timeline,
         }

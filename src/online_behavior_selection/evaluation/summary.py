@@ -42,7 +42,9 @@ def summarize(records) -> list:
                 if finished
                 else None
             ),
-            "safety_violations": sum(r["outcome"].get("safety_violations", 0) for r in finished),
+            # the episode stores the monitor's count next to the outcome; None = no monitor
+            "safety_violations": sum(r.get("safety_violations") or 0 for r in finished),
+            "safety_unmonitored": sum(1 for r in finished if r.get("safety_violations") is None),
         }
         if task == "ball_grasping" and finished:
             balls = [r["outcome"]["balls_removed"] for r in finished]
@@ -57,11 +59,17 @@ def _pct(x):
     return "–" if x is None else f"{100.0 * x:.0f} %"
 
 
+def _violations(e):
+    text = str(e.get("safety_violations", 0))
+    unmonitored = e.get("safety_unmonitored", 0)
+    return text + (f" ({unmonitored} trials unmonitored)" if unmonitored else "")
+
+
 def markdown_table(entries) -> str:
     lines = [
         "| task | method | condition | trials | successes | success rate | balls removed | "
-        "≥ 1 ball | paper (n = 10) |",
-        "|---|---|---|---|---|---|---|---|---|",
+        "≥ 1 ball | paper (n = 10) | safety violations |",
+        "|---|---|---|---|---|---|---|---|---|---|",
     ]
     for e in entries:
         paper = "figure 7 only"
@@ -72,7 +80,7 @@ def markdown_table(entries) -> str:
             f"| {e['task']} | {e['method']} | {e['condition']} | {e['trials']} | "
             f"{e['successes']} | {_pct(e['success_rate'])} | "
             f"{_pct(e.get('balls_removed_fraction'))} | {_pct(e.get('at_least_one_fraction'))} | "
-            f"{paper} |"
+            f"{paper} | {_violations(e)} |"
         )
     return "\n".join(lines) + "\n"
 

@@ -12,6 +12,10 @@ from online_behavior_selection.msg import Belief
 from .belief_markers import layout_bars
 
 WIDTH = 0.08
+# Saturated hues that nothing else in the view has (the hand is orange, the balls yellow-green,
+# the arm grey, the furniture brown): the screenshot test finds the bars by them.
+BAR_RGBA = (0.2, 0.5, 0.9, 1.0)  # blue
+MAP_RGBA = (0.1, 0.8, 0.35, 1.0)  # green: the MAP state's bar
 
 
 class BeliefMarkersNode:
@@ -41,11 +45,7 @@ class BeliefMarkersNode:
             m.pose.position = Point(ox, oy + bar.x, oz + bar.height / 2)
             m.pose.orientation.w = 1.0
             m.scale.x, m.scale.y, m.scale.z = WIDTH, WIDTH, bar.height
-            m.color = (
-                ColorRGBA(0.95, 0.45, 0.1, 1.0)
-                if bar.highlighted
-                else ColorRGBA(0.2, 0.5, 0.9, 0.9)
-            )
+            m.color = ColorRGBA(*(MAP_RGBA if bar.highlighted else BAR_RGBA))
             arr.markers.append(m)
             t = Marker(type=Marker.TEXT_VIEW_FACING, action=Marker.ADD, ns="belief_labels", id=i)
             t.header = m.header

@@ -52,8 +52,15 @@ class WamJointMove(JointMove):
 
 
 GROUND_TRUTH_PERIOD = 0.02  # s of sim time (50 Hz)
+COMMAND_WAIT = 0.25  # wall s to wait for commands an ack announced (normally microseconds)
 RTF_REPORT_PERIOD = 10.0  # s of sim time
 DIAGNOSTICS_PERIOD = 1.0  # s of sim time
+
+
+def _callerid(msg):
+    """Name of the process that published a received message (rospy's connection header)."""
+    header = getattr(msg, "_connection_header", None) or {}
+    return header.get("callerid", "")
 
 
 def _pose(pos, quat_wxyz):
@@ -148,6 +155,16 @@ class WamSim:
             raise ParamError(f"~lockstep_nodes = {self.lockstep_nodes!r}: must be a list of names")
         # node names with or without the leading slash of the global namespace
         self.lockstep_nodes = [n.lstrip("/") for n in self.lockstep_nodes]
+        # Consumers of camera frames whose results steer the robot: after publishing a frame the
+        # simulator waits for each one's /lockstep/frame_ack of that frame before the next step.
+        self.frame_nodes = rospy.get_param("~lockstep_frame_nodes", [])
+        if not isinstance(self.frame_nodes, list) or not all(
+            isinstance(n, str) for n in self.frame_nodes
+        ):
+            raise ParamError(
+                f"~lockstep_frame_nodes = {self.frame_nodes!r}: must be a list of names"
+            )
+        self.frame_nodes = [] if self.realtime else [n.lstrip("/") for n in self.frame_nodes]
 
         self.world = World(self.params, self.task, self.seed)
         self.dt = self.world.model.opt.timestep
@@ -173,6 +190,22 @@ class WamSim:
         self.lock = threading.Lock()
         self.pending = []  # (kind, payload) from callbacks, applied at the next step
         self.acks = {}
+        # Commands received per publishing process (callerid), and per lockstep node the
+        # (callerid, count) its newest ack says it had published: a step is applied only once
+        # those commands are here (an ack and a command travel on different connections).
+        self.commands_received = {}
+        self.commands_announced = {}
+        self.command_offset = {}  # callerid -> commands announced but never delivered
+        self.command_resyncs = 0
+        self.frame_acks = {}  # frame node -> newest frame stamp it has processed
+        self.frame_ready = set()  # frame nodes connected to the camera, camera_info received
+        self.frame_ack_timeouts = 0
+        self.frame_absent = set()
+        # Lockstep nodes that missed an ack deadline (dead, unloaded, or fed by a silenced
+        # topic) are not waited for again until they ack a sample at least as new as the one they
+        # missed (an ack of an older one, e.g. the supervisor's image ack, does not count): one
+        # stall per fault, not per step. name -> stamp missed.
+        self.absent = {}
         self.ack_cond = threading.Condition()
         self.bad_inflation = 0
         self.lockstep_timeouts = 0
@@ -191,12 +224,16 @@ class WamSim:
             self.pub_ft = rospy.Publisher("/fts/fts_states", Wrench, **sync)
             self.pub_fts = rospy.Publisher("/fts/wrench_stamped", WrenchStamped, **sync)
         self.pub_rgb = rospy.Publisher("/camera/color/image_raw", Image, queue_size=2)
-        self.pub_info = rospy.Publisher("/camera/color/camera_info", CameraInfo, queue_size=2)
+        # camera_info is latched, and published before the first step (_handshake), so a frame
+        # consumer has the intrinsics before the first image whatever the arrival order.
+        self.pub_info = rospy.Publisher(
+            "/camera/color/camera_info", CameraInfo, queue_size=2, latch=True
+        )
         self.pub_depth = rospy.Publisher(
             "/camera/aligned_depth_to_color/image_raw", Image, queue_size=2
         )
         self.pub_dinfo = rospy.Publisher(
-            "/camera/aligned_depth_to_color/camera_info", CameraInfo, queue_size=2
+            "/camera/aligned_depth_to_color/camera_info", CameraInfo, queue_size=2, latch=True
         )
         gt = "/sim/ground_truth/"
         self.pub_open = rospy.Publisher(gt + "drawer_opening", Float64, queue_size=5)
@@ -218,6 +255,9 @@ class WamSim:
             "/hand/inflation", Float64, self._on_inflation, queue_size=10, tcp_nodelay=True
         )
         rospy.Subscriber("/lockstep/ack", Header, self._on_ack, queue_size=100, tcp_nodelay=True)
+        rospy.Subscriber(
+            "/lockstep/frame_ack", Header, self._on_frame_ack, queue_size=100, tcp_nodelay=True
+        )
         rospy.Service("/wam/go_home", Empty, self._srv_home)
         rospy.Service("/wam/hold_joint_pos", WamHold, self._srv_hold)
         rospy.Service("/wam/joint_move", WamJointMove, self._srv_move)
@@ -231,14 +271,48 @@ class WamSim:
         rospy.loginfo(text)
         self.pub_disturbance.publish(String(text))
 
+    def _inject_process_fault(self, action):
+        # on a thread: the node being shut down may take a while to answer
+        threading.Thread(target=self._run_process_fault, args=(action,), daemon=True).start()
+
+    def _run_process_fault(self, a):
+        import xmlrpc.client
+
+        import rosgraph
+
+        me = rospy.get_name()
+        try:
+            if a["type"] == "kill_node":
+                uri = rosgraph.Master(me).lookupNode(a["node"])
+                xmlrpc.client.ServerProxy(uri).shutdown(me, "fault injection: scenario kill_node")
+                self._log_disturbance(f"fault: killed {a['node']}")
+            else:
+                from nodelet.srv import NodeletUnload
+
+                unload = rospy.ServiceProxy(f"{a['manager']}/unload_nodelet", NodeletUnload)
+                unload.wait_for_service(10.0)
+                ok = unload(name=a["nodelet"]).success
+                self._log_disturbance(f"fault: unloaded {a['nodelet']} (success {ok})")
+        except Exception as exc:  # the episode goes on; the record shows the fault did not happen
+            rospy.logerr(f"wam_sim: fault injection {a} failed: {exc}")
+            self._log_disturbance(f"fault failed: {a['type']}: {exc}")
+
     # -- callbacks (other threads): queue for the physics loop ------------------------------
     def _on_jnt_vel(self, msg):
         with self.lock:
             self.pending.append(("vel", list(msg.velocities)))
+        self._count_command(msg)
 
     def _on_inflation(self, msg):
         with self.lock:
             self.pending.append(("inflation", msg.data))
+        self._count_command(msg)
+
+    def _count_command(self, msg):
+        caller = _callerid(msg)
+        with self.ack_cond:
+            self.commands_received[caller] = self.commands_received.get(caller, 0) + 1
+            self.ack_cond.notify_all()
 
     def _on_ack(self, msg):
         with self.ack_cond:
@@ -246,6 +320,26 @@ class WamSim:
             name = msg.frame_id.lstrip("/")
             if stamp >= self.acks.get(name, -math.inf):
                 self.acks[name] = stamp
+                caller = _callerid(msg)
+                previous = self.commands_announced.get(name)
+                if previous and previous[0] == caller and msg.seq < previous[1]:
+                    # a restarted process counts from 0 again: take its count as delivered
+                    received = self.commands_received.get(caller, 0)
+                    self.command_offset[caller] = msg.seq - received
+                self.commands_announced[name] = (caller, msg.seq)
+            if name in self.absent and stamp >= self.absent[name] - 1e-9:
+                del self.absent[name]
+                rospy.loginfo(f"wam_sim: lockstep node {name} acks again")
+            self.ack_cond.notify_all()
+
+    def _on_frame_ack(self, msg):
+        with self.ack_cond:
+            name = msg.frame_id.lstrip("/")
+            if msg.stamp.is_zero():  # "ready": subscribed to the camera, camera_info received
+                self.frame_ready.add(name)
+            else:
+                self.frame_acks[name] = max(msg.stamp.to_sec(), self.frame_acks.get(name, 0.0))
+                self.frame_absent.discard(name)
             self.ack_cond.notify_all()
 
     def _srv_home(self, _req):
@@ -405,11 +499,17 @@ class WamSim:
 
     def _publish_counts(self, stamp, rtf):
         counts = dict(self.rules.counts)
-        counts.update(bad_inflation=self.bad_inflation, lockstep_timeouts=self.lockstep_timeouts)
+        counts.update(
+            bad_inflation=self.bad_inflation,
+            lockstep_timeouts=self.lockstep_timeouts,
+            frame_ack_timeouts=self.frame_ack_timeouts,
+            command_resyncs=self.command_resyncs,
+        )
         status = DiagnosticStatus(name="wam_sim: driver", hardware_id="wam_sim")
         ignored = counts["bad_length"] + counts["not_finite"] + counts["bad_inflation"]
-        status.level = DiagnosticStatus.WARN if ignored or counts["lockstep_timeouts"] else 0
-        status.message = f"{ignored} bad commands ignored, {counts['lockstep_timeouts']} timeouts"
+        timeouts = counts["lockstep_timeouts"] + counts["frame_ack_timeouts"]
+        status.level = DiagnosticStatus.WARN if ignored or timeouts else 0
+        status.message = f"{ignored} bad commands ignored, {timeouts} timeouts"
         status.values = [KeyValue(k, str(v)) for k, v in counts.items()]
         status.values.append(KeyValue("real_time_factor", f"{rtf:.3f}"))
         arr = DiagnosticArray(status=[status])
@@ -423,12 +523,18 @@ class WamSim:
         deadline = time.monotonic() + self.lockstep_timeout
         with self.ack_cond:
             while not rospy.is_shutdown():
-                late = [n for n in self.lockstep_nodes if self.acks.get(n, -math.inf) < t - 1e-9]
+                late = [
+                    n
+                    for n in self.lockstep_nodes
+                    if n not in self.absent and self.acks.get(n, -math.inf) < t - 1e-9
+                ]
                 if not late:
+                    self._wait_for_commands(t)
                     return
                 remaining = deadline - time.monotonic()
                 if remaining <= 0:
                     self.lockstep_timeouts += 1
+                    self.absent.update(dict.fromkeys(late, t))
                     self.throttle.warn(
                         "ack",
                         f"wam_sim: lockstep ack timeout at t={t:.3f} s from {late} "
@@ -437,22 +543,85 @@ class WamSim:
                     return
                 self.ack_cond.wait(min(remaining, 0.05))
 
+    def _wait_for_commands(self, t):
+        """Wait until the commands each acking node published before its ack have arrived
+        (Header.seq of an ack = commands its process has published so far). Messages published
+        before the simulator was connected never arrive: after COMMAND_WAIT the shortfall is
+        accepted once (counted as a resync) instead of stalling every step."""
+        deadline = time.monotonic() + COMMAND_WAIT
+        with self.ack_cond:
+            while not rospy.is_shutdown():
+                short = {}
+                for caller, announced in self.commands_announced.values():
+                    have = self.commands_received.get(caller, 0)
+                    have += self.command_offset.get(caller, 0)
+                    if have < announced:
+                        short[caller] = announced - have
+                if not short:
+                    return
+                remaining = deadline - time.monotonic()
+                if remaining <= 0:
+                    for caller, missing in short.items():
+                        self.command_offset[caller] = self.command_offset.get(caller, 0) + missing
+                    self.command_resyncs += 1
+                    self.throttle.warn(
+                        "cmd",
+                        f"wam_sim: t={t:.3f} s: {short} announced commands never arrived "
+                        f"(published before the simulator connected?); not waiting for them",
+                    )
+                    return
+                self.ack_cond.wait(min(remaining, 0.05))
+
+    def _wait_for_frame_acks(self, stamp_sec):
+        """Block until every frame node has processed the frame stamped stamp_sec. A node that
+        misses the deadline is not waited for again until it acks a frame (one stall per fault)."""
+        deadline = time.monotonic() + self.lockstep_timeout
+        with self.ack_cond:
+            while not rospy.is_shutdown():
+                late = [
+                    n
+                    for n in self.frame_nodes
+                    if n not in self.frame_absent
+                    and self.frame_acks.get(n, -math.inf) < stamp_sec - 1e-9
+                ]
+                if not late:
+                    return
+                remaining = deadline - time.monotonic()
+                if remaining <= 0:
+                    self.frame_ack_timeouts += 1
+                    self.frame_absent.update(late)
+                    self.throttle.warn(
+                        "frame_ack",
+                        f"wam_sim: frame ack timeout for the frame of t={stamp_sec:.3f} s from "
+                        f"{late} ({self.frame_ack_timeouts} so far)",
+                    )
+                    return
+                self.ack_cond.wait(min(remaining, 0.05))
+
     def _handshake(self):
-        """Repeat the t = 0 samples until every lockstep node has acked them, so that nodes
-        which connect late do not miss the first sample (bounded by ~lockstep_startup_timeout)."""
+        """Repeat the t = 0 samples until every lockstep node has acked them and every frame
+        node has said it is ready (stamp 0 on /lockstep/frame_ack), so that nodes which connect
+        late do not miss the first sample or frame (bounded by ~lockstep_startup_timeout)."""
         w = self.world
         stamp = rospy.Time.from_sec(w.time)
         deadline = time.monotonic() + self.startup_timeout
         wrench = None
+        if self.camera:
+            self.camera_info.header.stamp = stamp
+            self.pub_info.publish(self.camera_info)
+            self.pub_dinfo.publish(self.camera_info)
         while not rospy.is_shutdown():
             self.pub_clock.publish(Clock(clock=stamp))
             wrench = self._publish_robot(stamp, set(), np.zeros(6), wrench)
             with self.ack_cond:
                 late = [n for n in self.lockstep_nodes if n not in self.acks]
+                if self.camera:
+                    late += [f"{n} (frames)" for n in self.frame_nodes if n not in self.frame_ready]
                 if not late:
                     return
                 if time.monotonic() > deadline:
                     rospy.logwarn(f"wam_sim: starting without acks from {late}")
+                    self.frame_absent.update(set(self.frame_nodes) - self.frame_ready)
                     return
                 self.ack_cond.wait(0.1)
 
@@ -470,7 +639,7 @@ class WamSim:
         rospy.loginfo(
             f"wam_sim: task {self.task}, seed {self.seed}, "
             f"{'realtime' if self.realtime else 'lockstep'}, camera {cam.rate_hz:g} Hz, "
-            f"lockstep nodes {self.lockstep_nodes}"
+            f"lockstep nodes {self.lockstep_nodes}, frame nodes {self.frame_nodes}"
         )
         self._handshake()
         while not rospy.is_shutdown():
@@ -484,6 +653,8 @@ class WamSim:
             stamp = rospy.Time.from_sec(t)
             self.pub_clock.publish(Clock(clock=stamp))
             silenced = effects.silenced if effects else set()
+            for fault in effects.process_faults if effects else ():
+                self._inject_process_fault(fault)
             self._publish_robot(stamp, silenced, effects.ft_bias if effects else np.zeros(6))
             need_contacts = self.scenario is not None or t >= next_gt - 1e-9
             if need_contacts:
@@ -497,17 +668,29 @@ class WamSim:
                     (t, effects.occlude_camera if effects else False, "camera" in silenced)
                 )
                 next_frame += frame_period
+            due = []  # frames whose publication time (capture + latency) has come
             while in_flight and t >= in_flight[0][0] + cam.latency - 1e-9:
                 capture, occluded, muted = in_flight.pop(0)
                 stamp_sec, rgb, depth = self.camera.collect()
                 if not muted:
-                    self._publish_frame(stamp_sec, rgb, depth, occluded)
+                    due.append((stamp_sec, rgb, depth, occluded))
             if self.realtime:
+                for frame in due:
+                    self._publish_frame(*frame)
                 lag = (t - sim0) - (time.monotonic() - wall0)
                 if lag > 0:
                     time.sleep(lag)
-            elif round(t / self.dt) % self.lockstep_every == 0:
-                self._wait_for_acks(t)
+            else:
+                # Lockstep: a frame goes out only after every node has finished the samples of
+                # t, and the next step waits until every frame node has processed it, so its
+                # results (IBVS features, ball detections, vision evidence) are used from the
+                # samples of t + dt on, whatever the load (doc/interfaces.md, Lockstep).
+                if due or round(t / self.dt) % self.lockstep_every == 0:
+                    self._wait_for_acks(t)
+                for frame in due:
+                    self._publish_frame(*frame)
+                    if self.frame_nodes:
+                        self._wait_for_frame_acks(frame[0])
             if t >= next_diag - 1e-9:
                 self._publish_counts(stamp, last_rtf)
                 next_diag += DIAGNOSTICS_PERIOD
@@ -527,7 +710,8 @@ class WamSim:
             f"wam_sim: done at t={w.time:.2f} s; real-time factor {rtf:.2f}; "
             f"ignored commands: {c['bad_length']} wrong length, {c['not_finite']} NaN/Inf, "
             f"{c['first_ignored']} first-of-mode, {c['clamped']} clamped; "
-            f"{self.bad_inflation} bad inflation; {self.lockstep_timeouts} lockstep timeouts"
+            f"{self.bad_inflation} bad inflation; {self.lockstep_timeouts} lockstep timeouts, "
+            f"{self.frame_ack_timeouts} frame ack timeouts, {self.command_resyncs} command resyncs"
         )
 
 

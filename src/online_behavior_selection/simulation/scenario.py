@@ -15,6 +15,10 @@ ee_over_drawer (true: tool above the drawer's open interior).
 Actions: push_ee {force[3] world N, duration, body: hand|wrist}, hold_drawer {duration | n_pulls,
 max_force}, pull_ball_from_hand {force, duration}, push_drawer_closed {force, duration},
 occlude_camera {duration}, ft_bias {wrench[6]}, silence_topic {topic, duration}.
+Process faults (config/scenarios/faults/): kill_node {node} shuts a node down through its ROS API
+(as `rosnode kill`; roslaunch respawns it), unload_nodelet {manager, nodelet} unloads a nodelet
+through its manager's service (its respawning loader loads it again). Episodes with process
+faults need a graph that restarts them: see launch_requirements().
 """
 
 import math
@@ -36,7 +40,10 @@ ACTIONS = (
     "occlude_camera",
     "ft_bias",
     "silence_topic",
+    "kill_node",
+    "unload_nodelet",
 )
+PROCESS_FAULTS = ("kill_node", "unload_nodelet")
 
 
 def _check_action(c, name):
@@ -63,8 +70,30 @@ def _check_action(c, name):
     elif name == "silence_topic":
         a["topic"] = c.choice("topic", SILENCEABLE_TOPICS)
         a["duration"] = c.number("duration", 0.0, 600.0)
+    elif name == "kill_node":
+        a["node"] = _graph_name(c, "node")
+    elif name == "unload_nodelet":
+        a["manager"] = _graph_name(c, "manager")
+        a["nodelet"] = _graph_name(c, "nodelet")
     c.finish()
     return a
+
+
+def _graph_name(c, key):
+    value = c.data.get(key)
+    if not isinstance(value, str) or not value.startswith("/") or len(value) < 2:
+        c.fail(key, value, "must be an absolute ROS name such as /supervisor")
+    c.used.add(key)
+    return value
+
+
+def launch_requirements(scenario):
+    """sim.launch arguments a scenario needs: process faults need restartable nodes (the
+    supervisor respawned by roslaunch, the controller as a nodelet with a respawning loader)."""
+    kinds = {e["action"]["type"] for e in scenario["events"]}
+    if kinds & set(PROCESS_FAULTS):
+        return {"restartable": "true"}
+    return {}
 
 
 def load_scenario(path):
@@ -243,7 +272,10 @@ class ScenarioRunner:
                 fx.occlude_camera = True
             elif a["type"] == "silence_topic":
                 fx.silenced.add(a["topic"])
-        self.active = keep
+            elif a["type"] in PROCESS_FAULTS:
+                fx.process_faults.append(a)
+                continue  # done once executed: the graph restarts the node itself
+        self.active = [s for s in keep if s["action"]["type"] not in PROCESS_FAULTS]
         return fx
 
 
@@ -253,3 +285,4 @@ class Effects:
         self.ft_bias = np.zeros(6)
         self.occlude_camera = False
         self.silenced = set()
+        self.process_faults = []  # kill_node / unload_nodelet actions to execute this step

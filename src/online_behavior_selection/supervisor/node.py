@@ -102,6 +102,13 @@ class SupervisorNode:
         self.pub_ack = (
             rospy.Publisher("/lockstep/ack", Header, queue_size=20) if p.lockstep else None
         )
+        # A frame node of the simulator's lockstep (doc/interfaces.md) when it classifies images.
+        self.pub_frame_ack = (
+            rospy.Publisher("/lockstep/frame_ack", Header, queue_size=20)
+            if p.lockstep and self.vision is not None
+            else None
+        )
+        self._images_seen = 0
         rospy.Service("~tare", Trigger, self._on_tare)
         self._publish_hold("waiting for wrench and pose")
 
@@ -112,7 +119,7 @@ class SupervisorNode:
         )
         if self.vision is not None:
             # queue 1 + big buffer: always classify the newest image, drop the backlog
-            rospy.Subscriber(
+            self._image_sub = rospy.Subscriber(
                 p.image_topic,
                 Image,
                 self._on_image,
@@ -120,6 +127,8 @@ class SupervisorNode:
                 buff_size=2**24,
                 tcp_nodelay=True,
             )
+            if self.pub_frame_ack is not None:
+                threading.Thread(target=self._announce_frame_ready, daemon=True).start()
         rospy.Timer(rospy.Duration(1.0 / p.command_rate), self._on_timer)
         self._diag = diagnostic_updater.Updater()
         self._diag.setHardwareID("online_behavior_selection/supervisor")
@@ -215,8 +224,19 @@ class SupervisorNode:
         with self._lock:
             self.core.add_vision_evidence(log_proba)
         self._image_pending_stamp = None
+        self._images_seen += 1
+        if self.pub_frame_ack is not None:  # the next filter update will use this evidence
+            self.pub_frame_ack.publish(Header(stamp=msg.header.stamp, frame_id=rospy.get_name()))
         if self._wrench_done_stamp is not None:
             self._ack(self._wrench_done_stamp)
+
+    def _announce_frame_ready(self):
+        # Until the first image: "ready" (stamp 0) once connected to the camera; wall-paced,
+        # since sim time stands still until the simulator has heard from every lockstep node.
+        while not rospy.is_shutdown() and self._images_seen == 0:
+            if self._image_sub.get_num_connections() > 0:
+                self.pub_frame_ack.publish(Header(frame_id=rospy.get_name()))
+            time.sleep(0.2)
 
     def _reject(self, what, text):
         self._rejected[what] += 1
@@ -281,10 +301,15 @@ class SupervisorNode:
         b.active_controller = "hold" if hard_stale else spec.name
         b.stale_inputs = stale
         self.pub_belief.publish(b)
+        self._last_belief = b
         if hard_stale:
             self._publish_hold(f"stale input: {', '.join(hard_stale)}")
         elif d.changed or self._command_msg is None or self._command_msg.type == 0:
-            self._publish_command(command_fields(spec, names[d.selected_index]), d.sequence)
+            # stamped with the FT sample decided on: switch latency is measured from it, and in
+            # lockstep the controller uses a command from the tick after that sample on
+            self._publish_command(
+                command_fields(spec, names[d.selected_index]), d.sequence, stamp_ros
+            )
 
     def _publish_wrench(self, env, stamp_ros):
         m = WrenchStamped()
@@ -302,9 +327,9 @@ class SupervisorNode:
         self.core.sequence += 1
         self.core.selected = None  # the next valid decision counts as a change
 
-    def _publish_command(self, fields, sequence):
+    def _publish_command(self, fields, sequence, stamp=None):
         m = ControllerCommand()
-        m.header.stamp = rospy.Time.now()
+        m.header.stamp = stamp if stamp is not None else rospy.Time.now()
         m.sequence = sequence
         for key, value in fields.items():
             if key == "motion_direction":
@@ -320,6 +345,14 @@ class SupervisorNode:
         stale = inputs_that_hold(self.stale_inputs())
         if stale:
             self._publish_hold(f"stale input: {', '.join(stale)}")
+            # no wrench, no belief update: repeat the last belief so its stale_inputs and
+            # active_controller show why the arm holds (issue 8)
+            last = getattr(self, "_last_belief", None)
+            if last is not None:
+                last.header.stamp = rospy.Time.now()
+                last.stale_inputs = self.stale_inputs()
+                last.active_controller = "hold"
+                self.pub_belief.publish(last)
         elif self._command_msg is not None:
             self._command_msg.header.stamp = rospy.Time.now()
             self.pub_command.publish(self._command_msg)

@@ -6,13 +6,17 @@ out, positions in the image's optical frame. Unusable input publishes nothing fo
 is counted and warned (throttled); it never stops the node.
 
 Private parameters: histogram_file (required, .npz from `record_views histogram`), use_depth
-(true), sync_slop_s (0.02), lockstep (false: ack /lockstep/ack after each frame), and the
-detector parameters of config/vision/ball_detector.yaml (see BallDetectorParams).
+(true), sync_slop_s (0.02), lockstep (false; true: a frame node of the simulator's lockstep,
+doc/interfaces.md: ack every frame on /lockstep/frame_ack once its detections are published, and
+say "ready" with stamp 0 until the first frame), and the detector parameters of
+config/vision/ball_detector.yaml (see BallDetectorParams).
 """
 
 from __future__ import annotations
 
 import sys
+import threading
+import time
 from collections import Counter
 from dataclasses import asdict, dataclass
 
@@ -74,8 +78,11 @@ class BallDetectorNode:
         self.frames = 0
         self.pub = rospy.Publisher("/ball_detector/balls", BallDetections, queue_size=5)
         self.ack = (
-            rospy.Publisher("/lockstep/ack", Header, queue_size=10) if config.lockstep else None
+            rospy.Publisher("/lockstep/frame_ack", Header, queue_size=10)
+            if config.lockstep
+            else None
         )
+        self.image_subs = []
         rospy.Subscriber("/camera/color/camera_info", CameraInfo, self.on_info, queue_size=2)
         colour_topic = "/camera/color/image_raw"
         if config.use_depth:
@@ -83,12 +90,31 @@ class BallDetectorNode:
             depth = message_filters.Subscriber(
                 "/camera/aligned_depth_to_color/image_raw", Image, queue_size=5
             )
+            self.image_subs = [colour.sub, depth.sub]
             sync = message_filters.ApproximateTimeSynchronizer(
                 [colour, depth], 10, config.sync_slop_s
             )
             sync.registerCallback(self.on_images)
         else:
-            rospy.Subscriber(colour_topic, Image, lambda c: self.on_images(c, None), queue_size=5)
+            self.image_subs = [
+                rospy.Subscriber(
+                    colour_topic, Image, lambda c: self.on_images(c, None), queue_size=5
+                )
+            ]
+        if self.ack is not None:
+            threading.Thread(target=self._announce_ready, daemon=True).start()
+
+    def _announce_ready(self):
+        """Until the first frame, tell the simulator (stamp 0) once no frame would be missed:
+        subscribed to a publisher of each image topic, camera_info received. Wall-clock paced:
+        sim time stands still until the simulator has heard from every lockstep node."""
+        import rospy
+        from std_msgs.msg import Header
+
+        while not rospy.is_shutdown() and self.frames == 0:
+            if self.K is not None and all(s.get_num_connections() > 0 for s in self.image_subs):
+                self.ack.publish(Header(frame_id=rospy.get_name()))
+            time.sleep(0.2)
 
     def on_info(self, msg):
         K = np.array(msg.K, float).reshape(3, 3)

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <random>
 
 #include "test_helpers.h"
 
@@ -256,4 +257,133 @@ TEST(Params, ValidationNamesTheKeyAndValue) {
   p = oc::CoreParams();
   p.safety.max_linear_speed = -1;
   EXPECT_EQ(oc::validateParams(p), "max_linear_speed = -1: must be > 0");
+}
+
+// --- contact force guard ----------------------------------------------------------------------
+
+namespace {
+
+oc::SafetyParams guardedParams() {
+  oc::SafetyParams p = safetyParams();
+  p.max_contact_force = 60.0;
+  p.force_backoff_speed = 0.02;
+  return p;
+}
+
+}  // namespace
+
+TEST(ForceGuard, BelowTheLimitOrSwitchedOffTheTwistIsUnchanged) {
+  auto kin = loadKinematics();
+  oc::Vector6d twist;
+  twist << 0.05, -0.02, 0.01, 0.1, 0.0, 0.0;
+  oc::SaturationFlags flags;
+  const oc::SafetyLimiter guarded(kin->limits(), guardedParams());
+  EXPECT_EQ(guarded.guardContactForce(twist, Eigen::Vector3d(0, 0, 59.0), &flags), twist);
+  EXPECT_FALSE(flags.any());
+  const oc::SafetyLimiter off(kin->limits(), safetyParams());  // max_contact_force = 0
+  EXPECT_FALSE(off.forceGuardEnabled());
+  EXPECT_EQ(off.guardContactForce(twist, Eigen::Vector3d(0, 0, 500.0), &flags), twist);
+  EXPECT_FALSE(flags.any());
+}
+
+TEST(ForceGuard, AboveTheLimitStopsPushingAndBacksOff) {
+  auto kin = loadKinematics();
+  const oc::SafetyLimiter safety(kin->limits(), guardedParams());
+  // The environment pushes the tool along +x with 80 N; the controller drives into it (-x).
+  oc::Vector6d twist;
+  twist << -0.05, 0.03, 0.0, 0.0, 0.0, 0.2;
+  oc::SaturationFlags flags;
+  const oc::Vector6d out = safety.guardContactForce(twist, Eigen::Vector3d(80.0, 0, 0), &flags);
+  EXPECT_TRUE(flags.force_guard);
+  EXPECT_TRUE(flags.any());
+  EXPECT_NEAR(out[0], 0.02, 1e-12);  // backs off along the force at the back-off speed
+  EXPECT_NEAR(out[1], 0.03, 1e-12);  // motion along the contact surface is kept
+  EXPECT_NEAR(out[5], 0.2, 1e-12);   // rotation is not the guard's business
+  // Moving away already: kept, plus the back-off.
+  twist << 0.01, 0.0, 0.0, 0.0, 0.0, 0.0;
+  EXPECT_NEAR(safety.guardContactForce(twist, Eigen::Vector3d(80.0, 0, 0), &flags)[0], 0.03, 1e-12);
+}
+
+TEST(ForceGuard, ThroughTheWholeChainTheToolMovesAwayFromTheContact) {
+  auto kin = loadKinematics();
+  const oc::SafetyLimiter safety(kin->limits(), guardedParams());
+  const Eigen::VectorXd q = workingConfiguration();
+  const Eigen::Vector3d force(0.0, -50.0, -50.0);  // 70.7 N
+  oc::Vector6d twist = oc::Vector6d::Zero();
+  twist.head<3>() = -0.1 * force.normalized();  // pushing hard into it
+  oc::SaturationFlags flags;
+  const Eigen::VectorXd qdot =
+      safety.toJointVelocities(q, kin->toolJacobian(q), twist, &flags, &force);
+  EXPECT_TRUE(flags.force_guard);
+  const oc::Vector6d achieved = kin->toolJacobian(q) * qdot;
+  EXPECT_NEAR(achieved.head<3>().dot(force.normalized()), 0.02, 2e-3);
+  // A non-finite force cannot be judged: no motion.
+  const Eigen::Vector3d bad(NAN, 0.0, 0.0);
+  EXPECT_EQ(safety.toJointVelocities(q, kin->toolJacobian(q), twist, &flags, &bad).norm(), 0.0);
+}
+
+TEST(ForceGuard, RandomTwistsForcesAndPosesGiveFiniteLimitedVelocities) {
+  // Fixed seed: deterministic. Inputs include huge, tiny and non-finite values.
+  auto kin = loadKinematics();
+  const oc::SafetyLimiter safety(kin->limits(), guardedParams());
+  std::mt19937 rng(20261213);
+  std::uniform_real_distribution<double> unit(-1.0, 1.0);
+  const double specials[] = {0.0, 1e-300, 1e300, -1e300, NAN, INFINITY, -INFINITY};
+  auto draw = [&](double scale) {
+    const double u = unit(rng);
+    if (u > 0.9) return specials[static_cast<int>(std::abs(unit(rng)) * 6.999)];
+    return scale * u;
+  };
+  for (int k = 0; k < 2000; ++k) {
+    Eigen::VectorXd q(7);
+    for (int i = 0; i < 7; ++i) q[i] = unit(rng) > 0.98 ? draw(10.0) : 3.0 * unit(rng);
+    oc::Vector6d twist;
+    for (int i = 0; i < 6; ++i) twist[i] = draw(2.0);
+    Eigen::Vector3d force;
+    for (int i = 0; i < 3; ++i) force[i] = draw(200.0);
+    oc::SaturationFlags flags;
+    const Eigen::VectorXd qdot = safety.toJointVelocities(
+        q, kin->toolJacobian(q.unaryExpr([](double v) { return std::isfinite(v) ? v : 0.0; })),
+        twist, &flags, &force);
+    ASSERT_EQ(qdot.size(), 7);
+    ASSERT_TRUE(qdot.allFinite()) << "case " << k;
+    for (int i = 0; i < 7; ++i) ASSERT_LE(std::abs(qdot[i]), 0.5 + 1e-9) << "case " << k;
+  }
+}
+
+TEST_F(CoreTest, WithTheForceGuardOnEveryControllerNeedsAFreshWrench) {
+  params_.safety.max_contact_force = 60.0;
+  core_ = std::make_unique<oc::ControllerCore>(*kin_, params_,
+                                               std::vector<std::shared_ptr<const oc::GoalView>>());
+  send(impedanceCommand(1, Eigen::Vector3d::UnitZ(), 0.02), 0.0);
+  oc::TickInputs in = in_.at(1.0);
+  in.wrench_time = 1.0 - params_.wrench_timeout - 0.002;
+  const oc::TickOutput out = core_->tick(in);
+  EXPECT_TRUE(out.holding);
+  EXPECT_NE(out.hold_reason.find("wrench stale"), std::string::npos) << out.hold_reason;
+  in.wrench = nullptr;
+  EXPECT_EQ(core_->tick(in).hold_reason, "no valid wrench yet");
+}
+
+TEST_F(CoreTest, TheGuardBacksOffWhenTheContactForceIsTooHigh) {
+  params_.safety.max_contact_force = 60.0;
+  core_ = std::make_unique<oc::ControllerCore>(*kin_, params_,
+                                               std::vector<std::shared_ptr<const oc::GoalView>>());
+  // Drive along tool z while the environment pushes back along -z (tool frame) with 90 N.
+  in_.wrench << 0.0, 0.0, -90.0, 0.0, 0.0, 0.0;
+  const oc::TickOutput out = send(impedanceCommand(1, Eigen::Vector3d::UnitZ(), 0.05), 0.0);
+  ASSERT_FALSE(out.holding) << out.hold_reason;
+  EXPECT_TRUE(out.saturation.force_guard);
+  const oc::Vector6d twist = kin_->toolJacobian(in_.q) * out.qdot;
+  const Eigen::Vector3d z_tool = kin_->toolPose(in_.q).linear().col(2);
+  EXPECT_LT(twist.head<3>().dot(z_tool), 0.0);  // away from the contact, not into it
+}
+
+TEST(Params, ForceGuardParametersAreValidated) {
+  oc::CoreParams p;
+  p.safety.max_contact_force = -5;
+  EXPECT_EQ(oc::validateParams(p), "max_contact_force = -5: must be >= 0");
+  p = oc::CoreParams();
+  p.safety.force_backoff_speed = NAN;
+  EXPECT_NE(oc::validateParams(p).find("force_backoff_speed"), std::string::npos);
 }

@@ -1,0 +1,14 @@
+# Safety envelope watched by the safety monitor (src/online_behavior_selection/safety/).
+# Every sample outside it is a violation; the count per kind is on /diagnostics and in the
+# parameter /safety_monitor/violations that every evaluation record reports (must be 0).
+# The controller enforces the same limits (config/controller.yaml) a little inside these, so a
+# violation means an enforcement failed, not that a controller was fast. Units: SI.
+max_joint_velocity: 0.55        # rad/s, any commanded joint velocity (controller caps at 0.5)
+max_tool_speed: 0.25            # m/s, measured tool-origin speed (controller caps commands at 0.15)
+tool_speed_window: 0.05         # s, the speed is the displacement over this window
+max_contact_force: 80.0         # N, |F| of the compensated wrench (controller guard: 60 N)
+contact_force_grace: 0.5        # s, the force may exceed the limit this long (guard reaction)
+joint_limit_margin: 0.02        # rad, measured joints must stay this far inside the URDF limits
+workspace:                      # m, tool origin in wam/base_link
+  min: [-0.2, -1.0, -0.35]
+  max: [1.3, 1.0, 1.4]

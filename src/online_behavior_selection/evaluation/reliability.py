@@ -1,0 +1,225 @@
+"""Reliability report: seeded drawer episodes per injected fault, and how the graph coped.
+
+  python -m online_behavior_selection.evaluation.reliability --faults all --trials 3 \
+      --out results/reliability_2026-12-13
+
+Each trial is one episode (evaluation/episode.py) with a fault scenario of
+config/scenarios/faults/; finished trials are not repeated (resume). Per trial the analysis
+takes the fault time from the simulator's disturbance log and reads the stamped
+ControllerState, the belief's stale inputs and the joint velocity stream from the record:
+
+  hold latency   fault -> the first ControllerState holding for the expected reason (stamped
+                 by the controller's tick), or, where the command stream stops instead
+                 (joint states silent in lockstep, nodelet unloaded), fault -> last command
+  requirement    latency <= the configured timeout + two control periods (issue 8)
+  resumed        a ControllerState running again after the hold
+  success        the drawer opened (the episode's ground-truth judge)
+"""
+
+from __future__ import annotations
+
+import argparse
+import datetime
+import pathlib
+import re
+import subprocess
+import sys
+from dataclasses import dataclass
+
+import yaml
+
+from .records import atomic_write_json, atomic_write_text, load_records, read_record, trial_path
+
+PACKAGE_ROOT = pathlib.Path(__file__).resolve().parents[3]
+FAULT_DIR = PACKAGE_ROOT / "config" / "scenarios" / "faults"
+CONTROLLER_CONFIG = PACKAGE_ROOT / "config" / "controller.yaml"
+TASK = "drawer_opening"
+FIRED = re.compile(r"t=([0-9.]+) s event \d+: (\w+)")
+
+
+# the controller's own staleness check, or the supervisor's HOLD for the same reason if its
+# watchdog timer fires first
+WRENCH_HOLD = ("wrench stale", "HOLD selected: stale input: wrench")
+
+
+@dataclass(frozen=True)
+class Fault:
+    name: str
+    action: str  # the scenario action that injects it
+    mode: str  # "hold": the controller holds; "stream_stops": no more commands
+    timeout_param: str | None  # controller.yaml key of the timeout that should trigger
+    reason: tuple  # expected ControllerState hold reasons (prefixes), for mode "hold"
+    duration_s: float | None  # how long the input is gone (None: until the node is back)
+
+
+FAULTS = {
+    f.name: f
+    for f in (
+        Fault("ft_silent", "silence_topic", "hold", "wrench_timeout", WRENCH_HOLD, 0.5),
+        Fault("camera_silent", "silence_topic", "hold", "image_timeout", ("images stale",), 1.5),
+        Fault("joint_states_silent", "silence_topic", "stream_stops", None, (), 0.3),
+        Fault("supervisor_killed", "kill_node", "hold", "wrench_timeout", WRENCH_HOLD, None),
+        Fault("nodelet_unloaded", "unload_nodelet", "stream_stops", None, (), None),
+    )
+}
+
+
+def controller_params(path=CONTROLLER_CONFIG) -> dict:
+    return yaml.safe_load(pathlib.Path(path).read_text())
+
+
+def fault_time(record, action):
+    """Simulated time the scenario fired the fault's action, from the disturbance log."""
+    for _t, text in record.get("timeline", {}).get("disturbances", []):
+        m = FIRED.search(text)
+        if m and m.group(2) == action:
+            return float(m.group(1))
+    return None
+
+
+def analyse(record, fault: Fault, params: dict) -> dict:
+    """One trial's fault figures (pure; see the module docstring)."""
+    period = 1.0 / float(params["rate"])
+    timeout = float(params[fault.timeout_param]) if fault.timeout_param else 0.0
+    out = {
+        "fault": fault.name,
+        "seed": record.get("seed"),
+        "status": record.get("status"),
+        "success": bool(record.get("outcome", {}).get("success", False)),
+        "safety_violations": record.get("safety_violations"),
+        "timeout_s": timeout,
+        "allowed_s": round(timeout + 2 * period, 4),
+    }
+    if record.get("status") != "finished":
+        out["note"] = record.get("error", "episode did not finish")
+        return out
+    tl = record["timeline"]
+    t_f = fault_time(record, fault.action)
+    out["fault_t"] = t_f
+    if t_f is None:
+        out["note"] = "the fault never fired"
+        return out
+    states = [row for row in tl.get("controller_state", []) if row[0] >= t_f - 1e-9]
+    hold = None
+    if fault.mode == "hold":
+        hold = next((r for r in states if r[1] and r[2].startswith(fault.reason)), None)
+        if hold is not None:
+            out["hold_latency_s"] = round(hold[0] - t_f, 4)
+            out["hold_reason"] = hold[2]
+        else:
+            first = next((r for r in states if r[1]), None)
+            out["hold_reason"] = first[2] if first else None
+            out["note"] = f"no {fault.reason} hold after the fault"
+    else:
+        vel = tl.get("velocity", [])
+        stop = next((r for r in vel if r[1] == "silent" and r[0] >= t_f - 0.05), None)
+        if stop is not None:
+            out["hold_latency_s"] = round(max(0.0, stop[0] - t_f), 4)
+            out["hold_reason"] = "command stream stopped (driver holds)"
+            hold = [stop[0], True, "stream stopped"]
+        else:
+            out["note"] = "the command stream did not stop"
+        first = next((r for r in states if r[1]), None)
+        if first is not None:
+            out["controller_state_reason"] = first[2]
+    if "hold_latency_s" in out:
+        out["within_requirement"] = out["hold_latency_s"] <= out["allowed_s"] + 1e-9
+    stale = set()
+    horizon = t_f + (fault.duration_s or 5.0) + 1.0
+    for t, names in tl.get("stale_inputs", []):
+        if t_f - 1e-9 <= t <= horizon:
+            stale.update(names)
+    out["belief_stale_inputs"] = sorted(stale)
+    if hold is not None:
+        resumed = next((r for r in states if r[0] > hold[0] and not r[1]), None)
+        out["resumed_after_s"] = None if resumed is None else round(resumed[0] - t_f, 3)
+    return out
+
+
+def _fmt(x, unit=""):
+    if x is None:
+        return "–"
+    if isinstance(x, bool):
+        return "yes" if x else "no"
+    if isinstance(x, float):
+        return f"{x * 1e3:.0f} ms" if unit == "ms" else f"{x:g}{unit}"
+    return str(x)
+
+
+def table(rows) -> str:
+    lines = [
+        "| fault | seeds | hold latency (min–max) | allowed | within | reason (ControllerState) "
+        "| belief stale | resumed | task succeeded | safety violations |",
+        "|---|---|---|---|---|---|---|---|---|---|",
+    ]
+    for name in FAULTS:
+        rs = [r for r in rows if r["fault"] == name]
+        if not rs:
+            continue
+        lat = [r["hold_latency_s"] for r in rs if "hold_latency_s" in r]
+        within = sum(1 for r in rs if r.get("within_requirement"))
+        reasons = sorted({r.get("hold_reason") or "–" for r in rs})
+        stale = sorted({s for r in rs for s in r.get("belief_stale_inputs", [])})
+        resumed = sum(1 for r in rs if r.get("resumed_after_s") is not None)
+        ok = sum(1 for r in rs if r["success"])
+        viol = sum(r.get("safety_violations") or 0 for r in rs)
+        lines.append(
+            f"| {name} | {len(rs)} | "
+            + (f"{1e3 * min(lat):.0f}–{1e3 * max(lat):.0f} ms" if lat else "–")
+            + f" | {1e3 * rs[0]['allowed_s']:.0f} ms | {within}/{len(rs)} | {'; '.join(reasons)} | "
+            f"{', '.join(stale) or '–'} | {resumed}/{len(rs)} | {ok}/{len(rs)} | {viol} |"
+        )
+    return "\n".join(lines) + "\n"
+
+
+def run(faults, seeds, out_dir, sim_timeout, method="reactive"):
+    out_dir = pathlib.Path(out_dir)
+    for name in faults:
+        scenario = FAULT_DIR / f"{name}.yaml"
+        for seed in seeds:
+            path = trial_path(out_dir, TASK, method, str(scenario), seed)
+            if read_record(path) is not None:
+                continue  # finished before: resume without repeating it
+            cmd = [sys.executable, "-m", "online_behavior_selection.evaluation.episode"]
+            cmd += ["--task", TASK, "--method", method, "--condition", str(scenario)]
+            cmd += ["--seed", str(seed), "--out", str(out_dir), "--sim-timeout", str(sim_timeout)]
+            print(f"reliability: {name} seed {seed}", flush=True)
+            subprocess.run(cmd, check=False)
+    return report(out_dir)
+
+
+def report(out_dir):
+    out_dir = pathlib.Path(out_dir)
+    params = controller_params()
+    rows = []
+    for rec in load_records(out_dir):
+        if rec.get("condition") in FAULTS:
+            rows.append(analyse(rec, FAULTS[rec["condition"]], params))
+    rows.sort(key=lambda r: (list(FAULTS).index(r["fault"]), r["seed"] or 0))
+    atomic_write_json(out_dir / "reliability.json", rows)
+    atomic_write_text(out_dir / "reliability.md", table(rows))
+    return rows
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description="Seeded fault-injection episodes and their table.")
+    ap.add_argument("--faults", default="all", help=f"comma list of {list(FAULTS)} or 'all'")
+    ap.add_argument("--trials", type=int, default=3, help="seeds 1..N per fault")
+    ap.add_argument("--first-seed", type=int, default=1)
+    ap.add_argument("--sim-timeout", type=float, default=45.0, help="simulated s per episode")
+    ap.add_argument("--out", default=f"results/reliability_{datetime.date.today().isoformat()}")
+    ap.add_argument("--report-only", action="store_true", help="re-analyse existing records")
+    a = ap.parse_args(argv)
+    faults = list(FAULTS) if a.faults == "all" else a.faults.split(",")
+    unknown = [f for f in faults if f not in FAULTS]
+    if unknown:
+        print(f"reliability: error: --faults {unknown}: not in {list(FAULTS)}", file=sys.stderr)
+        return 2
+    seeds = range(a.first_seed, a.first_seed + a.trials)
+    rows = report(a.out) if a.report_only else run(faults, seeds, a.out, a.sim_timeout)
+    print(table(rows))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

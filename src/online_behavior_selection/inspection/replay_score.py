@@ -1,0 +1,99 @@
+"""Scoring a replayed belief against the recorded true phase (pure; used by the bag rostests).
+
+Both inputs are step functions of time given as [(t, label), ...] sorted by t: the label holds
+from its t until the next entry's t. Figures:
+- agreement: the share of the scored interval during which the estimate equals the truth;
+- recognition delay of a phase: from the start of its first true segment that lasts at least
+  `min_duration` until the estimate first equals it (inf if never).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+
+def _changes(timeline):
+    """Keep only entries whose label differs from the previous one."""
+    out = []
+    for t, label in timeline:
+        if not out or out[-1][1] != label:
+            out.append((float(t), label))
+    return out
+
+
+def label_at(timeline, t):
+    """The label holding at time t (None before the first entry)."""
+    current = None
+    for ti, label in timeline:
+        if ti > t:
+            break
+        current = label
+    return current
+
+
+def segments(timeline, end):
+    """[(start, stop, label)] of a step function up to `end`."""
+    tl = _changes(timeline)
+    return [
+        (t, tl[i + 1][0] if i + 1 < len(tl) else end, label)
+        for i, (t, label) in enumerate(tl)
+        if (tl[i + 1][0] if i + 1 < len(tl) else end) > t
+    ]
+
+
+def agreement(truth, estimate, start, end):
+    """Share of [start, end] where the estimate's label equals the truth's."""
+    if end <= start:
+        return math.nan
+    cuts = sorted({start, end, *(t for t, _ in truth), *(t for t, _ in estimate)})
+    cuts = [c for c in cuts if start <= c <= end]
+    same = 0.0
+    for a, b in zip(cuts, cuts[1:], strict=False):
+        mid = 0.5 * (a + b)
+        if label_at(truth, mid) is not None and label_at(truth, mid) == label_at(estimate, mid):
+            same += b - a
+    return same / (end - start)
+
+
+def recognition_delays(truth, estimate, end, min_duration=0.0):
+    """{phase: delay s} for every phase with a true segment of at least `min_duration` s."""
+    delays = {}
+    est = _changes(estimate)
+    for a, b, phase in segments(truth, end):
+        if phase in delays or b - a < min_duration:
+            continue
+        if label_at(est, a) == phase:
+            delays[phase] = 0.0
+            continue
+        hits = [t for t, label in est if t >= a and label == phase]
+        delays[phase] = hits[0] - a if hits else math.inf
+    return delays
+
+
+@dataclass(frozen=True)
+class Verdict:
+    agreement: float
+    delays: dict
+    failures: list
+
+    @property
+    def ok(self):
+        return not self.failures
+
+
+def judge(truth, estimate, start, end, min_agreement, max_delay, phases, min_duration=0.0):
+    """Compare the figures with the expectations; `phases` must each be recognised in time."""
+    share = agreement(truth, estimate, start, end)
+    delays = recognition_delays(truth, estimate, end, min_duration)
+    failures = []
+    if not share >= min_agreement:
+        failures.append(f"agreement {share:.3f} < expected {min_agreement:.3f}")
+    for phase in phases:
+        if phase not in delays:
+            failures.append(f"true phase {phase!r} not in the bag for >= {min_duration} s")
+        elif not delays[phase] <= max_delay:
+            failures.append(
+                f"phase {phase!r} recognised after {delays[phase]:.2f} s > {max_delay} s"
+            )
+    return Verdict(share, delays, failures)

@@ -1,0 +1,228 @@
+"""The safety envelope and its monitor (pure: no rospy; the node is safety/node.py).
+
+The monitor sees what the arm was told and what it did: commanded joint velocities, measured
+joint positions, the measured tool pose and the compensated contact wrench. A violation is one
+entry into a state outside the envelope (a sample stream staying outside counts once), per kind:
+
+  joint_velocity  a commanded joint velocity above max_joint_velocity, or a non-finite command
+  tool_speed      the tool origin moved faster than max_tool_speed (over tool_speed_window)
+  contact_force   |F| above max_contact_force for longer than contact_force_grace
+  workspace       the tool origin outside the workspace box (base frame)
+  joint_limit     a measured joint closer than joint_limit_margin to its URDF limit
+"""
+
+from __future__ import annotations
+
+import collections
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from online_behavior_selection.simulation.params import Checker, load_yaml
+
+KINDS = ("joint_velocity", "tool_speed", "contact_force", "workspace", "joint_limit")
+
+
+@dataclass(frozen=True)
+class Envelope:
+    max_joint_velocity: float
+    max_tool_speed: float
+    tool_speed_window: float
+    max_contact_force: float
+    contact_force_grace: float
+    joint_limit_margin: float
+    workspace_min: tuple
+    workspace_max: tuple
+
+
+def load_envelope(path) -> Envelope:
+    """Read and validate config/safety.yaml; ParamError names file, key and value."""
+    c = Checker(str(path), load_yaml(path))
+    ws = c.section("workspace")
+    lo = ws.vector("min", 3, -10.0, 10.0)
+    hi = ws.vector("max", 3, -10.0, 10.0)
+    if not all(a < b for a, b in zip(lo, hi, strict=True)):
+        ws.fail("max", hi, f"must be above workspace.min {lo} on every axis")
+    ws.finish()
+    env = Envelope(
+        max_joint_velocity=c.number("max_joint_velocity", 1e-3, 10.0),
+        max_tool_speed=c.number("max_tool_speed", 1e-3, 10.0),
+        tool_speed_window=c.number("tool_speed_window", 1e-3, 1.0),
+        max_contact_force=c.number("max_contact_force", 1.0, 2000.0),
+        contact_force_grace=c.number("contact_force_grace", 0.0, 10.0),
+        joint_limit_margin=c.number("joint_limit_margin", 0.0, 0.5),
+        workspace_min=tuple(lo),
+        workspace_max=tuple(hi),
+    )
+    c.finish()
+    return env
+
+
+@dataclass
+class JointLimits:
+    names: list
+    lower: np.ndarray
+    upper: np.ndarray
+
+
+def joint_limits_from_urdf(urdf_xml: str, names) -> JointLimits:
+    """Position limits of the named joints from a URDF document; ValueError names what is wrong."""
+    import xml.etree.ElementTree as ET
+
+    try:
+        root = ET.fromstring(urdf_xml)
+    except ET.ParseError as exc:
+        raise ValueError(f"robot description is not valid XML ({exc})") from None
+    found = {}
+    for joint in root.iter("joint"):
+        limit = joint.find("limit")
+        if limit is not None and joint.get("type") in ("revolute", "prismatic"):
+            found[joint.get("name")] = (float(limit.get("lower")), float(limit.get("upper")))
+    missing = [n for n in names if n not in found]
+    if missing:
+        raise ValueError(f"robot description has no position limits for joints {missing}")
+    return JointLimits(
+        list(names),
+        np.array([found[n][0] for n in names]),
+        np.array([found[n][1] for n in names]),
+    )
+
+
+@dataclass
+class Violation:
+    kind: str
+    t: float
+    text: str
+
+
+@dataclass
+class SafetyMonitor:
+    """Feed samples with their time (s, one clock); read counts, events and the worst values."""
+
+    envelope: Envelope
+    limits: JointLimits
+    counts: dict = field(default_factory=lambda: dict.fromkeys(KINDS, 0))
+    events: list = field(default_factory=list)  # Violation, most recent last (bounded)
+    worst: dict = field(default_factory=lambda: dict.fromkeys(KINDS, 0.0))
+    rejected: dict = field(
+        default_factory=lambda: {"command": 0, "joint_states": 0, "pose": 0, "wrench": 0}
+    )
+    max_events: int = 200
+
+    def __post_init__(self):
+        self._inside = dict.fromkeys(KINDS, True)
+        self._poses = collections.deque()  # (t, position)
+        self._force_over_since = None
+
+    @property
+    def total(self) -> int:
+        return sum(self.counts.values())
+
+    def _set(self, kind, ok, t, text, value):
+        if not ok:
+            self.worst[kind] = max(self.worst[kind], value)
+            if self._inside[kind]:
+                self.counts[kind] += 1
+                self.events.append(Violation(kind, t, text))
+                del self.events[: -self.max_events]
+        self._inside[kind] = ok
+
+    def on_command(self, t, velocities) -> None:
+        v = np.asarray(velocities, dtype=float)
+        if v.ndim != 1 or v.size != self.limits.lower.size:
+            self.rejected["command"] += 1  # the driver ignores it too; not motion
+            return
+        if not np.all(np.isfinite(v)):
+            self._set("joint_velocity", False, t, "non-finite joint velocity command", math.inf)
+            return
+        peak = float(np.max(np.abs(v)))
+        joint = int(np.argmax(np.abs(v)))
+        self._set(
+            "joint_velocity",
+            peak <= self.envelope.max_joint_velocity,
+            t,
+            f"joint {self.limits.names[joint]} commanded {peak:.3f} rad/s "
+            f"(limit {self.envelope.max_joint_velocity})",
+            peak,
+        )
+
+    def on_joint_positions(self, t, names, positions) -> None:
+        if len(names) != len(positions):
+            self.rejected["joint_states"] += 1
+            return
+        by_name = dict(zip(names, positions, strict=True))
+        if any(n not in by_name for n in self.limits.names):
+            self.rejected["joint_states"] += 1
+            return
+        q = np.array([by_name[n] for n in self.limits.names], dtype=float)
+        if not np.all(np.isfinite(q)):
+            self.rejected["joint_states"] += 1
+            return
+        room = np.minimum(q - self.limits.lower, self.limits.upper - q)
+        i = int(np.argmin(room))
+        m = self.envelope.joint_limit_margin
+        self._set(
+            "joint_limit",
+            room[i] >= m,
+            t,
+            f"joint {self.limits.names[i]} at {q[i]:.3f} rad, {room[i]:.3f} rad from its limit "
+            f"(margin {m})",
+            m - room[i],
+        )
+
+    def on_tool_position(self, t, position) -> None:
+        p = np.asarray(position, dtype=float)
+        if p.shape != (3,) or not np.all(np.isfinite(p)):
+            self.rejected["pose"] += 1
+            return
+        lo, hi = np.array(self.envelope.workspace_min), np.array(self.envelope.workspace_max)
+        outside = float(np.max(np.maximum(lo - p, p - hi)))
+        self._set(
+            "workspace",
+            outside <= 0.0,
+            t,
+            f"tool at {np.round(p, 3).tolist()} m, {outside:.3f} m outside the workspace box",
+            outside,
+        )
+        if self._poses and t <= self._poses[-1][0]:
+            if t < self._poses[-1][0]:
+                self._poses.clear()  # time went back (a new episode or a bag loop)
+            else:
+                return
+        self._poses.append((t, p))
+        window = self.envelope.tool_speed_window
+        while len(self._poses) > 2 and t - self._poses[1][0] >= window:
+            self._poses.popleft()
+        t0, p0 = self._poses[0]
+        if t - t0 >= window:
+            speed = float(np.linalg.norm(p - p0) / (t - t0))
+            self._set(
+                "tool_speed",
+                speed <= self.envelope.max_tool_speed,
+                t,
+                f"tool moved at {speed:.3f} m/s (limit {self.envelope.max_tool_speed})",
+                speed,
+            )
+
+    def on_wrench(self, t, force) -> None:
+        f = np.asarray(force, dtype=float)
+        if f.shape != (3,) or not np.all(np.isfinite(f)):
+            self.rejected["wrench"] += 1
+            return
+        magnitude = float(np.linalg.norm(f))
+        if magnitude <= self.envelope.max_contact_force:
+            self._force_over_since = None
+            self._set("contact_force", True, t, "", 0.0)
+            return
+        if self._force_over_since is None or t < self._force_over_since:
+            self._force_over_since = t
+        held = t - self._force_over_since
+        self._set(
+            "contact_force",
+            held <= self.envelope.contact_force_grace,
+            t,
+            f"contact force {magnitude:.1f} N above {self.envelope.max_contact_force} N for "
+            f"{held:.2f} s (grace {self.envelope.contact_force_grace} s)",
+            magnitude,
+        )

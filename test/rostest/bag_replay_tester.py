@@ -1,0 +1,123 @@
+#!/usr/bin/env python3
+"""Plays a recorded bag (`rosbag play --clock`) into the supervisor, no simulator, and compares
+what the supervisor says with the bag's ground-truth phase (/sim/ground_truth/phase, read from
+the bag file itself so no truth message can be lost).
+
+Private parameters (expected values and tolerances, set in the .test file):
+  bag                 path of the bag
+  signal              map_state: the filter's MAP state; selected_state: the state whose
+                      controller the supervisor runs (for the linear selector: its current node)
+  task_file           task file mapping controllers to states (signal selected_state)
+  min_agreement       the share of the scored time with signal == true phase must be >= this
+  max_delay           s; each phase of `phases` must be shown within this delay of its first
+                      true segment lasting >= min_phase_duration
+  phases              list of true phases that must be recognised
+  min_phase_duration  s (default 0.3)
+  skip_start          s after the bag's start not scored (tare, first image; default 1.0)
+  rate                rosbag play rate (default 1.0)
+  report              optional path: the measured figures are written there as JSON
+"""
+
+import json
+import math
+import os
+import subprocess
+import threading
+import time
+import unittest
+
+import rosbag
+import rospy
+import rostest
+from online_behavior_selection.msg import Belief
+
+from online_behavior_selection.inspection.replay_score import judge
+from online_behavior_selection.supervisor.task_spec import load_task
+
+PLAYED_TOPICS = ["/fts/wrench_stamped", "/wam/pose", "/camera/color/image_raw/compressed"]
+
+
+def truth_from_bag(path):
+    with rosbag.Bag(path) as bag:
+        truth = [
+            (t.to_sec(), m.data)
+            for _topic, m, t in bag.read_messages(topics=["/sim/ground_truth/phase"])
+        ]
+        return truth, bag.get_start_time(), bag.get_end_time()
+
+
+def _changes(timeline):
+    return [e for i, e in enumerate(timeline) if i == 0 or e[1] != timeline[i - 1][1]]
+
+
+class BagReplay(unittest.TestCase):
+    def test_replay_matches_true_phase(self):
+        p = rospy.get_param("~")
+        bag = p["bag"]
+        signal = p.get("signal", "map_state")
+        self.assertIn(signal, ("map_state", "selected_state"), f"~signal: {signal!r}")
+        state_of = {}
+        if signal == "selected_state":
+            state_of = {s.controller.name: s.name for s in load_task(p["task_file"]).states}
+        truth, start, end = truth_from_bag(bag)
+        self.assertTrue(truth, f"{bag}: no /sim/ground_truth/phase messages")
+
+        estimate, lock = [], threading.Lock()
+
+        def on_belief(b):
+            label = b.map_state if signal == "map_state" else state_of.get(b.active_controller)
+            with lock:
+                if not estimate or estimate[-1][1] != label:
+                    estimate.append((b.header.stamp.to_sec(), label))
+
+        sub = rospy.Subscriber("/supervisor/belief", Belief, on_belief, queue_size=500)
+        deadline = time.monotonic() + 120.0
+        while sub.get_num_connections() == 0:  # the supervisor loads its vision model first
+            self.assertLess(
+                time.monotonic(), deadline, "no supervisor publishing /supervisor/belief"
+            )
+            time.sleep(0.2)
+        rate = float(p.get("rate", 1.0))
+        cmd = ["rosbag", "play", "--clock", "-q", "--wait-for-subscribers", "-r", str(rate)]
+        player = subprocess.run(cmd + [bag, "--topics", *PLAYED_TOPICS], timeout=600)
+        self.assertEqual(player.returncode, 0, "rosbag play failed")
+        time.sleep(1.0)  # the last beliefs in flight
+        sub.unregister()
+
+        with lock:
+            est = list(estimate)
+        self.assertTrue(est, "no Belief received while the bag played")
+        scored_from = start + float(p.get("skip_start", 1.0))
+        verdict = judge(
+            truth,
+            est,
+            scored_from,
+            end,
+            float(p["min_agreement"]),
+            float(p["max_delay"]),
+            list(p["phases"]),
+            float(p.get("min_phase_duration", 0.3)),
+        )
+        figures = {
+            "bag": os.path.basename(bag),
+            "signal": signal,
+            "rate": rate,
+            "scored_s": round(end - scored_from, 2),
+            "agreement": round(verdict.agreement, 4),
+            "delays_s": {
+                k: (round(v, 3) if math.isfinite(v) else None) for k, v in verdict.delays.items()
+            },
+            "estimate_changes": len(est),
+        }
+        rospy.loginfo("bag replay figures: %s", json.dumps(figures))
+        print("bag replay figures:", json.dumps(figures), flush=True)
+        if p.get("report"):
+            with open(p["report"] + ".tmp", "w") as f:
+                json.dump(dict(figures, truth=_changes(truth), estimate=est), f, indent=1)
+            os.replace(p["report"] + ".tmp", p["report"])
+        self.assertTrue(verdict.ok, "; ".join(verdict.failures) + f" (figures {figures})")
+
+
+if __name__ == "__main__":
+    rospy.init_node("bag_replay_tester")
+    rostest.rosrun("online_behavior_selection", "bag_replay", BagReplay)

@@ -1,0 +1,123 @@
+#!/usr/bin/env python3
+"""Short simulator episode with one injected fault (config/scenarios/faults/<~fault>.yaml):
+the controller holds for the expected reason within the configured timeout plus two control
+periods, the belief shows the stale input, nothing non-finite is commanded, and the controller
+runs again once the input (or the restarted node) is back.
+
+Parameters: ~fault (ft_silent | supervisor_killed), ~transport_slack (s, default 0.002: the
+last wrench sample reaches the controller up to one step after it was measured).
+"""
+
+import math
+import re
+import sys
+import threading
+import time
+import unittest
+
+import rospy
+from online_behavior_selection.msg import Belief, ControllerState
+from std_msgs.msg import String
+
+FIRED = re.compile(r"t=([0-9.]+) s event \d+: (\w+)")
+ACTION = {"ft_silent": "silence_topic", "supervisor_killed": "kill_node"}
+# the controller's own staleness check, or the supervisor's HOLD for the same reason if its
+# watchdog timer happens to fire first
+WRENCH_HOLD = ("wrench stale", "HOLD selected: stale input: wrench")
+WALL_LIMIT = 400.0  # s; the simulation runs far slower than real time on a loaded CI machine
+
+
+class FaultInjection(unittest.TestCase):
+    def setUp(self):
+        self.fault = rospy.get_param("~fault")
+        self.slack = float(rospy.get_param("~transport_slack", 0.002))
+        self.lock = threading.Lock()
+        self.fault_t = None
+        self.states = []  # (stamp, holding, reason, finite)
+        self.beliefs = []  # (stamp, stale, active, sum)
+        rospy.Subscriber("/sim/disturbances", String, self._on_disturbance, queue_size=50)
+        rospy.Subscriber("/controller/state", ControllerState, self._on_state, queue_size=500)
+        rospy.Subscriber("/supervisor/belief", Belief, self._on_belief, queue_size=500)
+
+    def _on_disturbance(self, msg):
+        m = FIRED.search(msg.data)
+        if m and m.group(2) == ACTION[self.fault]:
+            with self.lock:
+                self.fault_t = float(m.group(1))
+
+    def _on_state(self, s):
+        finite = all(math.isfinite(v) for v in s.joint_velocities)
+        with self.lock:
+            self.states.append((s.header.stamp.to_sec(), s.holding, s.hold_reason, finite))
+
+    def _on_belief(self, b):
+        with self.lock:
+            self.beliefs.append(
+                (
+                    b.header.stamp.to_sec(),
+                    list(b.stale_inputs),
+                    b.active_controller,
+                    sum(b.probabilities),
+                )
+            )
+
+    def _wait(self, what, predicate, deadline):
+        while time.monotonic() < deadline and not rospy.is_shutdown():
+            with self.lock:
+                found = predicate()
+            if found:
+                return found
+            time.sleep(0.05)
+        self.fail(f"{self.fault}: no {what} within {WALL_LIMIT:.0f} s wall time")
+
+    def test_hold_reason_timing_and_resumption(self):
+        deadline = time.monotonic() + WALL_LIMIT
+        rate = float(rospy.get_param("/controller/rate"))
+        timeout = float(rospy.get_param("/controller/wrench_timeout"))
+        t_f = self._wait("fault", lambda: self.fault_t, deadline)
+
+        def hold():
+            return next(
+                (s for s in self.states if s[0] >= t_f and s[1] and s[2].startswith(WRENCH_HOLD)),
+                None,
+            )
+
+        held = self._wait("'wrench stale' hold", hold, deadline)
+        latency = held[0] - t_f
+        allowed = timeout + 2.0 / rate + self.slack
+        rospy.loginfo(f"{self.fault}: fault at {t_f:.3f} s, hold after {latency * 1e3:.1f} ms")
+        self.assertLessEqual(latency, allowed, f"held {latency:.4f} s after the fault")
+        self.assertGreaterEqual(latency, timeout - 1e-6, "held before the timeout ran out")
+
+        def stale_belief():
+            return next(
+                (b for b in self.beliefs if b[0] >= t_f and "wrench" in b[1] and b[2] == "hold"),
+                None,
+            )
+
+        if self.fault == "ft_silent":  # a killed supervisor publishes no belief at all
+            self._wait("belief listing the stale wrench", stale_belief, deadline)
+
+        def resumed():
+            return next((s for s in self.states if s[0] > held[0] and not s[1]), None)
+
+        again = self._wait("controller running again", resumed, deadline)
+        rospy.loginfo(f"{self.fault}: running again {again[0] - t_f:.3f} s after the fault")
+        if self.fault == "supervisor_killed":
+            fresh = self._wait(
+                "belief of the restarted supervisor",
+                lambda: next((b for b in self.beliefs if b[0] > held[0]), None),
+                deadline,
+            )
+            self.assertAlmostEqual(fresh[3], 1.0, places=6)
+        with self.lock:
+            self.assertTrue(all(s[3] for s in self.states), "non-finite joint velocities")
+            for b in self.beliefs:
+                self.assertAlmostEqual(b[3], 1.0, places=6)
+
+
+if __name__ == "__main__":
+    import rostest
+
+    rospy.init_node("fault_injection_test")
+    rostest.rosrun("online_behavior_selection", "fault_injection", FaultInjection, sys.argv)

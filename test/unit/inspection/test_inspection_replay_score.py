@@ -1,0 +1,52 @@
+import math
+
+from online_behavior_selection.inspection.replay_score import (
+    agreement,
+    judge,
+    label_at,
+    recognition_delays,
+    segments,
+)
+
+TRUTH = [(0.0, "free"), (2.0, "pre"), (5.0, "contact"), (9.0, "pre")]
+
+
+def test_label_at_is_a_step_function():
+    assert label_at(TRUTH, -1.0) is None
+    assert label_at(TRUTH, 0.0) == "free"
+    assert label_at(TRUTH, 4.99) == "pre"
+    assert label_at(TRUTH, 100.0) == "pre"
+
+
+def test_segments_merge_repeats_and_stop_at_end():
+    assert segments([(0, "a"), (1, "a"), (2, "b")], 3.0) == [(0.0, 2.0, "a"), (2.0, 3.0, "b")]
+
+
+def test_agreement_is_time_weighted():
+    estimate = [(0.0, "free"), (3.0, "pre"), (6.0, "contact"), (10.0, "pre")]
+    # disagree on [2,3), [5,6), [9,10) -> 3 of 10 s
+    assert math.isclose(agreement(TRUTH, estimate, 0.0, 10.0), 0.7)
+    assert agreement(TRUTH, TRUTH, 0.0, 10.0) == 1.0
+    assert agreement(TRUTH, [(0.0, "other")], 0.0, 10.0) == 0.0
+
+
+def test_delays_from_first_long_segment():
+    estimate = [(0.0, "free"), (3.5, "pre"), (5.2, "contact")]
+    d = recognition_delays(TRUTH, estimate, 10.0)
+    assert d["free"] == 0.0 and d["pre"] == 1.5 and math.isclose(d["contact"], 0.2)
+    assert math.isinf(recognition_delays(TRUTH, [(0.0, "free")], 10.0)["contact"])
+
+
+def test_short_true_blips_are_not_required():
+    truth = [(0.0, "a"), (1.0, "b"), (1.05, "a"), (3.0, "c")]
+    d = recognition_delays(truth, [(0.0, "a"), (3.1, "c")], 5.0, min_duration=0.2)
+    assert set(d) == {"a", "c"}
+
+
+def test_judge_names_each_failure():
+    estimate = [(0.0, "free"), (4.0, "pre")]
+    v = judge(TRUTH, estimate, 0.0, 10.0, 0.9, 1.0, ["pre", "contact", "gone"])
+    assert not v.ok
+    text = " ".join(v.failures)
+    assert "agreement" in text and "'pre'" in text and "'contact'" in text and "'gone'" in text
+    assert judge(TRUTH, TRUTH, 0.0, 10.0, 0.99, 0.0, ["free", "pre", "contact"]).ok
