@@ -14,6 +14,7 @@
   <arg name="rate" default="1.0" doc="bag play rate"/>
   <arg name="loop" default="false" doc="play the bag again and again"/>
   <arg name="rviz" default="true"/>
+  <arg name="loop_flag" value="$(eval '-l' if loop else '')"/>
 
   <param name="robot_description" textfile="$(find online_behavior_selection)/urdf/wam7_softhand.urdf"/>
 
@@ -33,7 +34,7 @@
     </include>
     <!-- -d: let the supervisor load its vision model and subscribe before the first sample -->
     <node pkg="rosbag" type="play" name="bag_player"
-          args="--clock -d 5 -r $(arg rate) $(eval '-l ' if loop else '') $(arg bag)"/>
+          args="--clock -d 5 -r $(arg rate) $(arg loop_flag) $(arg bag)"/>
     <node pkg="robot_state_publisher" type="robot_state_publisher" name="robot_state_publisher">
       <remap from="joint_states" to="/wam/joint_states"/>
     </node>

@@ -62,6 +62,10 @@ drawer:
   # fully opened' model (its 'handle grasped' model expects Fz = 0 while pulling).
   slide_friction: 1.5      # N, frictionloss of the prismatic joint
   slide_damping: 2.0       # N·s/m
+  # Front plate friction (lacquered wood; overrides the hand's and balls' 1.0). A ball pinched
+  # between the curling fingers and the plate must slide up it (with 1.0 it jams), and the
+  # pre-curled fingertips slide down it to the handle without stick-slip.
+  plate_friction: 0.3
   travel: 0.30             # m, joint limit
   handle_radius: 0.010
   handle_length: 0.150

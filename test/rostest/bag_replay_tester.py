@@ -9,6 +9,8 @@ Private parameters (expected values and tolerances, set in the .test file):
                       controller the supervisor runs (for the linear selector: its current node)
   task_file           task file mapping controllers to states (signal selected_state)
   min_agreement       the share of the scored time with signal == true phase must be >= this
+  lag                 s (default 0): the signal counts as agreeing at t when it equals the
+                      true phase at some time in [t - lag, t] (it may trail the truth)
   max_delay           s; each phase of `phases` must be shown within this delay of its first
                       true segment lasting >= min_phase_duration
   phases              list of true phases that must be recognised
@@ -31,7 +33,7 @@ import rospy
 import rostest
 from online_behavior_selection.msg import Belief
 
-from online_behavior_selection.inspection.replay_score import judge
+from online_behavior_selection.inspection.replay_score import agreement, judge
 from online_behavior_selection.supervisor.task_spec import load_task
 
 PLAYED_TOPICS = ["/fts/wrench_stamped", "/wam/pose", "/camera/color/image_raw/compressed"]
@@ -43,7 +45,8 @@ def truth_from_bag(path):
             (t.to_sec(), m.data)
             for _topic, m, t in bag.read_messages(topics=["/sim/ground_truth/phase"])
         ]
-        return truth, bag.get_start_time(), bag.get_end_time()
+        n_wrench = bag.get_message_count(topic_filters=[PLAYED_TOPICS[0]])
+        return truth, bag.get_start_time(), bag.get_end_time(), n_wrench
 
 
 def _changes(timeline):
@@ -59,14 +62,15 @@ class BagReplay(unittest.TestCase):
         state_of = {}
         if signal == "selected_state":
             state_of = {s.controller.name: s.name for s in load_task(p["task_file"]).states}
-        truth, start, end = truth_from_bag(bag)
+        truth, start, end, n_wrench = truth_from_bag(bag)
         self.assertTrue(truth, f"{bag}: no /sim/ground_truth/phase messages")
 
-        estimate, lock = [], threading.Lock()
+        estimate, lock, received = [], threading.Lock(), [0]
 
         def on_belief(b):
             label = b.map_state if signal == "map_state" else state_of.get(b.active_controller)
             with lock:
+                received[0] += 1
                 if not estimate or estimate[-1][1] != label:
                     estimate.append((b.header.stamp.to_sec(), label))
 
@@ -84,8 +88,8 @@ class BagReplay(unittest.TestCase):
         time.sleep(1.0)  # the last beliefs in flight
         sub.unregister()
 
-        with lock:
-            est = list(estimate)
+        with lock:  # beliefs of the hold path carry their own stamps: order by stamp
+            est = sorted(estimate, key=lambda e: e[0])
         self.assertTrue(est, "no Belief received while the bag played")
         scored_from = start + float(p.get("skip_start", 1.0))
         verdict = judge(
@@ -97,17 +101,23 @@ class BagReplay(unittest.TestCase):
             float(p["max_delay"]),
             list(p["phases"]),
             float(p.get("min_phase_duration", 0.3)),
+            float(p.get("lag", 0.0)),
         )
         figures = {
             "bag": os.path.basename(bag),
             "signal": signal,
             "rate": rate,
             "scored_s": round(end - scored_from, 2),
+            "lag_s": float(p.get("lag", 0.0)),
             "agreement": round(verdict.agreement, 4),
+            "agreement_no_lag": round(agreement(truth, est, scored_from, end), 4),
             "delays_s": {
                 k: (round(v, 3) if math.isfinite(v) else None) for k, v in verdict.delays.items()
             },
             "estimate_changes": len(est),
+            # one Belief per FT sample processed: shows whether the supervisor kept up
+            "beliefs": received[0],
+            "wrench_samples": n_wrench,
         }
         rospy.loginfo("bag replay figures: %s", json.dumps(figures))
         print("bag replay figures:", json.dumps(figures), flush=True)

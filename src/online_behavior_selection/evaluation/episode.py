@@ -36,7 +36,7 @@ TOPICS = {
     "phase": "/sim/ground_truth/phase",
     "disturbance": "/sim/disturbances",
     "controller_state": "/controller/state",
-    "velocity": "/wam/jnt_vel_cmd",
+    "lockstep_ack": "/lockstep/ack",
 }
 DEFAULT_SIM_TIMEOUT = {"drawer_opening": 60.0, "ball_grasping": 120.0}
 
@@ -127,9 +127,9 @@ def run_episode(task, method, condition, seed, sim_timeout=None, bag=None, log_d
 def _monitor(task, launch, sim_timeout, record):
     _wait_for_param("/use_sim_time", 60)
     import rospy
-    from std_msgs.msg import Float64, Int32, String
+    from std_msgs.msg import Float64, Header, Int32, String
 
-    from online_behavior_selection.msg import Belief, ControllerCommand, ControllerState, RTJointVel
+    from online_behavior_selection.msg import Belief, ControllerCommand, ControllerState
 
     rospy.init_node("episode_monitor", disable_signals=True)
     travel = rospy.get_param("/wam_sim/drawer/travel", 0.30)
@@ -138,6 +138,10 @@ def _monitor(task, launch, sim_timeout, record):
 
     def now():
         return rospy.get_time()
+
+    def on_ack(h):
+        if h.frame_id.lstrip("/") == "controller":
+            m.on_controller_tick(h.stamp.to_sec())
 
     def on_belief(b):
         m.on_belief(b.header.stamp.to_sec(), b.states, b.probabilities, b.map_state)
@@ -177,17 +181,14 @@ def _monitor(task, launch, sim_timeout, record):
         rospy.Subscriber(
             TOPICS["controller_state"],
             ControllerState,
-            lambda s: m.on_controller_state(s.header.stamp.to_sec(), s.holding, s.hold_reason),
+            lambda s: m.on_controller_state(
+                s.header.stamp.to_sec(), s.holding, s.hold_reason, s.active_controller
+            ),
             queue_size=200,
         ),
-        # receipt time: the driver message has no stamp (ms accuracy; the hold itself is timed
-        # from the stamped ControllerState)
-        rospy.Subscriber(
-            TOPICS["velocity"],
-            RTJointVel,
-            lambda v: m.on_velocity_command(now(), v.velocities),
-            queue_size=1000,
-        ),
+        # the controller acks every lockstep tick (= one velocity command) with the joint
+        # state's stamp: when the command stream stops, exactly (the command has no stamp)
+        rospy.Subscriber(TOPICS["lockstep_ack"], Header, on_ack, queue_size=1000),
     ]
     # A stuck graph must not hang the evaluation: the wall-clock limit is generous because
     # lockstep may run slower than real time on a loaded machine.

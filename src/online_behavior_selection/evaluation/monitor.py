@@ -39,11 +39,14 @@ class EpisodeMonitor:
     success_t: float | None = None
     holds: int = 0
     # fault analysis (evaluation/reliability.py): changes only
-    controller_state_timeline: list = field(default_factory=list)  # [t, holding, reason]
+    # [t, holding, reason kind, controller, full reason] at each change of the first three
+    controller_state_timeline: list = field(default_factory=list)
     stale_timeline: list = field(default_factory=list)  # [t, [stale inputs]] from the belief
-    velocity_timeline: list = field(default_factory=list)  # [t, "moving"|"zero"|"silent"]
-    velocity_gap_s: float = 0.01  # no command for this long = the stream stopped
-    _last_velocity_t: float | None = None
+    # the controller's command stream: [t, "ticking"|"stopped"]; "stopped" at the last tick
+    # before a gap. Lockstep ticks are stamped exactly (one per joint state, 2 ms apart).
+    tick_timeline: list = field(default_factory=list)
+    tick_gap_s: float = 0.003  # > 1.5 periods without a tick (2 ms apart) = the stream stopped
+    _last_tick_t: float | None = None
 
     def _tick(self, t):
         if self.start_t is None:
@@ -65,28 +68,29 @@ class EpisodeMonitor:
             self.controller_timeline.append([round(t, 4), controller, int(sequence)])
             self.holds += int(is_hold)
 
-    def on_controller_state(self, t, holding, reason):
+    def on_controller_state(self, t, holding, reason, controller=""):
         self._tick(t)
         kind = reason.split(" (")[0]  # "wrench stale (0.102 s old)" -> "wrench stale"
         row = self.controller_state_timeline[-1] if self.controller_state_timeline else None
-        if row is None or row[1] != bool(holding) or row[2] != kind:
-            self.controller_state_timeline.append([round(t, 4), bool(holding), kind])
+        if row is None or row[1:4] != [bool(holding), kind, controller]:
+            self.controller_state_timeline.append(
+                [round(t, 4), bool(holding), kind, controller, reason]
+            )
 
     def on_stale_inputs(self, t, stale):
         stale = sorted(stale)
         if not self.stale_timeline or self.stale_timeline[-1][1] != stale:
             self.stale_timeline.append([round(t, 4), stale])
 
-    def on_velocity_command(self, t, velocities):
-        last = self._last_velocity_t
-        if last is not None and t - last > self.velocity_gap_s:
-            self.velocity_timeline.append([round(last, 4), "silent"])
-        state = "moving" if any(abs(v) > 0.0 for v in velocities) else "zero"
-        if (last is not None and t - last > self.velocity_gap_s) or (
-            not self.velocity_timeline or self.velocity_timeline[-1][1] != state
-        ):
-            self.velocity_timeline.append([round(t, 4), state])
-        self._last_velocity_t = t
+    def on_controller_tick(self, t):
+        last = self._last_tick_t
+        if last is not None and t <= last:
+            return  # a repeated or late ack
+        if last is None or t - last > self.tick_gap_s:
+            if last is not None:
+                self.tick_timeline.append([round(last, 4), "stopped"])
+            self.tick_timeline.append([round(t, 4), "ticking"])
+        self._last_tick_t = t
 
     def on_true_phase(self, t, phase):
         self._tick(t)
@@ -162,5 +166,5 @@ class EpisodeMonitor:
             "belief": self.belief_trace,
             "controller_state": self.controller_state_timeline,
             "stale_inputs": self.stale_timeline,
-            "velocity": self.velocity_timeline,
+            "controller_ticks": self.tick_timeline,
         }

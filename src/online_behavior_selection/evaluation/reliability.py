@@ -8,10 +8,14 @@ config/scenarios/faults/; finished trials are not repeated (resume). Per trial t
 takes the fault time from the simulator's disturbance log and reads the stamped
 ControllerState, the belief's stale inputs and the joint velocity stream from the record:
 
-  hold latency   fault -> the first ControllerState holding for the expected reason (stamped
-                 by the controller's tick), or, where the command stream stops instead
-                 (joint states silent in lockstep, nodelet unloaded), fault -> last command
-  requirement    latency <= the configured timeout + two control periods (issue 8)
+  hold latency   fault fired -> the first ControllerState holding for the expected reason
+                 (stamped by the controller's tick), or, where the command stream stops instead
+                 (joint states silent in lockstep, nodelet unloaded), fired -> last command
+  requirement    input age at the hold (the "(x s old)" of the hold reason: the time since the
+                 last sample actually received) <= the configured timeout + two control
+                 periods (issue 8); for a stopped stream: the last command no later than two
+                 periods after the fault took effect (the simulator logs when the injection
+                 completed, e.g. the manager's unload service returned)
   resumed        a ControllerState running again after the hold
   success        the drawer opened (the episode's ground-truth judge)
 """
@@ -35,6 +39,8 @@ FAULT_DIR = PACKAGE_ROOT / "config" / "scenarios" / "faults"
 CONTROLLER_CONFIG = PACKAGE_ROOT / "config" / "controller.yaml"
 TASK = "drawer_opening"
 FIRED = re.compile(r"t=([0-9.]+) s event \d+: (\w+)")
+DONE = re.compile(r"^fault: t=([0-9.]+) s ")
+AGE = re.compile(r"\(([0-9.eE+-]+) s old\)")
 
 
 # the controller's own staleness check, or the supervisor's HOLD for the same reason if its
@@ -77,6 +83,15 @@ def fault_time(record, action):
     return None
 
 
+def fault_done_time(record):
+    """Simulated time a process fault's injection completed ("fault: t=..." log), or None."""
+    for _t, text in record.get("timeline", {}).get("disturbances", []):
+        m = DONE.search(text)
+        if m:
+            return float(m.group(1))
+    return None
+
+
 def analyse(record, fault: Fault, params: dict) -> dict:
     """One trial's fault figures (pure; see the module docstring)."""
     period = 1.0 / float(params["rate"])
@@ -106,15 +121,25 @@ def analyse(record, fault: Fault, params: dict) -> dict:
         if hold is not None:
             out["hold_latency_s"] = round(hold[0] - t_f, 4)
             out["hold_reason"] = hold[2]
+            age = AGE.search(hold[4]) if len(hold) > 4 else None
+            if age:
+                out["input_age_at_hold_s"] = float(age.group(1))
         else:
             first = next((r for r in states if r[1]), None)
             out["hold_reason"] = first[2] if first else None
             out["note"] = f"no {fault.reason} hold after the fault"
     else:
-        vel = tl.get("velocity", [])
-        stop = next((r for r in vel if r[1] == "silent" and r[0] >= t_f - 0.05), None)
+        ticks = tl.get("controller_ticks", [])
+        stop = next((r for r in ticks if r[1] == "stopped" and r[0] >= t_f - 0.01), None)
+        done = fault_done_time(record)
+        out["fault_done_t"] = done
         if stop is not None:
             out["hold_latency_s"] = round(max(0.0, stop[0] - t_f), 4)
+            out["last_command_after_done_s"] = None if done is None else round(stop[0] - done, 4)
+            again = next((r for r in ticks if r[1] == "ticking" and r[0] > stop[0]), None)
+            # simulated time without commands (lockstep: the simulator waits for an absent
+            # node up to its lockstep_timeout, so a fast restart can hide in that wait)
+            out["stream_gap_s"] = None if again is None else round(again[0] - stop[0], 4)
             out["hold_reason"] = "command stream stopped (driver holds)"
             hold = [stop[0], True, "stream stopped"]
         else:
@@ -122,8 +147,23 @@ def analyse(record, fault: Fault, params: dict) -> dict:
         first = next((r for r in states if r[1]), None)
         if first is not None:
             out["controller_state_reason"] = first[2]
-    if "hold_latency_s" in out:
+    if "input_age_at_hold_s" in out:
+        out["within_requirement"] = out["input_age_at_hold_s"] <= out["allowed_s"] + 1e-9
+    elif out.get("last_command_after_done_s") is not None:
+        out["within_requirement"] = out["last_command_after_done_s"] <= out["allowed_s"] + 1e-9
+    elif "hold_latency_s" in out:
         out["within_requirement"] = out["hold_latency_s"] <= out["allowed_s"] + 1e-9
+    if fault.timeout_param == "image_timeout" and hold is not None:
+        # images matter only to IBVS: if another controller ran when the timeout ran out, the
+        # hold is due on the first IBVS tick after it
+        due = t_f + timeout
+        ibvs = next((r for r in states if r[0] >= due and "ibvs" in (r[3] or "")), None)
+        before = [r for r in states if r[0] <= due]
+        running = before[-1][3] if before else None
+        out["controller_at_timeout"] = running
+        if running and "ibvs" not in running and ibvs is not None:
+            out["hold_latency_after_ibvs_selected_s"] = round(hold[0] - ibvs[0], 4)
+            out["within_requirement"] = hold[0] - max(ibvs[0], due) <= 2 * period + 1e-9
     stale = set()
     horizon = t_f + (fault.duration_s or 5.0) + 1.0
     for t, names in tl.get("stale_inputs", []):
@@ -146,17 +186,26 @@ def _fmt(x, unit=""):
     return str(x)
 
 
+def _span(values, scale=1e3, unit=" ms"):
+    if not values:
+        return "–"
+    lo, hi = min(values) * scale, max(values) * scale
+    return f"{lo:.0f}{unit}" if round(lo) == round(hi) else f"{lo:.0f}–{hi:.0f}{unit}"
+
+
 def table(rows) -> str:
     lines = [
-        "| fault | seeds | hold latency (min–max) | allowed | within | reason (ControllerState) "
-        "| belief stale | resumed | task succeeded | safety violations |",
-        "|---|---|---|---|---|---|---|---|---|---|",
+        "| fault | seeds | fault → hold / stream stop | input age at hold | allowed | within "
+        "| reason (ControllerState) | belief stale | resumed | task succeeded "
+        "| safety violations |",
+        "|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for name in FAULTS:
         rs = [r for r in rows if r["fault"] == name]
         if not rs:
             continue
-        lat = [r["hold_latency_s"] for r in rs if "hold_latency_s" in r]
+        latency = [r["hold_latency_s"] for r in rs if "hold_latency_s" in r]
+        ages = [r["input_age_at_hold_s"] for r in rs if "input_age_at_hold_s" in r]
         within = sum(1 for r in rs if r.get("within_requirement"))
         reasons = sorted({r.get("hold_reason") or "–" for r in rs})
         stale = sorted({s for r in rs for s in r.get("belief_stale_inputs", [])})
@@ -164,9 +213,8 @@ def table(rows) -> str:
         ok = sum(1 for r in rs if r["success"])
         viol = sum(r.get("safety_violations") or 0 for r in rs)
         lines.append(
-            f"| {name} | {len(rs)} | "
-            + (f"{1e3 * min(lat):.0f}–{1e3 * max(lat):.0f} ms" if lat else "–")
-            + f" | {1e3 * rs[0]['allowed_s']:.0f} ms | {within}/{len(rs)} | {'; '.join(reasons)} | "
+            f"| {name} | {len(rs)} | {_span(latency)} | {_span(ages)} | "
+            f"{1e3 * rs[0]['allowed_s']:.0f} ms | {within}/{len(rs)} | {'; '.join(reasons)} | "
             f"{', '.join(stale) or '–'} | {resumed}/{len(rs)} | {ok}/{len(rs)} | {viol} |"
         )
     return "\n".join(lines) + "\n"

@@ -27,6 +27,8 @@ from ..private_master import start_master
 # What the supervisor, rviz and the replay tests need; the same list for a real WAM minus
 # /sim/* (doc/inspection.md). Raw colour and depth are left out: the colour stream is recorded
 # JPEG-compressed and thinned, the depth is used only by the controllers and the ball detector.
+# /controller/state is left out too: its message still changes, and a bag must replay with
+# later builds (rosbag play offers the recorded MD5; a changed definition drops the link).
 SENSOR_TOPICS = [
     "/wam/joint_states",
     "/wam/pose",
@@ -34,7 +36,6 @@ SENSOR_TOPICS = [
     "/camera/color/image_raw/compressed",
     "/camera/color/camera_info",
     "/hand/inflation",
-    "/controller/state",
     "/ball_detector/balls",
     "/tf_static",
 ]
@@ -51,7 +52,6 @@ RECORD_TOPICS = SENSOR_TOPICS + GROUND_TRUTH_TOPICS
 # small; the supervisor's inputs (/fts/wrench_stamped, /wam/pose) and the phase stay complete.
 DISPLAY_RATES = {
     "/wam/joint_states": 50.0,
-    "/controller/state": 20.0,
     "/sim/ground_truth/ball_poses": 10.0,
     "/sim/ground_truth/drawer_pose": 10.0,
     "/sim/ground_truth/drawer_opening": 10.0,
@@ -75,9 +75,10 @@ def _set_sim_time(env, timeout=20.0):
             time.sleep(0.2)
 
 
-def thin_bag(src, dst, max_rates):
+def thin_bag(src, dst, max_rates, drop=(), until=None):
     """Copy a bag keeping at most max_rates[topic] messages per second (bag time) of the listed
-    topics and everything else, bz2-compressed; dst is written atomically."""
+    topics, none of `drop`, nothing after `until` s from its start, and everything else,
+    bz2-compressed; dst is written atomically."""
     import rosbag
 
     from .image_codec import RateLimiter
@@ -85,7 +86,10 @@ def thin_bag(src, dst, max_rates):
     limiters = {t: RateLimiter(1.0 / hz) for t, hz in max_rates.items()}
     tmp = pathlib.Path(str(dst) + ".tmp")
     with rosbag.Bag(str(src)) as inp, rosbag.Bag(str(tmp), "w", compression="bz2") as out:
+        end = None if until is None else inp.get_start_time() + until
         for topic, raw, t in inp.read_messages(raw=True):
+            if topic in drop or (end is not None and t.to_sec() > end):
+                continue
             if topic in limiters and not limiters[topic].accept(t.to_sec()):
                 continue
             out.write(topic, raw, t, raw=True)

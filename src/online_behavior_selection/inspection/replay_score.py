@@ -12,6 +12,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+import numpy as np
+
 
 def _changes(timeline):
     """Keep only entries whose label differs from the previous one."""
@@ -42,10 +44,13 @@ def segments(timeline, end):
     ]
 
 
-def agreement(truth, estimate, start, end):
-    """Share of [start, end] where the estimate's label equals the truth's."""
+def agreement(truth, estimate, start, end, lag=0.0, dt=0.01):
+    """Share of [start, end] where the estimate's label equals the truth's; with lag > 0, where
+    it equals the truth at some time in [t - lag, t] (the estimate may trail by up to lag s)."""
     if end <= start:
         return math.nan
+    if lag > 0.0:
+        return _lagged_agreement(truth, estimate, start, end, lag, dt)
     cuts = sorted({start, end, *(t for t, _ in truth), *(t for t, _ in estimate)})
     cuts = [c for c in cuts if start <= c <= end]
     same = 0.0
@@ -54,6 +59,26 @@ def agreement(truth, estimate, start, end):
         if label_at(truth, mid) is not None and label_at(truth, mid) == label_at(estimate, mid):
             same += b - a
     return same / (end - start)
+
+
+def _sample(timeline, times):
+    tl = _changes(timeline)
+    starts = np.array([t for t, _ in tl])
+    labels = [label for _, label in tl]
+    idx = np.searchsorted(starts, times, side="right") - 1
+    return [labels[i] if i >= 0 else None for i in idx]
+
+
+def _lagged_agreement(truth, estimate, start, end, lag, dt):
+    times = np.arange(start, end, dt)
+    est = _sample(estimate, times)
+    k = int(round(lag / dt))
+    tru = _sample(truth, np.arange(start - k * dt, end, dt))[: len(times) + k]
+    hits = 0
+    for i, e in enumerate(est):
+        if e is not None and e in tru[i : i + k + 1]:
+            hits += 1
+    return hits / len(times)
 
 
 def recognition_delays(truth, estimate, end, min_duration=0.0):
@@ -82,9 +107,9 @@ class Verdict:
         return not self.failures
 
 
-def judge(truth, estimate, start, end, min_agreement, max_delay, phases, min_duration=0.0):
+def judge(truth, estimate, start, end, min_agreement, max_delay, phases, min_duration=0.0, lag=0.0):
     """Compare the figures with the expectations; `phases` must each be recognised in time."""
-    share = agreement(truth, estimate, start, end)
+    share = agreement(truth, estimate, start, end, lag)
     delays = recognition_delays(truth, estimate, end, min_duration)
     failures = []
     if not share >= min_agreement:

@@ -285,14 +285,16 @@ class WamSim:
             if a["type"] == "kill_node":
                 uri = rosgraph.Master(me).lookupNode(a["node"])
                 xmlrpc.client.ServerProxy(uri).shutdown(me, "fault injection: scenario kill_node")
-                self._log_disturbance(f"fault: killed {a['node']}")
+                self._log_disturbance(f"fault: t={self.world.time:.3f} s killed {a['node']}")
             else:
                 from nodelet.srv import NodeletUnload
 
                 unload = rospy.ServiceProxy(f"{a['manager']}/unload_nodelet", NodeletUnload)
                 unload.wait_for_service(10.0)
                 ok = unload(name=a["nodelet"]).success
-                self._log_disturbance(f"fault: unloaded {a['nodelet']} (success {ok})")
+                self._log_disturbance(
+                    f"fault: t={self.world.time:.3f} s unloaded {a['nodelet']} (success {ok})"
+                )
         except Exception as exc:  # the episode goes on; the record shows the fault did not happen
             rospy.logerr(f"wam_sim: fault injection {a} failed: {exc}")
             self._log_disturbance(f"fault failed: {a['type']}: {exc}")

@@ -321,7 +321,17 @@ def _add_world(spec, params, layout):
     depth = Drawer.INNER_DEPTH
     fz, tz = Drawer.FLOOR_Z, Drawer.WALL_TOP_Z
     pw = Drawer.PLATE_HALF_WIDTH
-    _box(dr, "drawer_front", [-t, -pw, SLOT_BOTTOM + 0.003], [0, pw, SLOT_TOP - 0.003], plate)
+    # The lacquered plate is slippery (its friction wins over the fingers' and balls' by priority):
+    # a pinched ball slides up it, and pre-curled fingertips slide down it without stick-slip.
+    _box(
+        dr,
+        "drawer_front",
+        [-t, -pw, SLOT_BOTTOM + 0.003],
+        [0, pw, SLOT_TOP - 0.003],
+        plate,
+        priority=1,
+        friction=[d.plate_friction, 0.005, 0.0001],
+    )
     _box(dr, "drawer_bottom", [-depth - w, -hw - w, fz - w], [-t, hw + w, fz], inner)
     _box(dr, "drawer_side_l", [-depth - w, hw, fz], [-t, hw + w, tz], inner)
     _box(dr, "drawer_side_r", [-depth - w, -hw - w, fz], [-t, -hw, tz], inner)

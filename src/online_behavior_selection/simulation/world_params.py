@@ -90,6 +90,7 @@ def load_world_params(path=DEFAULT_WORLD_FILE):
         mass=s.number("mass", 0.05, 50.0),
         slide_friction=s.number("slide_friction", 0.0, 100.0),
         slide_damping=s.number("slide_damping", 0.0, 100.0),
+        plate_friction=s.number("plate_friction", 0.0, 5.0),
         travel=s.number("travel", 0.05, 0.45),
         handle_radius=s.number("handle_radius", 0.002, 0.03),
         handle_length=s.number("handle_length", 0.03, 0.4),

@@ -8,6 +8,7 @@ never across the classification.
 
 from __future__ import annotations
 
+import collections
 import sys
 import threading
 import time
@@ -96,18 +97,25 @@ class SupervisorNode:
         self._last_decision = None
         self._command_msg = None
 
+        # Lockstep: what the controller uses (command, wrench) is written to its socket before
+        # the ack is (queue_size None = synchronous publish; a queue has a thread of its own
+        # per connection, and the ack could overtake the command).
+        queue = {"queue_size": None} if p.lockstep else {"queue_size": 20}
         self.pub_belief = rospy.Publisher("~belief", Belief, queue_size=20)
-        self.pub_command = rospy.Publisher("~command", ControllerCommand, queue_size=5, latch=True)
-        self.pub_wrench = rospy.Publisher("~wrench", WrenchStamped, queue_size=20)
-        self.pub_ack = (
-            rospy.Publisher("/lockstep/ack", Header, queue_size=20) if p.lockstep else None
+        self.pub_command = rospy.Publisher(
+            "~command", ControllerCommand, latch=True, queue_size=None if p.lockstep else 5
         )
+        self.pub_wrench = rospy.Publisher("~wrench", WrenchStamped, **queue)
+        self.pub_ack = rospy.Publisher("/lockstep/ack", Header, **queue) if p.lockstep else None
         # A frame node of the simulator's lockstep (doc/interfaces.md) when it classifies images.
         self.pub_frame_ack = (
-            rospy.Publisher("/lockstep/frame_ack", Header, queue_size=20)
+            rospy.Publisher("/lockstep/frame_ack", Header, **queue)
             if p.lockstep and self.vision is not None
             else None
         )
+        self._poses = collections.deque(maxlen=50)  # lockstep: (stamp, R) of recent poses
+        self._pose_cond = threading.Condition()
+        self._pose_absent = False  # lockstep: a pose wait timed out; no waiting until one comes
         self._images_seen = 0
         rospy.Service("~tare", Trigger, self._on_tare)
         self._publish_hold("waiting for wrench and pose")
@@ -165,6 +173,11 @@ class SupervisorNode:
             self._reject("pose", f"{self.params.pose_topic}: {exc}")
             return
         self._R_base_tool = R
+        if self.params.lockstep:
+            with self._pose_cond:
+                self._poses.append((msg.header.stamp, R))
+                self._pose_absent = False
+                self._pose_cond.notify_all()
         self._last["pose"] = rospy.get_time()
         self._received["pose"] += 1
 
@@ -182,7 +195,7 @@ class SupervisorNode:
         self._last["wrench"] = now
         self._received["wrench"] += 1
         t_start = time.perf_counter()
-        R = self._R_base_tool
+        R = self._pose_at(stamp_ros) if self.params.lockstep else self._R_base_tool
         if R is None:
             problem = self.wrench_proc.check_reading(raw)
             if problem is not None:
@@ -229,6 +242,21 @@ class SupervisorNode:
             self.pub_frame_ack.publish(Header(stamp=msg.header.stamp, frame_id=rospy.get_name()))
         if self._wrench_done_stamp is not None:
             self._ack(self._wrench_done_stamp)
+
+    def _pose_at(self, stamp):
+        """Lockstep: the pose of the same sample as the wrench. It travels on another connection
+        and may arrive a little later, so wait for it (bounded; a silenced pose topic costs one
+        wait, not one per sample); the newest older pose otherwise."""
+        with self._pose_cond:
+            if not self._pose_absent:
+                ok = self._pose_cond.wait_for(
+                    lambda: self._poses and self._poses[-1][0] >= stamp, timeout=0.1
+                )
+                self._pose_absent = not ok
+            for pose_stamp, R in reversed(self._poses):
+                if pose_stamp <= stamp:
+                    return R
+        return None
 
     def _announce_frame_ready(self):
         # Until the first image: "ready" (stamp 0) once connected to the camera; wall-paced,

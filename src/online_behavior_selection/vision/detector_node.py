@@ -76,9 +76,12 @@ class BallDetectorNode:
         self.K = None
         self.rejected: Counter = Counter()
         self.frames = 0
-        self.pub = rospy.Publisher("/ball_detector/balls", BallDetections, queue_size=5)
+        # Lockstep: synchronous publishing (queue_size None), so the detections are written to
+        # the controller's socket before the frame ack is written to the simulator's.
+        queue = None if config.lockstep else 5
+        self.pub = rospy.Publisher("/ball_detector/balls", BallDetections, queue_size=queue)
         self.ack = (
-            rospy.Publisher("/lockstep/frame_ack", Header, queue_size=10)
+            rospy.Publisher("/lockstep/frame_ack", Header, queue_size=None)
             if config.lockstep
             else None
         )

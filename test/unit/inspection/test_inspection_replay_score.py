@@ -50,3 +50,14 @@ def test_judge_names_each_failure():
     text = " ".join(v.failures)
     assert "agreement" in text and "'pre'" in text and "'contact'" in text and "'gone'" in text
     assert judge(TRUTH, TRUTH, 0.0, 10.0, 0.99, 0.0, ["free", "pre", "contact"]).ok
+
+
+def test_lagged_agreement_forgives_a_trailing_estimate_only():
+    truth = [(0.0, "a"), (5.0, "b")]
+    late = [(0.0, "a"), (5.3, "b")]
+    early = [(0.0, "a"), (4.7, "b")]
+    assert math.isclose(agreement(truth, late, 0.0, 10.0), 0.97)
+    assert agreement(truth, late, 0.0, 10.0, lag=0.5) == 1.0
+    assert math.isclose(agreement(truth, early, 0.0, 10.0, lag=0.5), 0.97, abs_tol=0.002)
+    # the grid version equals the exact one without lag
+    assert math.isclose(agreement(TRUTH, late, 0.0, 10.0), agreement(TRUTH, late, 0.0, 10.0, 1e-9))

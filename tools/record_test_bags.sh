@@ -1,0 +1,31 @@
+#!/usr/bin/env bash
+# Re-record the bags of test/data/ from the simulator (doc/inspection.md, "Test bags").
+# Each is one lockstep episode of the reactive supervisor recorded with `rosbag record`
+# (colour JPEG-compressed at 3 Hz, display-only topics thinned, bz2 chunks); see
+# src/online_behavior_selection/inspection/record_bag.py for the topic list.
+#   tools/record_test_bags.sh            # all four, about 10 min on 2 cores
+#   tools/record_test_bags.sh drawer_strong
+# After re-recording, re-measure the replay figures and update the bag_*.test parameters.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+# shellcheck disable=SC1091
+source tools/env.sh
+export MUJOCO_GL="${MUJOCO_GL:-egl}"
+
+# name task condition seed sim-seconds (at most; a drawer episode stops 2 s after success)
+BAGS=(
+  "drawer_none drawer_opening none 3 45"
+  "drawer_strong drawer_opening strong 1 45"
+  "balls_none ball_grasping none 1 20"
+  "balls_pushed ball_grasping test/data/balls_pushed.yaml 1 20"
+)
+wanted=("$@")
+for entry in "${BAGS[@]}"; do
+  read -r name task condition seed limit <<<"$entry"
+  if [ ${#wanted[@]} -gt 0 ] && [[ ! " ${wanted[*]} " == *" $name "* ]]; then continue; fi
+  echo "record_test_bags: $name ($task, $condition, seed $seed, <= $limit s)"
+  python -m online_behavior_selection.inspection.record_bag --task "$task" --method reactive \
+    --condition "$condition" --seed "$seed" --sim-limit "$limit" --image-rate 3 \
+    --jpeg-quality 70 --out "test/data/$name.bag"
+done
+du -ch test/data/*.bag | tail -1
