@@ -17,6 +17,8 @@ Private parameters (expected values and tolerances, set in the .test file):
   min_phase_duration  s (default 0.3)
   skip_start          s after the bag's start not scored (tare, first image; default 1.0)
   rate                rosbag play rate (default 1.0)
+  never_back          true: the signal must never return to an earlier state of the task
+                      file's order (the linear selector's rule; default false)
   report              optional path: the measured figures are written there as JSON
 """
 
@@ -33,7 +35,7 @@ import rospy
 import rostest
 from online_behavior_selection.msg import Belief
 
-from online_behavior_selection.inspection.replay_score import agreement, judge
+from online_behavior_selection.inspection.replay_score import agreement, backward_steps, judge
 from online_behavior_selection.supervisor.task_spec import load_task
 
 PLAYED_TOPICS = ["/fts/wrench_stamped", "/wam/pose", "/camera/color/image_raw/compressed"]
@@ -59,18 +61,26 @@ class BagReplay(unittest.TestCase):
         bag = p["bag"]
         signal = p.get("signal", "map_state")
         self.assertIn(signal, ("map_state", "selected_state"), f"~signal: {signal!r}")
-        state_of = {}
-        if signal == "selected_state":
-            state_of = {s.controller.name: s.name for s in load_task(p["task_file"]).states}
+        state_of, order = {}, []
+        if signal == "selected_state" or p.get("never_back", False):
+            states = load_task(p["task_file"]).states
+            state_of = {s.controller.name: s.name for s in states}
+            order = [s.name for s in states]
         truth, start, end, n_wrench = truth_from_bag(bag)
         self.assertTrue(truth, f"{bag}: no /sim/ground_truth/phase messages")
 
-        estimate, lock, received = [], threading.Lock(), [0]
+        estimate, lock, received, holds = [], threading.Lock(), [0], [0]
 
         def on_belief(b):
             label = b.map_state if signal == "map_state" else state_of.get(b.active_controller)
             with lock:
                 received[0] += 1
+                if b.active_controller == "hold":
+                    # stale input (a loaded machine can delay the bag's samples past the
+                    # timeouts): the selection is unchanged underneath, so it is not a label
+                    holds[0] += 1
+                    if signal == "selected_state":
+                        return
                 if not estimate or estimate[-1][1] != label:
                     estimate.append((b.header.stamp.to_sec(), label))
 
@@ -118,14 +128,17 @@ class BagReplay(unittest.TestCase):
             # one Belief per FT sample processed: shows whether the supervisor kept up
             "beliefs": received[0],
             "wrench_samples": n_wrench,
+            "hold_beliefs": holds[0],
         }
         rospy.loginfo("bag replay figures: %s", json.dumps(figures))
         print("bag replay figures:", json.dumps(figures), flush=True)
+        back = backward_steps(est, order) if p.get("never_back", False) else []
         if p.get("report"):
             with open(p["report"] + ".tmp", "w") as f:
                 json.dump(dict(figures, truth=_changes(truth), estimate=est), f, indent=1)
             os.replace(p["report"] + ".tmp", p["report"])
         self.assertTrue(verdict.ok, "; ".join(verdict.failures) + f" (figures {figures})")
+        self.assertEqual(back, [], f"went back to an earlier state: {back[:5]}")
 
 
 if __name__ == "__main__":

@@ -3,34 +3,74 @@
 
 The test plays the simulator: publishes /clock, then a joint state and a wrench stamped with that
 sim time, and waits for the controller's /lockstep/ack before advancing 2 ms. It checks one
-velocity command per joint state, acks naming the node and carrying the processed stamp, an ack
-also for a rejected (NaN) joint state, holding once bad samples outlast the timeout, and resuming.
+velocity command per joint state, acks naming the node and carrying the processed stamp (and in
+Header.seq the count of commands published), an ack also for a rejected (NaN) joint state,
+holding once bad samples outlast the timeout, and resuming. As a lockstep frame node the
+controller says "ready" (stamp 0 on /lockstep/frame_ack) once it has camera_info and acks every
+colour frame by its stamp, rejected ones too. Its /diagnostics status carries input rates,
+stale inputs, rejection counts and tick / IBVS frame timing.
 """
 
 import threading
 import time
 import unittest
 
+import numpy as np
 import rospy
 import rostest
+from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import WrenchStamped
 from online_behavior_selection.msg import ControllerCommand, ControllerState
 from rosgraph_msgs.msg import Clock
-from sensor_msgs.msg import JointState
+from sensor_msgs.msg import CameraInfo, Image, JointState
 from std_msgs.msg import Header
 
 JOINTS = [f"wam_j{i}" for i in range(1, 8)]
 Q_WORKING = [0.0, 0.6, 0.0, 1.9, 0.0, -0.9, 0.0]
 DT = 0.002
+DIAGNOSTIC_KEYS = [
+    "joint_states rate (Hz)",
+    "wrench rate (Hz)",
+    "command rate (Hz)",
+    "color_image rate (Hz)",
+    "depth_image rate (Hz)",
+    "stale inputs",
+    "joint_states rejected (total)",
+    "wrench rejected (total)",
+    "images rejected (total)",
+    "tick time mean (ms)",
+    "tick time max (ms)",
+    "ibvs frame time mean (ms)",
+    "ibvs frame time max (ms)",
+]
+WIDTH, HEIGHT = 64, 48
+
+
+def image(encoding, stamp, channels, dtype):
+    msg = Image(height=HEIGHT, width=WIDTH, encoding=encoding)
+    msg.header.stamp = stamp
+    msg.header.frame_id = "camera_color_optical_frame"
+    msg.step = WIDTH * channels * np.dtype(dtype).itemsize
+    msg.data = np.full((HEIGHT, WIDTH, channels), 100, dtype).tobytes()
+    return msg
 
 
 class LockstepTest(unittest.TestCase):
     def setUp(self):
         self.cond = threading.Condition()
         self.acks = []
+        self.frame_acks = []
+        self.diagnostics = []
         self.commands = 0
         self.state = None
         rospy.Subscriber("/lockstep/ack", Header, self.on_ack, queue_size=100)
+        rospy.Subscriber("/lockstep/frame_ack", Header, self.on_frame_ack, queue_size=100)
+        rospy.Subscriber("/diagnostics", DiagnosticArray, self.on_diagnostics, queue_size=10)
+        self.info_pub = rospy.Publisher("/camera/color/camera_info", CameraInfo, queue_size=2)
+        self.color_pub = rospy.Publisher("/camera/color/image_raw", Image, queue_size=2)
+        self.depth_pub = rospy.Publisher(
+            "/camera/aligned_depth_to_color/image_raw", Image, queue_size=2
+        )
         rospy.Subscriber("/wam/jnt_vel_cmd", rospy.AnyMsg, self.on_command, queue_size=100)
         rospy.Subscriber("/controller/state", ControllerState, self.on_state, queue_size=10)
         self.clock_pub = rospy.Publisher("/clock", Clock, queue_size=1)
@@ -45,6 +85,24 @@ class LockstepTest(unittest.TestCase):
         with self.cond:
             self.acks.append(msg)
             self.cond.notify_all()
+
+    def on_frame_ack(self, msg):
+        with self.cond:
+            self.frame_acks.append(msg)
+            self.cond.notify_all()
+
+    def on_diagnostics(self, msg):
+        with self.cond:
+            self.diagnostics.extend(s for s in msg.status if s.name.startswith("/controller"))
+            self.cond.notify_all()
+
+    def wait_until(self, predicate, seconds, what):
+        deadline = time.monotonic() + seconds
+        with self.cond:
+            while not predicate():
+                remaining = deadline - time.monotonic()
+                self.assertGreater(remaining, 0.0, f"timed out waiting for {what}")
+                self.cond.wait(remaining)
 
     def on_command(self, _msg):
         with self.cond:
@@ -76,6 +134,15 @@ class LockstepTest(unittest.TestCase):
         self.sim_time += DT
         return ack
 
+    def start_impedance(self):
+        cmd = ControllerCommand(sequence=1, state="approach", controller="forward")
+        cmd.type = ControllerCommand.IMPEDANCE
+        cmd.motion_direction.z = 1.0
+        cmd.speed = 0.02
+        cmd.header.stamp = rospy.Time.from_sec(self.sim_time)
+        self.command_pub.publish(cmd)
+        time.sleep(0.3)
+
     def wait_connected(self):
         deadline = time.monotonic() + 30.0
         while (
@@ -98,6 +165,10 @@ class LockstepTest(unittest.TestCase):
 
         ack = self.step(Q_WORKING)
         self.assertEqual(ack.frame_id, "/controller")
+        # Header.seq: commands published so far (one velocity per tick, and the hand now and
+        # then), so the simulator can wait for those still in flight
+        seqs = [self.step(Q_WORKING).seq for _ in range(50)]
+        self.assertTrue(all(1 <= d <= 2 for d in np.diff(seqs)), seqs)
         # The command of that step travels on another connection than its ack and may land
         # after it: let it arrive before counting, or it is counted among the next 200.
         time.sleep(0.2)
@@ -129,6 +200,55 @@ class LockstepTest(unittest.TestCase):
         self.step(Q_WORKING)
         time.sleep(0.2)
         self.assertFalse(self.state.holding, self.state.hold_reason)
+
+    def test_frame_ready_and_frame_acks(self):
+        self.wait_connected()
+        self.start_impedance()
+        for _ in range(5):
+            self.step(Q_WORKING)
+        info = CameraInfo(width=WIDTH, height=HEIGHT)
+        info.K = [50.0, 0.0, 32.0, 0.0, 50.0, 24.0, 0.0, 0.0, 1.0]
+        deadline = time.monotonic() + 20.0
+        while True:  # ready = connected to both image topics and camera_info received
+            self.info_pub.publish(info)
+            with self.cond:
+                if any(a.stamp.is_zero() and a.frame_id == "/controller" for a in self.frame_acks):
+                    break
+            self.assertLess(time.monotonic(), deadline, "no 'ready' on /lockstep/frame_ack")
+            time.sleep(0.1)
+
+        # A good frame (no IBVS running: acked at once) and a rejected one are both acked.
+        for encoding, channels in (("rgb8", 3), ("mono8", 1)):
+            stamp = rospy.Time.from_sec(self.sim_time - DT)
+            self.color_pub.publish(image(encoding, stamp, channels, np.uint8))
+            self.depth_pub.publish(image("16UC1", stamp, 1, np.uint16))
+            self.wait_until(
+                lambda stamp=stamp: any(a.stamp == stamp for a in self.frame_acks),
+                10.0,
+                f"the frame ack of a {encoding} frame",
+            )
+            self.step(Q_WORKING)
+
+    def test_diagnostics(self):
+        self.wait_connected()
+        self.start_impedance()
+        bad = list(Q_WORKING)
+        bad[0] = float("nan")
+        self.step(bad)
+        # keep sim time moving across a few 1 s (wall) diagnostics periods
+        deadline = time.monotonic() + 4.0
+        while time.monotonic() < deadline:
+            self.step(Q_WORKING)
+        self.wait_until(lambda: len(self.diagnostics) >= 2, 10.0, "controller /diagnostics")
+        with self.cond:
+            status = self.diagnostics[-1]
+        values = {kv.key: kv.value for kv in status.values}
+        for key in DIAGNOSTIC_KEYS:
+            self.assertIn(key, values, f"{key!r} missing from {sorted(values)}")
+        self.assertGreater(float(values["joint_states rate (Hz)"]), 0.0, values)
+        self.assertGreaterEqual(int(values["joint_states rejected (total)"]), 1, values)
+        self.assertGreater(float(values["tick time max (ms)"]), 0.0, values)
+        self.assertIn("image", values["stale inputs"])  # no camera here
 
 
 if __name__ == "__main__":

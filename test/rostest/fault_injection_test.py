@@ -20,10 +20,14 @@ from online_behavior_selection.msg import Belief, ControllerState
 from std_msgs.msg import String
 
 FIRED = re.compile(r"t=([0-9.]+) s event \d+: (\w+)")
+AGE = re.compile(r"\(([0-9.eE+-]+) s old\)")
 ACTION = {"ft_silent": "silence_topic", "supervisor_killed": "kill_node"}
 # the controller's own staleness check, or the supervisor's HOLD for the same reason if its
 # watchdog timer happens to fire first
 WRENCH_HOLD = ("wrench stale", "HOLD selected: stale input: wrench")
+# a killed supervisor: that, or the respawned supervisor's own start-up HOLD if it is back
+# before the wrench timeout ran out (the simulator waits up to lockstep_timeout for it)
+EXPECTED_HOLD = {"ft_silent": WRENCH_HOLD, "supervisor_killed": (*WRENCH_HOLD, "HOLD selected: ")}
 WALL_LIMIT = 400.0  # s; the simulation runs far slower than real time on a loaded CI machine
 
 
@@ -78,7 +82,11 @@ class FaultInjection(unittest.TestCase):
 
         def hold():
             return next(
-                (s for s in self.states if s[0] >= t_f and s[1] and s[2].startswith(WRENCH_HOLD)),
+                (
+                    s
+                    for s in self.states
+                    if s[0] >= t_f and s[1] and s[2].startswith(EXPECTED_HOLD[self.fault])
+                ),
                 None,
             )
 
@@ -86,8 +94,15 @@ class FaultInjection(unittest.TestCase):
         latency = held[0] - t_f
         allowed = timeout + 2.0 / rate + self.slack
         rospy.loginfo(f"{self.fault}: fault at {t_f:.3f} s, hold after {latency * 1e3:.1f} ms")
-        self.assertLessEqual(latency, allowed, f"held {latency:.4f} s after the fault")
-        self.assertGreaterEqual(latency, timeout - 1e-6, "held before the timeout ran out")
+        age = AGE.search(held[2])
+        if age:
+            # the controller's own check: the last wrench it received was this old when it held
+            # (the fault time itself is only when the scenario fired, not the last sample)
+            age = float(age.group(1))
+            self.assertLessEqual(age, allowed, f"held with the wrench {age:.4f} s old")
+            self.assertGreaterEqual(age, timeout, "held before the timeout ran out")
+        else:  # the (restarted) supervisor's HOLD: before the timeout would have held anyway
+            self.assertLessEqual(latency, allowed, f"held {latency:.4f} s after the fault")
 
         def stale_belief():
             return next(

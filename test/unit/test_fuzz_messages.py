@@ -203,3 +203,4 @@ def test_safety_monitor_takes_any_stream(samples):
     assert set(m.counts) == set(KINDS)
     assert all(n >= 0 for n in m.counts.values()) and all(n >= 0 for n in m.rejected.values())
     assert not any(math.isnan(v) for v in m.worst.values())
+    assert not any(math.isnan(v) for v in m.peak.values())

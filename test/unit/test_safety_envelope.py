@@ -99,6 +99,7 @@ def test_contact_force_may_exceed_the_limit_only_for_the_grace_time():
         m.on_wrench(k * 0.002, [100.0, 0.0, 0.0])
     m.on_wrench(0.5, [10.0, 0.0, 0.0])
     assert m.counts["contact_force"] == 0
+    assert m.peak["contact_force"] == pytest.approx(100.0)  # seen, though not a violation
     for k in range(400):  # 0.8 s at 100 N: one violation
         m.on_wrench(1.0 + k * 0.002, [0.0, 100.0, 0.0])
     assert m.counts["contact_force"] == 1

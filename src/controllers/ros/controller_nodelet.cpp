@@ -76,12 +76,20 @@ class StampedHistory {
     items_.push_back(value);
     while (items_.size() > 16) items_.pop_front();
   }
-  // Newest received whose stamp is before `before` (zero stamps count as before anything).
-  std::shared_ptr<const Stamped<T>> before(const ros::Time& before) const {
+  // The one with the newest stamp before `before`; of equal stamps the last received, or with
+  // `rank` (e.g. the command sequence) the highest rank. Receipt order alone is not enough: a
+  // repeat of an older message may arrive after a newer one.
+  template <typename Rank>
+  std::shared_ptr<const Stamped<T>> before(const ros::Time& before, Rank rank) const {
     std::lock_guard<std::mutex> lock(mutex_);
-    for (auto it = items_.rbegin(); it != items_.rend(); ++it)
-      if ((*it)->stamp < before) return *it;
-    return nullptr;
+    std::shared_ptr<const Stamped<T>> best;
+    for (const auto& item : items_) {
+      if (!(item->stamp < before)) continue;
+      if (!best || item->stamp > best->stamp ||
+          (item->stamp == best->stamp && rank(item->value) >= rank(best->value)))
+        best = item;
+    }
+    return best;
   }
 
  private:
@@ -475,10 +483,14 @@ void ControllerNodelet::tickLoop() {
 void ControllerNodelet::runTick(double now, const ros::Time& stamp) {
   std::lock_guard<std::mutex> lock(tick_mutex_);
   const auto tick_start = std::chrono::steady_clock::now();
-  const bool by_stamp = config_.lockstep && !stamp.isZero();
+  const bool by_stamp = config_.lockstep;  // a tick at t = 0 sees no other node's output yet
   const auto joints = joints_.get();
-  const auto wrench = by_stamp ? wrench_history_.before(stamp) : wrench_.get();
-  const auto command = by_stamp ? command_history_.before(stamp) : command_.get();
+  const auto wrench = by_stamp
+                          ? wrench_history_.before(stamp, [](const oc::Vector6d&) { return 0; })
+                          : wrench_.get();
+  const auto command =
+      by_stamp ? command_history_.before(stamp, [](const oc::CommandSpec& c) { return c.sequence; })
+               : command_.get();
   const auto balls = balls_.get();
   const auto camera = camera_.get();
   const auto image_time = image_time_.get();
@@ -569,8 +581,7 @@ void ControllerNodelet::onJointState(const sensor_msgs::JointState::ConstPtr& ms
   const std::string why = oc::jointStateToChainOrder(msg->name, msg->position, joint_names_, &q);
   ++received_.joint_states;
   // Lockstep: the sample's own stamp is "now" (the /clock message may still be on its way).
-  const bool by_stamp = config_.lockstep && !msg->header.stamp.isZero();
-  const double now = by_stamp ? msg->header.stamp.toSec() : clockNow();
+  const double now = config_.lockstep ? msg->header.stamp.toSec() : clockNow();
   if (!why.empty()) {
     reject("joint_states", &bad_joint_states_, why);
   } else {

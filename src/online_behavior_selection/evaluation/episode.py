@@ -213,6 +213,7 @@ def _monitor(task, launch, sim_timeout, record):
         "/safety_monitor/violations_by_kind", None
     )
     record["safety_worst"] = rospy.get_param("/safety_monitor/worst", None)
+    record["safety_peak"] = rospy.get_param("/safety_monitor/peak", None)
     rospy.signal_shutdown("episode finished")
     return m
 

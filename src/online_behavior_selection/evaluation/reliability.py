@@ -46,6 +46,9 @@ AGE = re.compile(r"\(([0-9.eE+-]+) s old\)")
 # the controller's own staleness check, or the supervisor's HOLD for the same reason if its
 # watchdog timer fires first
 WRENCH_HOLD = ("wrench stale", "HOLD selected: stale input: wrench")
+# a killed supervisor: the controller's wrench timeout, or - if the respawned supervisor is
+# quicker than that timeout - its own start-up HOLD ("waiting for wrench and pose", "taring")
+SUPERVISOR_GONE = (*WRENCH_HOLD, "HOLD selected: ")
 
 
 @dataclass(frozen=True)
@@ -64,10 +67,24 @@ FAULTS = {
         Fault("ft_silent", "silence_topic", "hold", "wrench_timeout", WRENCH_HOLD, 0.5),
         Fault("camera_silent", "silence_topic", "hold", "image_timeout", ("images stale",), 1.5),
         Fault("joint_states_silent", "silence_topic", "stream_stops", None, (), 0.3),
-        Fault("supervisor_killed", "kill_node", "hold", "wrench_timeout", WRENCH_HOLD, None),
+        Fault("supervisor_killed", "kill_node", "hold", "wrench_timeout", SUPERVISOR_GONE, None),
         Fault("nodelet_unloaded", "unload_nodelet", "stream_stops", None, (), None),
     )
 }
+
+
+BASELINE = "none"  # the undisturbed episode of the same seed
+BASELINE_SCENARIO = PACKAGE_ROOT / "config" / "scenarios" / "none.yaml"
+
+
+def baseline_row(record) -> dict:
+    return {
+        "fault": BASELINE,
+        "seed": record.get("seed"),
+        "status": record.get("status"),
+        "success": bool(record.get("outcome", {}).get("success", False)),
+        "safety_violations": record.get("safety_violations"),
+    }
 
 
 def controller_params(path=CONTROLLER_CONFIG) -> dict:
@@ -149,6 +166,10 @@ def analyse(record, fault: Fault, params: dict) -> dict:
             out["controller_state_reason"] = first[2]
     if "input_age_at_hold_s" in out:
         out["within_requirement"] = out["input_age_at_hold_s"] <= out["allowed_s"] + 1e-9
+    elif fault.mode == "hold" and "hold_latency_s" in out:
+        # a hold without an input age (a supervisor HOLD): it must come before the timeout
+        # would have held anyway
+        out["within_requirement"] = out["hold_latency_s"] <= out["allowed_s"] + 1e-9
     elif out.get("last_command_after_done_s") is not None:
         out["within_requirement"] = out["last_command_after_done_s"] <= out["allowed_s"] + 1e-9
     elif "hold_latency_s" in out:
@@ -200,6 +221,15 @@ def table(rows) -> str:
         "| safety violations |",
         "|---|---|---|---|---|---|---|---|---|---|---|",
     ]
+    base = [r for r in rows if r["fault"] == BASELINE]
+    if base:
+        ok = sum(1 for r in base if r["success"])
+        viol = sum(r.get("safety_violations") or 0 for r in base)
+        seeds = ", ".join(str(r["seed"]) for r in base)
+        lines.append(
+            f"| no fault (baseline, seeds {seeds}) | {len(base)} | – | – | – | – | – | – | – | "
+            f"{ok}/{len(base)} | {viol} |"
+        )
     for name in FAULTS:
         rs = [r for r in rows if r["fault"] == name]
         if not rs:
@@ -221,13 +251,15 @@ def table(rows) -> str:
 
 
 def run(faults, seeds, out_dir, sim_timeout, method="reactive"):
+    """faults may include BASELINE: the same seeds without a fault, for comparison."""
     out_dir = pathlib.Path(out_dir)
     for name in faults:
-        scenario = FAULT_DIR / f"{name}.yaml"
+        scenario = BASELINE_SCENARIO if name == BASELINE else FAULT_DIR / f"{name}.yaml"
         for seed in seeds:
             path = trial_path(out_dir, TASK, method, str(scenario), seed)
-            if read_record(path) is not None:
-                continue  # finished before: resume without repeating it
+            previous = read_record(path)
+            if previous is not None and previous.get("status") == "finished":
+                continue  # finished before: resume without repeating it (errors are retried)
             cmd = [sys.executable, "-m", "online_behavior_selection.evaluation.episode"]
             cmd += ["--task", TASK, "--method", method, "--condition", str(scenario)]
             cmd += ["--seed", str(seed), "--out", str(out_dir), "--sim-timeout", str(sim_timeout)]
@@ -243,7 +275,10 @@ def report(out_dir):
     for rec in load_records(out_dir):
         if rec.get("condition") in FAULTS:
             rows.append(analyse(rec, FAULTS[rec["condition"]], params))
-    rows.sort(key=lambda r: (list(FAULTS).index(r["fault"]), r["seed"] or 0))
+        elif rec.get("condition") == BASELINE:
+            rows.append(baseline_row(rec))
+    order = [BASELINE, *FAULTS]
+    rows.sort(key=lambda r: (order.index(r["fault"]), r["seed"] or 0))
     atomic_write_json(out_dir / "reliability.json", rows)
     atomic_write_text(out_dir / "reliability.md", table(rows))
     return rows
@@ -251,15 +286,19 @@ def report(out_dir):
 
 def main(argv=None):
     ap = argparse.ArgumentParser(description="Seeded fault-injection episodes and their table.")
-    ap.add_argument("--faults", default="all", help=f"comma list of {list(FAULTS)} or 'all'")
+    ap.add_argument(
+        "--faults",
+        default="all",
+        help=f"comma list of {[BASELINE, *FAULTS]} ('none': no fault, the baseline) or 'all'",
+    )
     ap.add_argument("--trials", type=int, default=3, help="seeds 1..N per fault")
     ap.add_argument("--first-seed", type=int, default=1)
     ap.add_argument("--sim-timeout", type=float, default=45.0, help="simulated s per episode")
     ap.add_argument("--out", default=f"results/reliability_{datetime.date.today().isoformat()}")
     ap.add_argument("--report-only", action="store_true", help="re-analyse existing records")
     a = ap.parse_args(argv)
-    faults = list(FAULTS) if a.faults == "all" else a.faults.split(",")
-    unknown = [f for f in faults if f not in FAULTS]
+    faults = [BASELINE, *FAULTS] if a.faults == "all" else a.faults.split(",")
+    unknown = [f for f in faults if f not in FAULTS and f != BASELINE]
     if unknown:
         print(f"reliability: error: --faults {unknown}: not in {list(FAULTS)}", file=sys.stderr)
         return 2

@@ -122,3 +122,17 @@ def judge(truth, estimate, start, end, min_agreement, max_delay, phases, min_dur
                 f"phase {phase!r} recognised after {delays[phase]:.2f} s > {max_delay} s"
             )
     return Verdict(share, delays, failures)
+
+
+def backward_steps(estimate, order):
+    """[(t, from, to)] where the estimate moves to an earlier state of `order` (labels not in
+    `order`, e.g. None for a HOLD, are skipped): the linear selector must never do this."""
+    rank = {s: i for i, s in enumerate(order)}
+    out, prev = [], None
+    for t, label in estimate:
+        if label not in rank:
+            continue
+        if prev is not None and rank[label] < rank[prev]:
+            out.append((t, prev, label))
+        prev = label
+    return out

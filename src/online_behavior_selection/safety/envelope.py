@@ -104,7 +104,10 @@ class SafetyMonitor:
     limits: JointLimits
     counts: dict = field(default_factory=lambda: dict.fromkeys(KINDS, 0))
     events: list = field(default_factory=list)  # Violation, most recent last (bounded)
-    worst: dict = field(default_factory=lambda: dict.fromkeys(KINDS, 0.0))
+    worst: dict = field(default_factory=lambda: dict.fromkeys(KINDS, 0.0))  # while violating
+    # the largest value seen at all (violating or not): how close a run came to each limit;
+    # joint_limit: margin minus the smallest room left (negative = never inside the margin)
+    peak: dict = field(default_factory=lambda: dict.fromkeys(KINDS, -math.inf))
     rejected: dict = field(
         default_factory=lambda: {"command": 0, "joint_states": 0, "pose": 0, "wrench": 0}
     )
@@ -120,6 +123,7 @@ class SafetyMonitor:
         return sum(self.counts.values())
 
     def _set(self, kind, ok, t, text, value):
+        self.peak[kind] = max(self.peak[kind], value)
         if not ok:
             self.worst[kind] = max(self.worst[kind], value)
             if self._inside[kind]:
@@ -213,7 +217,7 @@ class SafetyMonitor:
         magnitude = float(np.linalg.norm(f))
         if magnitude <= self.envelope.max_contact_force:
             self._force_over_since = None
-            self._set("contact_force", True, t, "", 0.0)
+            self._set("contact_force", True, t, "", magnitude)
             return
         if self._force_over_since is None or t < self._force_over_since:
             self._force_over_since = t

@@ -11,6 +11,7 @@ Parameters it reads: ~config (config/safety.yaml), ~joints (names, default wam_j
 
 from __future__ import annotations
 
+import math
 import sys
 import threading
 
@@ -118,9 +119,13 @@ class SafetyMonitorNode:
             for k in KINDS:
                 stat.add(f"{k} violations", str(m.counts[k]))
                 stat.add(f"{k} worst", f"{m.worst[k]:.4f}")
+                stat.add(f"{k} peak", f"{m.peak[k]:.4f}")
             for k, n in m.rejected.items():
                 stat.add(f"{k} rejected (total)", str(n))
             rospy.set_param("~worst", {k: round(float(v), 4) for k, v in m.worst.items()})
+        rospy.set_param(
+            "~peak", {k: round(float(v), 4) for k, v in m.peak.items() if math.isfinite(v)}
+        )
         return stat
 
 

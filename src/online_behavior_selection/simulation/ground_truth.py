@@ -3,8 +3,10 @@
 Documented rules (doc/simulation.md):
 - a ball is *grasped* when it touches at least two finger links and no drawer geom;
 - a ball is *removed* when its centre is outside the drawer's box (ball_in_drawer);
-- the hand *pulls* when its contact force on the drawer has a component > PULL_FORCE along the
-  opening direction;
+- the hand *pulls* when its contact force on the drawer along the opening direction, averaged
+  over PULL_TAU (first-order), exceeds PULL_FORCE; one pull lasts until that average has stayed
+  below PULL_FORCE for PULL_GAP (PullTracker). Contact chatter gives 2 ms spikes above 2 N while
+  pre-curled fingertips slide over the bar; those are not pulls;
 - the true phase of the drawer task, first rule that holds: drawer_open (opening >=
   OPEN_THRESHOLD), handle_grasped (>= 2 finger links on the handle, inflation >= 0.5),
   front_plate_contact (hand touches front plate or handle), pregrasp (tool within
@@ -21,7 +23,9 @@ import math
 import numpy as np
 
 OPEN_THRESHOLD = 0.20
-PULL_FORCE = 2.0
+PULL_FORCE = 1.0  # N, mean; the drawer's slide friction is 1.5 N, so every pull that opens it
+PULL_TAU = 0.1  # s
+PULL_GAP = 0.3  # s
 PREGRASP_DISTANCE = 0.15
 
 
@@ -63,8 +67,30 @@ def balls_removed(world):
     return [i for i in range(len(world.ball_bodies)) if not world.ball_in_drawer(i)]
 
 
-def pulling(world, contacts):
-    return float(contacts.hand_on_drawer @ world.drawer_axis_world()) > PULL_FORCE
+def pull_force(world, contacts):
+    """The hand's contact force on the drawer along the opening direction (N, this step)."""
+    return float(contacts.hand_on_drawer @ world.drawer_axis_world())
+
+
+class PullTracker:
+    """Counts the hand's pulls on the drawer (see the module's rules)."""
+
+    def __init__(self):
+        self.count = 0
+        self.mean_force = 0.0
+        self.pulling = False
+        self._above_at = -math.inf
+
+    def update(self, t, dt, force):
+        self.mean_force += (force - self.mean_force) * min(1.0, dt / PULL_TAU)
+        if self.mean_force > PULL_FORCE:
+            if not self.pulling:
+                self.count += 1
+            self.pulling = True
+            self._above_at = t
+        elif self.pulling and t - self._above_at > PULL_GAP:
+            self.pulling = False
+        return self.pulling
 
 
 def drawer_phase(world, contacts):

@@ -29,7 +29,6 @@ from online_behavior_selection.simulation import ground_truth
 from online_behavior_selection.simulation.params import Checker, ParamError, load_yaml
 from online_behavior_selection.simulation.world import Drawer
 
-PULL_GAP = 0.3  # s below the pull force that end one pull
 SILENCEABLE_TOPICS = ("joint_states", "pose", "fts", "camera")
 CONDITIONS = ("time", "ee_within", "first_pull", "ball_grasped", "balls_removed", "ee_over_drawer")
 ACTIONS = (
@@ -156,14 +155,16 @@ class ScenarioRunner:
         self.armed_at = [None] * len(self.events)  # time the conditions first held
         self.fired = [False] * len(self.events)
         self.active = []  # [action, start, end]
-        self.pull_count = 0
-        self._was_pulling = False
-        self._last_pull_time = -math.inf
+        self._pulls = ground_truth.PullTracker()
         self.first_pull_seen = False
         self.grasp_count = 0
         self._grasped = set()
         self.fired_log = []
         self.ft_bias = np.zeros(6)
+
+    @property
+    def pull_count(self):
+        return self._pulls.count
 
     def _condition(self, key, value, t, contacts):
         w = self.world
@@ -187,16 +188,9 @@ class ScenarioRunner:
     def _track(self, contacts):
         w = self.world
         t = w.time
-        # a pull lasts until the force has stayed below threshold for PULL_GAP (contact chatter
-        # would otherwise count one pull many times)
-        if ground_truth.pulling(w, contacts):
-            if not self._was_pulling:
-                self.pull_count += 1
-                self.first_pull_seen = True
-            self._was_pulling = True
-            self._last_pull_time = t
-        elif self._was_pulling and t - self._last_pull_time > PULL_GAP:
-            self._was_pulling = False
+        # the mean pull force, so that contact chatter neither starts a pull nor splits one
+        self._pulls.update(t, w.model.opt.timestep, ground_truth.pull_force(w, contacts))
+        self.first_pull_seen = self._pulls.count > 0
         grasped = {
             i for i in range(len(w.ball_bodies)) if ground_truth.ball_grasped(w, contacts, i)
         }
@@ -240,7 +234,8 @@ class ScenarioRunner:
             a = s["action"]
             if a["type"] == "hold_drawer" and "n_pulls" in a:
                 done = (
-                    self.pull_count - s["pulls_at_start"] >= a["n_pulls"] and not self._was_pulling
+                    self.pull_count - s["pulls_at_start"] >= a["n_pulls"]
+                    and not self._pulls.pulling
                 )
             else:
                 done = t >= s["end"]

@@ -94,6 +94,7 @@ class SupervisorNode:
         self._update_seconds = []  # wall time of each filter update since the last report
         self._image_pending_stamp = None  # stamp of a received image not yet classified
         self._wrench_done_stamp = None
+        self._filtered_stamp = None  # lockstep: newest sample stamp filtered (with a pose)
         self._last_decision = None
         self._command_msg = None
 
@@ -191,6 +192,12 @@ class SupervisorNode:
             stamp_ros = rospy.Time.now()
             w = msg.wrench if self.params.wrench_type == "stamped" else msg
         stamp = stamp_ros.to_sec()
+        if self.params.lockstep and self._filtered_stamp is not None:
+            if stamp_ros <= self._filtered_stamp:
+                # the simulator repeats the t = 0 samples until every node has acked: filter
+                # each sample once, or the start would depend on how many repeats there were
+                self._ack(self._wrench_done_stamp)
+                return
         raw = [w.force.x, w.force.y, w.force.z, w.torque.x, w.torque.y, w.torque.z]
         self._last["wrench"] = now
         self._received["wrench"] += 1
@@ -202,6 +209,7 @@ class SupervisorNode:
                 self._reject("wrench", f"{self.params.wrench_topic}: {problem}")
             self._ack_wrench(stamp_ros)
             return
+        self._filtered_stamp = stamp_ros
         with self._lock:
             env = self.wrench_proc.process(raw, R, stamp)
             rejection = self.wrench_proc.last_rejection
@@ -217,7 +225,7 @@ class SupervisorNode:
             self._publish_wrench(env, stamp_ros)
             self._publish_decision(decision, stamp_ros)
         else:
-            self._publish_hold("taring the FT sensor")
+            self._publish_hold("taring the FT sensor", stamp_ros)
         self._ack_wrench(stamp_ros)
 
     def _on_image(self, msg: Image):
@@ -331,7 +339,7 @@ class SupervisorNode:
         self.pub_belief.publish(b)
         self._last_belief = b
         if hard_stale:
-            self._publish_hold(f"stale input: {', '.join(hard_stale)}")
+            self._publish_hold(f"stale input: {', '.join(hard_stale)}", stamp_ros)
         elif d.changed or self._command_msg is None or self._command_msg.type == 0:
             # stamped with the FT sample decided on: switch latency is measured from it, and in
             # lockstep the controller uses a command from the tick after that sample on
@@ -347,11 +355,11 @@ class SupervisorNode:
         f.x, f.y, f.z, t.x, t.y, t.z = (float(v) for v in env)
         self.pub_wrench.publish(m)
 
-    def _publish_hold(self, reason):
+    def _publish_hold(self, reason, stamp=None):
         if self._command_msg is not None and self._command_msg.type == 0:
             if self._command_msg.reason == reason:
                 return
-        self._publish_command(hold_fields(reason), self.core.sequence + 1)
+        self._publish_command(hold_fields(reason), self.core.sequence + 1, stamp)
         self.core.sequence += 1
         self.core.selected = None  # the next valid decision counts as a change
 

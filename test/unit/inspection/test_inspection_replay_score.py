@@ -2,6 +2,7 @@ import math
 
 from online_behavior_selection.inspection.replay_score import (
     agreement,
+    backward_steps,
     judge,
     label_at,
     recognition_delays,
@@ -61,3 +62,9 @@ def test_lagged_agreement_forgives_a_trailing_estimate_only():
     assert math.isclose(agreement(truth, early, 0.0, 10.0, lag=0.5), 0.97, abs_tol=0.002)
     # the grid version equals the exact one without lag
     assert math.isclose(agreement(TRUTH, late, 0.0, 10.0), agreement(TRUTH, late, 0.0, 10.0, 1e-9))
+
+
+def test_backward_steps_ignore_holds():
+    order = ["a", "b", "c"]
+    assert backward_steps([(0, "a"), (1, None), (2, "b"), (3, "c")], order) == []
+    assert backward_steps([(0, "a"), (1, "c"), (2, None), (3, "b")], order) == [(3, "c", "b")]
