@@ -12,6 +12,7 @@ tool_frame: wam/tool
 camera_frame: camera_color_optical_frame
 wrench_frame: wam/tool       # /supervisor/wrench must be in this frame, else it is rejected
 image_pair_tolerance: 0.02   # s, colour and depth images pair when their stamps differ less
+diagnostics_period: 1.0      # wall s between /diagnostics reports (0 = none)
 
 # Inputs older than these hold the arm (zero velocity) until fresh data returns.
 joint_state_timeout: 0.05

@@ -12,6 +12,7 @@
   <arg name="vision_model" default=""/>
   <arg name="restartable" default="false" doc="true: the supervisor respawns and the controller is a nodelet in /nodelet_manager whose loader respawns (process-fault scenarios)"/>
   <arg name="safety" default="$(find online_behavior_selection)/config/safety.yaml"/>
+  <arg name="frame_acks" default="true" doc="lockstep: wait for every frame consumer per camera frame (false: faster, outcomes depend on load)"/>
   <arg name="lockstep" value="$(eval not realtime)"/>
 
   <param name="/use_sim_time" value="true"/>
@@ -22,7 +23,7 @@
        simulator steps on only when all have processed it. The supervisor must have a vision
        model (both shipped tasks do): one without it never says ready, costing the 30 s
        start-up timeout. -->
-  <rosparam if="$(arg lockstep)" param="/wam_sim/lockstep_frame_nodes" subst_value="true">$(eval '[/supervisor, /controller, /ball_detector]' if task == 'ball_grasping' else '[/supervisor, /controller]')</rosparam>
+  <rosparam if="$(eval lockstep and frame_acks)" param="/wam_sim/lockstep_frame_nodes" subst_value="true">$(eval '[/supervisor, /controller, /ball_detector]' if task == 'ball_grasping' else '[/supervisor, /controller]')</rosparam>
 
   <include file="$(find online_behavior_selection)/launch/world.launch">
     <arg name="task" value="$(eval {'drawer_opening': 'drawer', 'ball_grasping': 'balls'}[task])"/>

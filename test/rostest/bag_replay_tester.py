@@ -13,7 +13,8 @@ Private parameters (expected values and tolerances, set in the .test file):
                       true phase at some time in [t - lag, t] (it may trail the truth)
   max_delay           s; each phase of `phases` must be shown within this delay of its first
                       true segment lasting >= min_phase_duration
-  phases              list of true phases that must be recognised
+  phases              true phases that must be recognised: a list (each within max_delay)
+                      or a mapping {phase: its own max delay in s}
   min_phase_duration  s (default 0.3)
   skip_start          s after the bag's start not scored (tare, first image; default 1.0)
   rate                rosbag play rate (default 1.0)
@@ -108,8 +109,8 @@ class BagReplay(unittest.TestCase):
             scored_from,
             end,
             float(p["min_agreement"]),
-            float(p["max_delay"]),
-            list(p["phases"]),
+            float(p.get("max_delay", math.inf)),
+            p["phases"],
             float(p.get("min_phase_duration", 0.3)),
             float(p.get("lag", 0.0)),
         )

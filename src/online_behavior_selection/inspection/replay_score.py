@@ -108,19 +108,19 @@ class Verdict:
 
 
 def judge(truth, estimate, start, end, min_agreement, max_delay, phases, min_duration=0.0, lag=0.0):
-    """Compare the figures with the expectations; `phases` must each be recognised in time."""
+    """Compare the figures with the expectations; `phases` must each be recognised in time:
+    a list (each within max_delay) or a {phase: its own max delay} mapping."""
     share = agreement(truth, estimate, start, end, lag)
     delays = recognition_delays(truth, estimate, end, min_duration)
     failures = []
     if not share >= min_agreement:
         failures.append(f"agreement {share:.3f} < expected {min_agreement:.3f}")
-    for phase in phases:
+    limits = dict(phases) if isinstance(phases, dict) else dict.fromkeys(phases, max_delay)
+    for phase, limit in limits.items():
         if phase not in delays:
             failures.append(f"true phase {phase!r} not in the bag for >= {min_duration} s")
-        elif not delays[phase] <= max_delay:
-            failures.append(
-                f"phase {phase!r} recognised after {delays[phase]:.2f} s > {max_delay} s"
-            )
+        elif not delays[phase] <= float(limit):
+            failures.append(f"phase {phase!r} recognised after {delays[phase]:.2f} s > {limit} s")
     return Verdict(share, delays, failures)
 
 

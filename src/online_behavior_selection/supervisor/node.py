@@ -12,6 +12,7 @@ import collections
 import sys
 import threading
 import time
+import warnings
 
 import diagnostic_updater
 import numpy as np
@@ -28,6 +29,9 @@ from .core import SupervisorCore, command_fields, hold_fields
 from .params import ParameterError, read_parameters, resolve_package_path
 from .task_spec import TaskFileError, load_task
 from .wrench_processing import WrenchPreprocessor, quaternion_to_matrix
+
+# Lockstep publishes synchronously (queue_size=None) on purpose; rospy warns about it.
+warnings.filterwarnings("ignore", message="The publisher should be created with an explicit")
 
 
 def image_to_bgr(msg: Image):

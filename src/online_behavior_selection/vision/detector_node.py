@@ -17,6 +17,7 @@ from __future__ import annotations
 import sys
 import threading
 import time
+import warnings
 from collections import Counter
 from dataclasses import asdict, dataclass
 
@@ -24,6 +25,9 @@ import numpy as np
 
 from .ball_detector import BallDetector, BallDetectorParams, load_histogram
 from .errors import VisionError, require
+
+# Lockstep publishes synchronously (queue_size=None) on purpose; rospy warns about it.
+warnings.filterwarnings("ignore", message="The publisher should be created with an explicit")
 
 NODE_KEYS = {"histogram_file": "", "use_depth": True, "sync_slop_s": 0.02, "lockstep": False}
 

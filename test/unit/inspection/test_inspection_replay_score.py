@@ -68,3 +68,10 @@ def test_backward_steps_ignore_holds():
     order = ["a", "b", "c"]
     assert backward_steps([(0, "a"), (1, None), (2, "b"), (3, "c")], order) == []
     assert backward_steps([(0, "a"), (1, "c"), (2, None), (3, "b")], order) == [(3, "c", "b")]
+
+
+def test_judge_takes_a_delay_per_phase():
+    estimate = [(0.0, "free"), (3.5, "pre"), (5.2, "contact")]
+    assert judge(TRUTH, estimate, 0.0, 10.0, 0.0, 0.0, {"pre": 2.0, "contact": 0.5}).ok
+    v = judge(TRUTH, estimate, 0.0, 10.0, 0.0, 0.0, {"pre": 1.0})
+    assert v.failures == ["phase 'pre' recognised after 1.50 s > 1.0 s"]
