@@ -20,8 +20,10 @@ robot:
   # Nominal start pose of the drawer task: wrist camera sees the cabinet front from ~0.55 m,
   # tool z toward the cabinet, tool x down. Each joint is jittered uniformly by ±start_jitter.
   start_drawer: [0.0, 0.11, 0.0, 2.48, 0.0, -0.73, 0.0]
-  # Nominal start pose of the ball task: camera looks down at the open drawer from the front.
-  start_balls: [0.0, -0.05, 0.0, 2.42, 0.0, 0.01, 0.0]
+  # Nominal start pose of the ball task: camera looks down at the open drawer from the front
+  # (the same camera-to-drawer pose as before the cabinet moved 0.13 m closer, so the views and
+  # vision models still apply: rendered start views differ by 3/255 on average, the floor).
+  start_balls: [0.0, -0.3049, 0.0, 2.6204, 0.0, 0.0645, 0.0]
   start_jitter: 0.04
   joint_move_speed: 0.5    # rad/s of /wam/joint_move and /wam/go_home (largest joint)
   velocity_limit: 1.5      # rad/s, commands are clamped to it (counted)
@@ -47,9 +49,12 @@ cabinet:
   # Cabinet front face centre at its foot, in the world, per task; its outward normal faces the
   # robot. The WAM reaches a horizontal pull of 0.3 m only with the handle at or above shoulder
   # height, and the open drawer top-down only below it, so the drawer task stands the cabinet
-  # on a 0.30 m plinth (handle 0.10 m above the shoulder) and the ball task does not.
+  # on a 0.30 m plinth (handle 0.10 m above the shoulder) and the ball task does not. In the
+  # ball task the hand's fingertips go down 0.11-0.13 m behind a ball (the pick-up in
+  # doc/simulation.md) and the tool pointing down reaches x <= 0.85 m at the drawer floor, so
+  # the cabinet stands 0.82 m out (open plate at 0.57 m, balls at 0.59-0.70 m).
   front_xyz_drawer: [1.03, 0.0, 0.30]
-  front_xyz_balls: [0.95, 0.0, 0.0]
+  front_xyz_balls: [0.82, 0.0, 0.0]
   yaw: 0.0                 # extra rotation about z (0: front faces -x, toward the robot)
   jitter_xy: 0.02          # uniform ± by seed
   jitter_yaw: 0.05

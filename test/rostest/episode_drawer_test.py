@@ -3,9 +3,11 @@
 on the simulator's ground truth and the supervisor's belief, robot_localization style: the
 expectations are parameters of the .test file.
 
-- ~expected_map_states: the supervisor's MAP must pass through these states in this order
-  (other states may come in between);
-- ~expected_true_phase: the ground-truth phase (/sim/ground_truth/phase) must reach it;
+- ~expected_true_phases: the ground-truth phase (/sim/ground_truth/phase) must pass through
+  these phases in this order (others may come between);
+- ~expected_map_states: the supervisor's MAP must pass through these states in this order,
+  each held for at least ~min_dwell s of sim time (the belief flickers through every state in
+  the first second; a flicker does not count);
 - ~min_drawer_opening (m, 0 = not checked): the ground-truth opening must reach it;
 - all within ~max_sim_time seconds of simulated time.
 """
@@ -23,12 +25,13 @@ from std_msgs.msg import Float64, String
 class DrawerEpisodeTest(unittest.TestCase):
     def setUp(self):
         self.expected = list(rospy.get_param("~expected_map_states"))
-        self.true_phase = rospy.get_param("~expected_true_phase", "")
+        self.min_dwell = float(rospy.get_param("~min_dwell", 0.2))
+        self.expected_phases = list(rospy.get_param("~expected_true_phases"))
         self.min_opening = float(rospy.get_param("~min_drawer_opening", 0.0))
         self.max_sim_time = float(rospy.get_param("~max_sim_time"))
         self.lock = threading.Lock()
         self.map_states = []  # (stamp, state) at every change of MAP
-        self.phases = set()
+        self.phases = []  # (sim time, phase) at every change of the ground-truth phase
         self.max_opening = 0.0
         rospy.Subscriber("/supervisor/belief", Belief, self.on_belief, queue_size=1000)
         rospy.Subscriber("/sim/ground_truth/phase", String, self.on_phase, queue_size=100)
@@ -43,48 +46,66 @@ class DrawerEpisodeTest(unittest.TestCase):
 
     def on_phase(self, msg):
         with self.lock:
-            self.phases.add(msg.data)
+            if not self.phases or self.phases[-1][1] != msg.data:
+                self.phases.append((rospy.get_time(), msg.data))
 
     def on_opening(self, msg):
         with self.lock:
             self.max_opening = max(self.max_opening, msg.data)
 
+    @staticmethod
+    def in_order(changes, expected, min_dwell=0.0, now=None):
+        """Times at which `expected` was passed in order by the (time, value) change list; a
+        value counts once it has lasted min_dwell (the last one: until now)."""
+        times, k = [], 0
+        for i, (t, value) in enumerate(changes):
+            if k == len(expected):
+                break
+            end = changes[i + 1][0] if i + 1 < len(changes) else now
+            if value == expected[k] and end is not None and end - t >= min_dwell:
+                times.append(round(t, 3))
+                k += 1
+        return times
+
     def progress(self):
-        """(index of the next expected MAP state not yet seen in order, phase reached, opening)"""
+        now = rospy.get_time()
         with self.lock:
-            k = 0
-            for _, state in self.map_states:
-                if k < len(self.expected) and state == self.expected[k]:
-                    k += 1
-            phase_ok = not self.true_phase or self.true_phase in self.phases
-            return k, phase_ok, self.max_opening >= self.min_opening
+            maps = self.in_order(self.map_states, self.expected, self.min_dwell, now)
+            phases = self.in_order(self.phases, self.expected_phases, 0.0, now)
+            opening_ok = self.max_opening >= self.min_opening
+        done = len(maps) == len(self.expected) and len(phases) == len(self.expected_phases)
+        return done and opening_ok, maps, phases
 
     def test_episode(self):
         # Generous wall bound: lockstep runs slower than real time on a loaded machine; the
         # verdict is on sim time.
         wall_deadline = time.monotonic() + 60.0 + 15.0 * self.max_sim_time
         while not rospy.is_shutdown():
-            k, phase_ok, opening_ok = self.progress()
-            if k == len(self.expected) and phase_ok and opening_ok:
+            done, maps, phases = self.progress()
+            if done:
                 break
             sim_time = rospy.get_time()
             if sim_time > self.max_sim_time or time.monotonic() > wall_deadline:
                 with self.lock:
-                    seen = [f"{t:.2f} {s}" for t, s in self.map_states[:40]]
-                    phases = sorted(self.phases)
+                    seen = [f"{t:.2f} {s}" for t, s in self.map_states[-40:]]
+                    truth = [f"{t:.2f} {s}" for t, s in self.phases]
                 self.fail(
-                    f"at sim time {sim_time:.2f} s (limit {self.max_sim_time} s): MAP states "
-                    f"{self.expected[k:]} not yet seen in order (MAP changes: {seen}); "
-                    f"true phases seen {phases}, wanted {self.true_phase!r}; max drawer "
-                    f"opening {self.max_opening:.3f} m, wanted {self.min_opening} m"
+                    f"at sim time {sim_time:.2f} s (limit {self.max_sim_time} s): MAP passed "
+                    f"{self.expected[: len(maps)]} of {self.expected} (held >= {self.min_dwell} "
+                    f"s; last MAP changes {seen}); true phases passed "
+                    f"{self.expected_phases[: len(phases)]} of {self.expected_phases} "
+                    f"(changes {truth}); max drawer opening {self.max_opening:.3f} m, wanted "
+                    f"{self.min_opening} m"
                 )
             time.sleep(0.2)
-        with self.lock:
-            when = {s: t for t, s in reversed(self.map_states)}
         rospy.loginfo(
-            "episode_drawer: MAP reached %s at %s s sim; max opening %.3f m",
+            "episode_drawer: done at %.2f s sim: MAP %s at %s s; true phases %s at %s s; "
+            "max opening %.3f m",
+            rospy.get_time(),
             self.expected,
-            [round(when[s], 3) for s in self.expected],
+            maps,
+            self.expected_phases,
+            phases,
             self.max_opening,
         )
 

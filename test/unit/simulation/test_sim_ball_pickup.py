@@ -1,0 +1,118 @@
+"""Picking a tennis ball up from the drawer floor, through contact and friction only.
+
+Scripted like the task's controllers (config/tasks/ball_grasping.yaml) on what the robot senses
+(tared FT, joint servo references): slightly pre-curled fingertips go down behind the ball, slide
+toward the front plate pushing the ball against it, squeeze, inflate, and lift while keeping a
+5 N push on the plate. The curling fingertips slide under the ball and roll it up the slippery
+plate into the hand, which carries it out above the rim. Where the hand goes down comes from the
+ball's true position here (the episode servos on the ball detector instead).
+"""
+
+import mujoco
+import numpy as np
+from sim_helpers import frame
+
+from online_behavior_selection.simulation import ground_truth
+from online_behavior_selection.simulation.kinematics import solve_tool_pose
+from online_behavior_selection.simulation.world import Drawer, World
+
+DOWN_STARTS = [
+    [0.0, 0.14, 0.0, 2.5, 0.0, -0.27, 0.0],
+    [0.0, 1.0, 0.0, 1.3, 0.0, 0.8, 0.0],
+    [0.0, 0.4, 0.0, 2.0, 0.0, 0.7, 0.0],
+]
+PRE_CURL = 0.21  # inflation: fingertips 63 mm ahead of and 87 mm below the tool origin
+GRASP_INFLATION = 0.7  # 60 degrees per joint: the fingers close around the ball, not past it
+BEHIND_BALL = 0.13  # m, tool origin behind the ball centre (away from the plate)
+FORCE_GAIN = 0.004  # m/s per N, the impedance controller's force servo
+PUSH_DOWN = 2.0  # N on the drawer floor while sliding toward the plate
+AT_PLATE = 6.0  # N of -Fx: the ball (or the fingers) pressed against the plate
+PUSH_PLATE = 5.0  # N of -Fx kept while lifting (the task's grasp_and_lift)
+LIFT_TO = 0.30  # m above the drawer floor
+
+
+def ball_nearest_the_plate(world):
+    return int(np.argmax([world.drawer_front_distance(b) for b in world.ball_positions()]))
+
+
+def scripted_ball_pickup(world, ball):
+    """Returns (stage reached, ball centre height above the drawer floor at the end)."""
+    params = world.params
+    m, d = world.model, world.data
+    toward_plate = world.drawer_axis_world()
+    toward_plate[2] = 0.0
+    toward_plate /= np.linalg.norm(toward_plate)
+    R = frame([0, 0, -1], toward_plate)  # tool z down, palm side (tool x) toward the plate
+    centre = world.ball_positions()[ball]
+    floor = centre[2] - params.balls.radius
+    target = centre - toward_plate * BEHIND_BALL + [0, 0, 0.2 - params.balls.radius]
+    q = next(
+        (
+            q
+            for q in (solve_tool_pose(world, target, R, q_start=s) for s in DOWN_STARTS)
+            if q is not None
+        ),
+        None,
+    )
+    assert q is not None, f"no IK solution above ball {ball}"
+    d.qpos[world.arm_qpos] = q
+    d.qvel[:] = 0.0
+    world.set_arm_reference(q, np.zeros(7))
+    for j in range(m.njnt):
+        if m.joint(j).name.startswith("hand/finger"):
+            d.qpos[m.jnt_qposadr[j]] = PRE_CURL * params.hand.curl_at_full_inflation
+    world.inflation = PRE_CURL
+    world.set_inflation(PRE_CURL)
+    mujoco.mj_forward(m, d)
+    for _ in range(100):
+        world.step()
+    tare = np.concatenate(world.ft_load())
+    stage, since, dt = "descend", 0.0, 0.01
+    for k in range(int(16.0 / m.opt.timestep)):
+        if k % 5 == 0:  # 100 Hz controller on the tared wrench (sensor axes = tool axes)
+            t = k * m.opt.timestep
+            force = (np.concatenate(world.ft_load()) - tare)[:3]
+            v = np.zeros(3)  # tool frame
+            if stage == "descend":
+                v[2] = 0.05
+                if force[2] < -4.0:
+                    stage = "push"
+            elif stage in ("push", "squeeze"):
+                v[0] = 0.03
+                v[2] = FORCE_GAIN * (force[2] + PUSH_DOWN)
+                if stage == "push" and force[0] < -AT_PLATE:
+                    stage, since = "squeeze", t
+                elif stage == "squeeze" and t - since > 1.0:
+                    stage, since = "lift", t
+            elif stage == "lift":
+                world.set_inflation(GRASP_INFLATION)
+                v[0] = FORCE_GAIN * (force[0] + PUSH_PLATE)
+                v[2] = -0.03 if t - since > 1.0 else 0.0  # rise once the fingers have closed
+                if world.tool_position_world()[2] - floor > LIFT_TO:
+                    stage = "lifted"
+            else:
+                break
+            target = target + R @ v * dt
+            q_new = solve_tool_pose(world, target, R, q_start=q, iterations=30, tol=1e-5)
+            q_new = q if q_new is None else q_new
+            world.set_arm_reference(q_new, (q_new - q) / dt)
+            q = q_new
+        world.step()
+    for _ in range(250):  # hold still for 0.5 s: the ball must stay in the hand
+        world.step()
+    return stage, world.ball_positions()[ball][2] - floor
+
+
+def test_hand_picks_balls_up_from_the_drawer_floor(params):
+    rim = Drawer.WALL_TOP_Z - Drawer.FLOOR_Z
+    lifted = []
+    for seed in range(1, 11):
+        world = World(params, "balls", seed=seed)
+        assert world.model.neq == 0  # nothing attaches the ball to the hand
+        ball = ball_nearest_the_plate(world)
+        stage, height = scripted_ball_pickup(world, ball)
+        contacts = ground_truth.ContactSummary(world)
+        out = ball in ground_truth.balls_removed(world)
+        held = ground_truth.ball_grasped(world, contacts, ball)
+        lifted.append(stage == "lifted" and out and held and height > rim + params.balls.radius)
+    assert sum(lifted) >= 8, lifted
