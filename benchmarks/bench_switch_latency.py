@@ -70,6 +70,13 @@ def from_bag(path):
     return sim, None, switches
 
 
+def _param_true(master, name):
+    try:
+        return bool(master.getParam(name))
+    except Exception:  # master not up yet, or parameter not set yet
+        return False
+
+
 def live(args):
     """Run sim.launch on a private master and measure while it runs."""
     port = free_port()
@@ -90,7 +97,16 @@ def live(args):
         cmd, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True
     )
     try:
+        import rosgraph
         import rospy
+
+        # sim.launch sets /use_sim_time; a node started before that would run on wall time
+        master = rosgraph.Master("/bench_switch_latency")
+        deadline = time.monotonic() + 60.0
+        while not _param_true(master, "/use_sim_time"):
+            if launch.poll() is not None or time.monotonic() > deadline:
+                raise SystemExit("sim.launch did not come up (no /use_sim_time)")
+            time.sleep(0.2)
         from online_behavior_selection.msg import ControllerCommand, ControllerState
 
         rospy.init_node("bench_switch_latency", disable_signals=True)
@@ -121,7 +137,8 @@ def live(args):
             if time.monotonic() > deadline:
                 raise SystemExit("sim time did not reach --sim-seconds in time")
             time.sleep(0.5)
-        return sim, wall, len(sim)
+        time.sleep(1.0)  # let the last states in
+        return list(sim), list(wall), None
     finally:
         os.killpg(launch.pid, signal.SIGINT)
         try:
@@ -148,8 +165,7 @@ def main():
         sim, wall, n = live(args)
         mode = "realtime" if args.realtime else "lockstep"
         print(
-            f"live {args.task} {args.scenario} seed {args.seed}, {mode}, "
-            f"{args.sim_seconds:g} s sim: {n} controller switches"
+            f"live {args.task} {args.scenario} seed {args.seed}, {mode}, {args.sim_seconds:g} s sim"
         )
     print(figures("command stamp -> first tick, sim time", sim))
     if wall is not None:

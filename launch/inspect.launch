@@ -4,8 +4,7 @@
          roslaunch online_behavior_selection inspect.launch source:=live       # a running WAM graph
          roslaunch online_behavior_selection inspect.launch bag:=/abs/file.bag # replay through the supervisor
        With a bag, the supervisor runs on the bag's sensor topics (its clock, no simulator) and
-       its belief is what you see; the bag's own controller state and ball detections are shown
-       as recorded. -->
+       its belief is what you see; the bag's recorded ball detections are drawn on the camera. -->
   <arg name="bag" default=""/>
   <arg name="source" default="$(eval 'bag' if bag else 'sim')" doc="sim | live | bag"/>
   <arg name="task" default="drawer_opening" doc="drawer_opening | ball_grasping"/>

@@ -5,12 +5,15 @@
 # src/online_behavior_selection/inspection/record_bag.py for the topic list.
 #   tools/record_test_bags.sh            # all four, about 10 min on 2 cores
 #   tools/record_test_bags.sh drawer_strong
+#   OBS_BAG_DIR=/tmp/bags tools/record_test_bags.sh balls_none   # elsewhere (default test/data)
 # After re-recording, re-measure the replay figures and update the bag_*.test parameters.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 # shellcheck disable=SC1091
 source tools/env.sh
 export MUJOCO_GL="${MUJOCO_GL:-egl}"
+out_dir="${OBS_BAG_DIR:-test/data}"
+mkdir -p "$out_dir"
 
 # name task condition seed sim-seconds (at most; a drawer episode stops 2 s after success)
 BAGS=(
@@ -26,6 +29,6 @@ for entry in "${BAGS[@]}"; do
   echo "record_test_bags: $name ($task, $condition, seed $seed, <= $limit s)"
   python -m online_behavior_selection.inspection.record_bag --task "$task" --method reactive \
     --condition "$condition" --seed "$seed" --sim-limit "$limit" --image-rate 3 \
-    --jpeg-quality 70 --out "test/data/$name.bag"
+    --jpeg-quality 70 --out "$out_dir/$name.bag"
 done
-du -ch test/data/*.bag | tail -1
+du -ch "$out_dir"/*.bag | tail -1

@@ -38,7 +38,9 @@ hand:
   kp: 0.6
   kv: 0.01
   torque_limit: 0.5
-  inflation_rate: 0.8      # 1/s: the valves fill/empty the fingers at most this fast
+  # 1/s: the valves fill/empty the fingers at most this fast (full in 3.3 s). Faster (0.8)
+  # squirts a ball pinched against the slippery plate up out of the fingers (3 of 10 pick-ups).
+  inflation_rate: 0.3
   friction: 1.0
 ft_sensor:
   force_noise_std: 0.05    # N, white

@@ -49,14 +49,15 @@ def decode_compressed(fmt: str, data: bytes) -> tuple[np.ndarray, str]:
 
 class RateLimiter:
     """Lets through at most one stamp per `min_period` s (0 = all). A stamp earlier than the
-    last one accepted (a bag played again, a restarted clock) starts over."""
+    last one accepted (a bag played again, a restarted clock) starts over. Stamps within 1 us
+    of the period count as on it (float seconds of ns stamps)."""
 
     def __init__(self, min_period: float):
         self.min_period = float(min_period)
         self._last: float | None = None
 
     def accept(self, t: float) -> bool:
-        if self._last is None or t < self._last or t - self._last >= self.min_period - 1e-9:
+        if self._last is None or t < self._last or t - self._last >= self.min_period - 1e-6:
             self._last = t
             return True
         return False

@@ -2,13 +2,14 @@
 
 In: `image` (sensor_msgs/Image rgb8/bgr8, remap to /camera/color/image_raw), /ball_detector/balls,
 /supervisor/belief, /controller/state. Out: ~image (Image, same encoding), at most ~max_rate Hz
-(default 10). Ball detections are drawn when their stamp is within 0.2 s of the frame's. The
-controller nodelet publishes no IBVS feature points (only ControllerState.error_norm, drawn
+(default 10). The ball detections drawn are those stamped nearest the frame (within 0.2 s).
+The controller nodelet publishes no IBVS feature points (only ControllerState.error_norm, drawn
 as text), so feature/goal pairs are not drawn from ROS yet (overlay.draw_overlay supports them).
 """
 
 from __future__ import annotations
 
+import collections
 import sys
 
 import numpy as np
@@ -32,9 +33,11 @@ class OverlayNode:
             sys.exit(1)
         self.limiter = RateLimiter(1.0 / float(rate))
         self.bridge = CvBridge()
-        self.balls, self.belief, self.state = None, None, None
+        # detections run at the camera rate, recorded frames may be thinned: match by stamp
+        self.balls = collections.deque(maxlen=60)
+        self.belief, self.state = None, None
         self.pub = rospy.Publisher("~image", Image, queue_size=2)
-        rospy.Subscriber("/ball_detector/balls", BallDetections, self._set("balls"), queue_size=2)
+        rospy.Subscriber("/ball_detector/balls", BallDetections, self.balls.append, queue_size=10)
         rospy.Subscriber("/supervisor/belief", Belief, self._set("belief"), queue_size=2)
         rospy.Subscriber("/controller/state", ControllerState, self._set("state"), queue_size=2)
         rospy.Subscriber("image", Image, self._on_image, queue_size=1, buff_size=2**24)
@@ -49,9 +52,13 @@ class OverlayNode:
             return
         pixels = self.bridge.imgmsg_to_cv2(msg)
         balls = []
-        b = self.balls
-        if b is not None and abs((b.header.stamp - msg.header.stamp).to_sec()) < 0.2:
-            balls = [BallBlob(d.u, d.v, d.radius_px, d.score) for d in b.balls]
+        nearest = min(
+            list(self.balls),
+            key=lambda d: abs((d.header.stamp - msg.header.stamp).to_sec()),
+            default=None,
+        )
+        if nearest is not None and abs((nearest.header.stamp - msg.header.stamp).to_sec()) < 0.2:
+            balls = [BallBlob(d.u, d.v, d.radius_px, d.score) for d in nearest.balls]
         map_state = prob = selected = ctrl = None
         if self.belief is not None:
             bel = self.belief

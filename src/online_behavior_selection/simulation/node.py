@@ -559,6 +559,13 @@ class WamSim:
                     have += self.command_offset.get(caller, 0)
                     if have < announced:
                         short[caller] = announced - have
+                    elif have > announced:
+                        # More than announced: a latched message replayed on connection (counted
+                        # once by its publisher). A node publishes nothing between its ack and
+                        # the next step, so re-base, or the surplus would hide a late command.
+                        self.command_offset[caller] = self.command_offset.get(caller, 0) - (
+                            have - announced
+                        )
                 if not short:
                     return
                 remaining = deadline - time.monotonic()

@@ -262,7 +262,7 @@ class SupervisorNode:
         with self._pose_cond:
             if not self._pose_absent:
                 ok = self._pose_cond.wait_for(
-                    lambda: self._poses and self._poses[-1][0] >= stamp, timeout=0.1
+                    lambda: self._poses and self._poses[-1][0] >= stamp, timeout=1.0
                 )
                 self._pose_absent = not ok
             for pose_stamp, R in reversed(self._poses):

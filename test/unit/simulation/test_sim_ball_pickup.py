@@ -68,7 +68,7 @@ def scripted_ball_pickup(world, ball):
         world.step()
     tare = np.concatenate(world.ft_load())
     stage, since, dt = "descend", 0.0, 0.01
-    for k in range(int(16.0 / m.opt.timestep)):
+    for k in range(int(20.0 / m.opt.timestep)):
         if k % 5 == 0:  # 100 Hz controller on the tared wrench (sensor axes = tool axes)
             t = k * m.opt.timestep
             force = (np.concatenate(world.ft_load()) - tare)[:3]
