@@ -27,7 +27,7 @@ BEHIND_BALL = 0.13  # m, tool origin behind the ball centre (away from the plate
 FORCE_GAIN = 0.004  # m/s per N, the impedance controller's force servo
 PUSH_DOWN = 2.0  # N on the drawer floor while sliding toward the plate
 AT_PLATE = 6.0  # N of -Fx: the ball (or the fingers) pressed against the plate
-PUSH_PLATE = 5.0  # N of -Fx kept while lifting (the task's grasp_and_lift)
+PUSH_PLATE = 8.0  # N of -Fx kept while lifting (5 N: the hand backs off as the fingers close)
 LIFT_TO = 0.30  # m above the drawer floor
 
 
