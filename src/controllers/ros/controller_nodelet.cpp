@@ -654,7 +654,8 @@ void ControllerNodelet::onCommand(const ControllerCommand::ConstPtr& msg) {
 void ControllerNodelet::onBalls(const BallDetections::ConstPtr& msg) {
   ++received_.balls;
   auto set = std::make_shared<oc::BallDetectionSet>();
-  set->time = clockNow();
+  // lockstep: the image's stamp, not ros::Time::now() (the /clock message may lag)
+  set->time = config_.lockstep ? msg->header.stamp.toSec() : clockNow();
   for (const auto& b : msg->balls) {
     oc::BallObservation o;
     o.u = b.u;
@@ -766,7 +767,8 @@ void ControllerNodelet::onColor(const sensor_msgs::Image::ConstPtr& msg) {
     ackFrame(msg->header.stamp);
     return;
   }
-  image_time_.put(std::make_shared<const double>(clockNow()));
+  image_time_.put(
+      std::make_shared<const double>(config_.lockstep ? msg->header.stamp.toSec() : clockNow()));
   if (active_view_.load() < 0) {  // no IBVS running: skip the SIFT work
     ackFrame(msg->header.stamp);
     return;
@@ -940,7 +942,8 @@ void ControllerNodelet::imageLoop() {
       const auto start = std::chrono::steady_clock::now();
       const Eigen::Isometry3d T_base_camera = image_kinematics_->cameraPose(frame->q);
       features_.put(tracker_->process(view, frame->bgr, frame->depth_m, frame->camera,
-                                      T_base_camera, clockNow()));
+                                      T_base_camera,
+                                      config_.lockstep ? frame->stamp.toSec() : clockNow()));
       frame_stats_.add(
           std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
     }

@@ -321,17 +321,7 @@ def _add_world(spec, params, layout):
     depth = Drawer.INNER_DEPTH
     fz, tz = Drawer.FLOOR_Z, Drawer.WALL_TOP_Z
     pw = Drawer.PLATE_HALF_WIDTH
-    # The lacquered plate is slippery (its friction wins over the fingers' and balls' by priority):
-    # a pinched ball slides up it, and pre-curled fingertips slide down it without stick-slip.
-    _box(
-        dr,
-        "drawer_front",
-        [-t, -pw, SLOT_BOTTOM + 0.003],
-        [0, pw, SLOT_TOP - 0.003],
-        plate,
-        priority=1,
-        friction=[d.plate_friction, 0.005, 0.0001],
-    )
+    _box(dr, "drawer_front", [-t, -pw, SLOT_BOTTOM + 0.003], [0, pw, SLOT_TOP - 0.003], plate)
     _box(dr, "drawer_bottom", [-depth - w, -hw - w, fz - w], [-t, hw + w, fz], inner)
     _box(dr, "drawer_side_l", [-depth - w, hw, fz], [-t, hw + w, tz], inner)
     _box(dr, "drawer_side_r", [-depth - w, -hw - w, fz], [-t, -hw, tz], inner)
@@ -396,6 +386,21 @@ def _add_world(spec, params, layout):
             contype=WORLD_BITS[0],
             conaffinity=WORLD_BITS[1],
         )
+        # Ball and drawer touch through explicit pairs, so that the felt slides on the lacquered
+        # front plate (balls.plate_friction) while the hand keeps its grip on the plate and handle:
+        # a ball pinched between the curling fingers and the plate must slide up it.
+        spec.add_exclude(bodyname1=f"ball{i}", bodyname2="drawer")
+        for geom in dr.geoms:
+            mu = b.plate_friction if geom.name == "drawer_front" else max(b.friction, 1.0)
+            spec.add_pair(
+                name=f"ball{i}_{geom.name}",
+                geomname1=f"ball{i}_geom",
+                geomname2=geom.name,
+                condim=4,
+                friction=[mu, mu, 0.005, 0.0001, 0.0001],
+                solref=params.physics.contact_solref,
+                solimp=list(params.physics.contact_solimp) + [0.5, 2.0],
+            )
 
 
 class World:
