@@ -69,6 +69,10 @@ drawer:
   # fully opened' model (its 'handle grasped' model expects Fz = 0 while pulling).
   slide_friction: 1.5      # N, frictionloss of the prismatic joint
   slide_damping: 2.0       # N·s/m
+  # Front plate friction (lacquered wood; wins over the hand's and balls' 1.0 by geom priority).
+  # A ball pinched between the curling fingertips and the plate must slide up it: at 1.0 it
+  # jams (pick-up 1 of 10); slippery for the ball alone, the fingertips catch (5 of 10).
+  plate_friction: 0.3
   travel: 0.30             # m, joint limit
   handle_radius: 0.010
   handle_length: 0.150
@@ -79,10 +83,6 @@ balls:
   radius: 0.0335
   mass: 0.10
   friction: 1.0
-  # Ball on the drawer's lacquered front plate (an explicit contact pair; the hand's contacts
-  # with the plate keep 1.0). A ball pinched between the curling fingers and the plate must
-  # slide up it: at 1.0 it jams (pick-up 1 of 10).
-  plate_friction: 0.3
   rgba: [0.80, 1.0, 0.10, 1.0]   # fluorescent yellow-green, absent from every texture
   max_distance_from_plate: 0.11  # balls start within this of the front plate (in reach top-down)
 camera:

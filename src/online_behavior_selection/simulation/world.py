@@ -321,7 +321,18 @@ def _add_world(spec, params, layout):
     depth = Drawer.INNER_DEPTH
     fz, tz = Drawer.FLOOR_Z, Drawer.WALL_TOP_Z
     pw = Drawer.PLATE_HALF_WIDTH
-    _box(dr, "drawer_front", [-t, -pw, SLOT_BOTTOM + 0.003], [0, pw, SLOT_TOP - 0.003], plate)
+    # The lacquered plate is slippery (its friction wins over the fingers' and balls' by priority):
+    # a ball pinched between the curling fingertips and the plate slides up it (at 1.0 the ball
+    # jams; with the slippery plate for the ball only, the fingertips catch: 5 of 10 pick-ups).
+    _box(
+        dr,
+        "drawer_front",
+        [-t, -pw, SLOT_BOTTOM + 0.003],
+        [0, pw, SLOT_TOP - 0.003],
+        plate,
+        priority=1,
+        friction=[d.plate_friction, 0.005, 0.0001],
+    )
     _box(dr, "drawer_bottom", [-depth - w, -hw - w, fz - w], [-t, hw + w, fz], inner)
     _box(dr, "drawer_side_l", [-depth - w, hw, fz], [-t, hw + w, tz], inner)
     _box(dr, "drawer_side_r", [-depth - w, -hw - w, fz], [-t, -hw, tz], inner)
@@ -386,21 +397,6 @@ def _add_world(spec, params, layout):
             contype=WORLD_BITS[0],
             conaffinity=WORLD_BITS[1],
         )
-        # Ball and drawer touch through explicit pairs, so that the felt slides on the lacquered
-        # front plate (balls.plate_friction) while the hand keeps its grip on the plate and handle:
-        # a ball pinched between the curling fingers and the plate must slide up it.
-        spec.add_exclude(bodyname1=f"ball{i}", bodyname2="drawer")
-        for geom in dr.geoms:
-            mu = b.plate_friction if geom.name == "drawer_front" else max(b.friction, 1.0)
-            spec.add_pair(
-                name=f"ball{i}_{geom.name}",
-                geomname1=f"ball{i}_geom",
-                geomname2=geom.name,
-                condim=4,
-                friction=[mu, mu, 0.005, 0.0001, 0.0001],
-                solref=params.physics.contact_solref,
-                solimp=list(params.physics.contact_solimp) + [0.5, 2.0],
-            )
 
 
 class World:

@@ -90,6 +90,7 @@ def load_world_params(path=DEFAULT_WORLD_FILE):
         mass=s.number("mass", 0.05, 50.0),
         slide_friction=s.number("slide_friction", 0.0, 100.0),
         slide_damping=s.number("slide_damping", 0.0, 100.0),
+        plate_friction=s.number("plate_friction", 0.0, 5.0),
         travel=s.number("travel", 0.05, 0.45),
         handle_radius=s.number("handle_radius", 0.002, 0.03),
         handle_length=s.number("handle_length", 0.03, 0.4),
@@ -108,7 +109,6 @@ def load_world_params(path=DEFAULT_WORLD_FILE):
         radius=s.number("radius", 0.01, 0.06),
         mass=s.number("mass", 0.005, 1.0),
         friction=s.number("friction", 0.0, 5.0),
-        plate_friction=s.number("plate_friction", 0.0, 5.0),
         rgba=s.vector("rgba", 4, 0.0, 1.0),
         max_distance_from_plate=s.number("max_distance_from_plate", 0.08, 0.4),
     )
