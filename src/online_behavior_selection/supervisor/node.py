@@ -211,6 +211,10 @@ class SupervisorNode:
             problem = self.wrench_proc.check_reading(raw)
             if problem is not None:
                 self._reject("wrench", f"{self.params.wrench_topic}: {problem}")
+            if self.params.lockstep and not self._poses:
+                # start-up: no pose yet; unacked, the simulator repeats the t = 0 samples until
+                # this node has a pose, so filtering starts at t = 0 in every run
+                return
             self._ack_wrench(stamp_ros)
             return
         self._filtered_stamp = stamp_ros
