@@ -15,7 +15,7 @@ catkin_python_setup()
 
 add_message_files(FILES
   Belief.msg ControllerCommand.msg ControllerState.msg BallDetection.msg BallDetections.msg
-  RTJointVel.msg)
+  RTJointVel.msg IbvsFeatures.msg)
 add_service_files(FILES Hold.srv JointMove.srv)
 generate_messages(DEPENDENCIES std_msgs geometry_msgs)
 

@@ -20,6 +20,11 @@ float64 servo_gain                 # lambda of the servo law (1/s); 0 = nodelet 
 geometry_msgs/Vector3 motion_direction   # unit vector, tool frame
 float64 speed                      # m/s along motion_direction
 
+# BALL_SERVO: where the tool origin goes relative to the closest ball, tool frame; only its
+# horizontal part (base x-y) is servoed. Zero = centred over the ball. The soft hand picks up
+# with the tool behind the ball (e.g. [-0.13, 0, 0]: palm side, tool x, toward the ball).
+geometry_msgs/Vector3 target_offset
+
 # force servoing (IMPEDANCE, BALL_SERVO): desired wrench of the environment on the tool
 # (Fx Fy Fz Tx Ty Tz, N and N·m, tool frame) on the axes flagged in wrench_servo_axes
 float64[6] desired_wrench

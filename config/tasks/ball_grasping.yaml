@@ -6,6 +6,13 @@ description: >
   hand descends over the closest ball, pushes down, moves toward the front plate with the hand
   half inflated, and on reaching the plate (or pressing a ball against it) inflates fully and
   lifts out while pushing toward the plate.
+  Deviations from the paper, for the simulated soft hand (the pick-up recipe in
+  doc/simulation.md, test/unit/simulation/test_sim_ball_pickup.py): the hand goes down with the
+  fingers pre-curled (inflation 0.21, tips ahead of and below the tool origin) with the tool
+  origin 0.13 m behind the ball, not centred on it, so the curling fingertips get under the
+  ball; it slides toward the plate pressing 2 N down (not 5 N, which jams the fingertips), and it
+  lifts at inflation 0.7 (fully inflated fingers curl past the ball) pushing 8 N toward the
+  plate (5 N lets the hand back off as the fingers close).
 frame_convention: >
   doc/interfaces.md. FT means are the environment's force on the tool (ATI convention) after tare
   and gravity compensation, in the tool frame wam/tool at its origin: z = approach (down into the
@@ -38,11 +45,13 @@ states:
     ft: {mean: [0, 0, 0, 0, 0, 0]}
     vision_class: top_down        # top-down views, balls at various places and heights
     controller:
-      name: descend_over_closest_ball
+      name: descend_behind_closest_ball
       type: ball_servo
       speed: 0.05                 # descent along tool z (down)
+      # tool origin 0.13 m behind the ball along -tool x (palm side toward ball and plate)
+      target_offset: [-0.13, 0, 0]
       stiffness: [300, 300, 300, 15, 15, 15]
-      hand_inflation: 0.0
+      hand_inflation: 0.21        # pre-curled: fingertips 63 mm ahead, 87 mm below the tool
   - name: pushing_down
     ft: {mean: [0, 0, -5, 0, 0, 0]}
     vision_class: top_down
@@ -51,10 +60,10 @@ states:
       type: impedance
       motion_direction: [1, 0, 0]
       speed: 0.03
-      desired_wrench: [0, 0, -5, 0, 0, 0]
+      desired_wrench: [0, 0, -2, 0, 0, 0]   # paper -5; 2 N lets the fingertips slide
       servo_axes: [fz]
       stiffness: [300, 300, 300, 15, 15, 15]
-      hand_inflation: 0.5
+      hand_inflation: 0.21        # paper: half inflated; the pre-curl of the descent
   - name: pushing_front_plate
     ft:
       mean: [-5, 0, 0, 0, 0, 0]
@@ -65,7 +74,7 @@ states:
       type: impedance
       motion_direction: [0, 0, -1]
       speed: 0.04
-      desired_wrench: [-5, 0, 0, 0, 0, 0]
+      desired_wrench: [-8, 0, 0, 0, 0, 0]   # paper -5; see description
       servo_axes: [fx]
       stiffness: [300, 300, 300, 15, 15, 15]
-      hand_inflation: 1.0
+      hand_inflation: 0.7         # paper: fully inflated; 1.0 curls the fingers past the ball

@@ -195,6 +195,29 @@ void computeGoalFeatures(SiftExtractor* sift, GoalView* view) {
   }
 }
 
+std::vector<FeaturePixel> featurePixels(const FeatureSnapshot& snapshot, const GoalView& view,
+                                        const CameraIntrinsics& camera,
+                                        const Eigen::Isometry3d& T_base_camera, double min_depth) {
+  std::vector<FeaturePixel> out;
+  if (!camera.valid() || !view.camera.valid()) return out;
+  const Eigen::Isometry3d camera_from_base = T_base_camera.inverse();
+  // The goal view may have been recorded at another resolution than the current stream.
+  const double sx = static_cast<double>(camera.width) / view.camera.width;
+  const double sy = static_cast<double>(camera.height) / view.camera.height;
+  for (const RememberedFeature& f : snapshot.features) {
+    if (f.goal_index < 0 || f.goal_index >= static_cast<int>(view.features.size())) continue;
+    const Eigen::Vector3d p = camera_from_base * f.p_base;
+    if (!(p.z() >= min_depth) || !p.allFinite()) continue;
+    FeaturePixel px;
+    px.current = {camera.fx * p.x() / p.z() + camera.cx, camera.fy * p.y() / p.z() + camera.cy};
+    const Eigen::Vector2d& g = view.features[f.goal_index].pixel;
+    px.goal = {g.x() * sx, g.y() * sy};
+    px.observed_now = f.observed_time == snapshot.image_time;
+    out.push_back(px);
+  }
+  return out;
+}
+
 FeatureTracker::FeatureTracker(const std::vector<std::shared_ptr<const GoalView>>& views,
                                const IbvsParams& params)
     : views_(views), params_(params), sift_(params), matcher_(cv::NORM_L2) {}

@@ -86,6 +86,8 @@ bool BallServoController::closestBall(const RobotState& state, const BallDetecti
                                       const CameraIntrinsics* camera,
                                       Eigen::Vector3d* p_base) const {
   double best = INFINITY;
+  const Eigen::Vector3d ball_goal =
+      state.tool.translation() - state.tool.linear() * cmd_.target_offset;
   for (const auto& ball : balls.balls) {
     Eigen::Vector3d p_cam = ball.p_camera;
     if (!p_cam.allFinite() || p_cam.z() <= 0.0) {
@@ -96,7 +98,8 @@ bool BallServoController::closestBall(const RobotState& state, const BallDetecti
                               (ball.v - camera->cy) / camera->fy * z, z);
     }
     const Eigen::Vector3d p = state.camera * p_cam;
-    const double d = (p - state.tool.translation()).norm();
+    // Nearest to where the ball should be, so a ball under the offset tool does not win.
+    const double d = (p - ball_goal).norm();
     if (d < best) {
       best = d;
       *p_base = p;
@@ -122,10 +125,12 @@ ControlResult BallServoController::compute(const RobotState& state, const Vector
   out.error_norm = NAN;
   if (balls && now - balls->time <= params_.detection_timeout &&
       closestBall(state, *balls, camera, &ball)) {
-    Eigen::Vector2d v_xy = params_.xy_gain * (ball - state.tool.translation()).head<2>();
+    const Eigen::Vector2d error_xy =
+        (ball + R * cmd_.target_offset - state.tool.translation()).head<2>();
+    Eigen::Vector2d v_xy = params_.xy_gain * error_xy;
     if (v_xy.norm() > params_.max_xy_speed) v_xy *= params_.max_xy_speed / v_xy.norm();
     twist.head<2>() = v_xy;
-    out.error_norm = (ball - state.tool.translation()).head<2>().norm();  // m, horizontal
+    out.error_norm = error_xy.norm();  // m, horizontal
   }
   // Force-servoed axes are tool-frame components: replace those.
   Vector6d tool_twist;

@@ -53,6 +53,7 @@ std::string validateCommand(const CommandSpec& cmd,
     if (!std::isfinite(cmd.speed) || cmd.speed < 0.0)
       return "speed " + num(cmd.speed) + " is not a finite value >= 0";
     if (!cmd.motion_direction.allFinite()) return "motion_direction has NaN/inf";
+    if (!cmd.target_offset.allFinite()) return "target_offset has NaN/inf";
     if (cmd.type == kImpedance && cmd.speed > 0.0 &&
         std::abs(cmd.motion_direction.norm() - 1.0) > 1e-3)
       return "motion_direction is not a unit vector (norm " + num(cmd.motion_direction.norm()) +

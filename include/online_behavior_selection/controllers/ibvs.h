@@ -73,6 +73,17 @@ struct FeatureSnapshot {
   std::vector<RememberedFeature> features;  // newest observations first, at most max_features
 };
 
+// A remembered feature as drawn on the current image: where it projects now and where the goal
+// view has it (pixels of the given intrinsics; the goal scaled to them); for display only.
+struct FeaturePixel {
+  Eigen::Vector2d current, goal;
+  bool observed_now = false;  // matched in the snapshot's image (else predicted from memory)
+};
+// Features of `snapshot` in front of the camera at T_base_camera (base frame), with a goal.
+std::vector<FeaturePixel> featurePixels(const FeatureSnapshot& snapshot, const GoalView& view,
+                                        const CameraIntrinsics& camera,
+                                        const Eigen::Isometry3d& T_base_camera, double min_depth);
+
 // Image side of IBVS (one thread): match SIFT features of an image to the goal view, update the
 // 3-D memory, publish a snapshot.
 class FeatureTracker {

@@ -32,8 +32,9 @@ class ImpedanceController {
 };
 
 // Tool z servoed to world -z, descent at speed along world -z (stopped by the force guard),
-// horizontal servo of the tool origin over the closest ball (3-D from the detector, or from the
-// apparent radius when its depth is missing). Flagged wrench axes are force-servoed as above.
+// horizontal servo of the tool origin to the closest ball plus the command's target_offset (tool
+// frame, horizontal part; 3-D ball from the detector, or from the apparent radius when its depth
+// is missing). Flagged wrench axes are force-servoed as above.
 class BallServoController {
  public:
   BallServoController(const BallServoParams& ball, const ImpedanceParams& impedance)
@@ -42,7 +43,7 @@ class BallServoController {
   ControlResult compute(const RobotState& state, const Vector6d& wrench,
                         const BallDetectionSet* balls, const CameraIntrinsics* camera,
                         double now) const;
-  // Closest ball in the base frame; false if none is usable.
+  // Ball (base frame) closest to tool origin - R target_offset; false if none is usable.
   bool closestBall(const RobotState& state, const BallDetectionSet& balls,
                    const CameraIntrinsics* camera, Eigen::Vector3d* p_base) const;
 

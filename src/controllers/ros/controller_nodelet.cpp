@@ -31,6 +31,7 @@
 #include "online_behavior_selection/BallDetections.h"
 #include "online_behavior_selection/ControllerCommand.h"
 #include "online_behavior_selection/ControllerState.h"
+#include "online_behavior_selection/IbvsFeatures.h"
 #include "online_behavior_selection/controllers/controller_core.h"
 
 #ifdef OBS_HAVE_WAM_MSGS
@@ -244,6 +245,7 @@ class ControllerNodelet : public nodelet::Nodelet {
   struct Frame {
     cv::Mat bgr, depth_m;
     ros::Time stamp;
+    std::string frame_id;
     oc::CameraIntrinsics camera;
     Eigen::VectorXd q;  // joint state nearest the image stamp
   };
@@ -255,6 +257,8 @@ class ControllerNodelet : public nodelet::Nodelet {
   void tickLoop();
   // `stamp`: the joint state that triggers a lockstep tick (zero in timer mode)
   void runTick(double now, const ros::Time& stamp = ros::Time(0));
+  void publishFeatures(const Frame& frame, const oc::FeatureSnapshot& snapshot, int view,
+                       const Eigen::Isometry3d& T_base_camera);
   void publishVelocities(const Eigen::VectorXd& qdot);
   void imageLoop();
   void lawLoop();
@@ -342,7 +346,8 @@ class ControllerNodelet : public nodelet::Nodelet {
 
   ros::Subscriber joint_sub_, wrench_sub_, command_sub_, balls_sub_, info_sub_, color_sub_,
       depth_sub_;
-  ros::Publisher velocity_pub_, hand_pub_, state_pub_, ack_pub_, frame_ack_pub_, diag_pub_;
+  ros::Publisher velocity_pub_, hand_pub_, state_pub_, ack_pub_, frame_ack_pub_, diag_pub_,
+      features_pub_;
   ros::WallTimer ready_timer_, diag_timer_;
   DriverJointVel velocity_msg_;
   std_msgs::Float64MultiArray velocity_array_msg_;
@@ -388,6 +393,7 @@ void ControllerNodelet::onInit() {
   }
   hand_pub_ = nh.advertise<std_msgs::Float64>("hand_inflation", 5, true);
   state_pub_ = pnh.advertise<ControllerState>("state", 5);
+  features_pub_ = pnh.advertise<IbvsFeatures>("ibvs_features", 2);
   if (config_.lockstep) {
     ack_pub_ = nh.advertise<std_msgs::Header>("lockstep_ack", 10);
     frame_ack_pub_ = nh.advertise<std_msgs::Header>("lockstep_frame_ack", 10);
@@ -636,6 +642,7 @@ void ControllerNodelet::onCommand(const ControllerCommand::ConstPtr& msg) {
   c.servo_gain = msg->servo_gain;
   c.motion_direction << msg->motion_direction.x, msg->motion_direction.y, msg->motion_direction.z;
   c.speed = msg->speed;
+  c.target_offset << msg->target_offset.x, msg->target_offset.y, msg->target_offset.z;
   for (int i = 0; i < 6; ++i) {
     c.desired_wrench[i] = msg->desired_wrench[i];
     c.wrench_servo_axes[i] = msg->wrench_servo_axes[i];
@@ -784,6 +791,7 @@ void ControllerNodelet::onColor(const sensor_msgs::Image::ConstPtr& msg) {
   else
     depth->image.convertTo(frame->depth_m, CV_32F, 0.001);  // 16UC1 is millimetres
   frame->stamp = msg->header.stamp;
+  frame->frame_id = msg->header.frame_id;
   frame->camera = *camera;
   if (!nearestJoints(msg->header.stamp, &frame->q))
     return rejectColor(msg, "no joint state within 0.1 s of the image stamp");
@@ -927,6 +935,24 @@ void ControllerNodelet::lawLoop() {
   }
 }
 
+void ControllerNodelet::publishFeatures(const Frame& frame, const oc::FeatureSnapshot& snapshot,
+                                        int view, const Eigen::Isometry3d& T_base_camera) {
+  if (view < 0 || view >= static_cast<int>(views_.size())) return;
+  IbvsFeatures msg;
+  msg.header.stamp = frame.stamp;
+  msg.header.frame_id = frame.frame_id;
+  msg.target_view = views_[view]->id;
+  for (const oc::FeaturePixel& px : oc::featurePixels(snapshot, *views_[view], frame.camera,
+                                                      T_base_camera, config_.core.ibvs.min_depth)) {
+    msg.u.push_back(px.current.x());
+    msg.v.push_back(px.current.y());
+    msg.goal_u.push_back(px.goal.x());
+    msg.goal_v.push_back(px.goal.y());
+    msg.observed_now.push_back(px.observed_now);
+  }
+  features_pub_.publish(msg);
+}
+
 void ControllerNodelet::imageLoop() {
   while (running_) {
     std::shared_ptr<Frame> frame;
@@ -941,9 +967,13 @@ void ControllerNodelet::imageLoop() {
     if (view >= 0) {
       const auto start = std::chrono::steady_clock::now();
       const Eigen::Isometry3d T_base_camera = image_kinematics_->cameraPose(frame->q);
-      features_.put(tracker_->process(view, frame->bgr, frame->depth_m, frame->camera,
-                                      T_base_camera,
-                                      config_.lockstep ? frame->stamp.toSec() : clockNow()));
+      const auto snapshot =
+          tracker_->process(view, frame->bgr, frame->depth_m, frame->camera, T_base_camera,
+                            config_.lockstep ? frame->stamp.toSec() : clockNow());
+      features_.put(snapshot);
+      // For display only (rviz overlay), and only while someone listens.
+      if (snapshot && features_pub_.getNumSubscribers() > 0)
+        publishFeatures(*frame, *snapshot, view, T_base_camera);
       frame_stats_.add(
           std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
     }

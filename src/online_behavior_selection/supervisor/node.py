@@ -376,8 +376,9 @@ class SupervisorNode:
         m.header.stamp = stamp if stamp is not None else rospy.Time.now()
         m.sequence = sequence
         for key, value in fields.items():
-            if key == "motion_direction":
-                m.motion_direction.x, m.motion_direction.y, m.motion_direction.z = value
+            if key in ("motion_direction", "target_offset"):
+                vector = getattr(m, key)  # geometry_msgs/Vector3
+                vector.x, vector.y, vector.z = value
             else:
                 setattr(m, key, list(value) if isinstance(value, tuple) else value)
         self._command_msg = m

@@ -25,7 +25,7 @@ _COMMON_CONTROLLER_KEYS = {"name", "type", "hand_inflation"}
 _CONTROLLER_KEYS = {
     "hold": {"reason"},
     "ibvs": {"target_view", "servo_gain"},
-    "ball_servo": {"speed", "desired_wrench", "servo_axes", "stiffness"},
+    "ball_servo": {"speed", "target_offset", "desired_wrench", "servo_axes", "stiffness"},
     "impedance": {"motion_direction", "speed", "desired_wrench", "servo_axes", "stiffness"},
 }
 _REQUIRED_CONTROLLER_KEYS = {
@@ -61,6 +61,8 @@ class ControllerSpec:
     servo_gain: float = 0.0
     motion_direction: tuple = (0.0, 0.0, 0.0)
     speed: float = 0.0
+    # ball_servo: tool origin relative to the closest ball, tool frame (m; horizontal part used)
+    target_offset: tuple = (0.0, 0.0, 0.0)
     desired_wrench: tuple = (0.0,) * DIM
     servo_axes: tuple = (False,) * DIM
     stiffness: tuple = (0.0,) * DIM
@@ -326,6 +328,10 @@ def parse_controller(raw, key, ctx) -> ControllerSpec:
         if abs(n - 1.0) > 1e-6:
             ctx.fail(f"{key}.motion_direction", raw["motion_direction"], "must be a unit vector")
         fields["motion_direction"] = tuple(d)
+    if "target_offset" in raw:
+        # beyond 0.5 m the hand would not reach the ball it servos on
+        offset = ctx.vector(f"{key}.target_offset", raw["target_offset"], 3, -0.5, 0.5)
+        fields["target_offset"] = tuple(offset)
     if "desired_wrench" in raw:
         fields["desired_wrench"] = ctx.vector(
             f"{key}.desired_wrench", raw["desired_wrench"], DIM, -50, 50

@@ -52,12 +52,14 @@ Eigen::VectorXd ballStart() {
   return q;
 }
 
-BallRun run(bool with_depth, double floor_z) {
+BallRun run(bool with_depth, double floor_z,
+            const Eigen::Vector3d& target_offset = Eigen::Vector3d::Zero()) {
   auto kin = loadKinematics();
   oc::ControllerCore core(*kin, oc::CoreParams(), {});
   Inputs in;
   in.q = ballStart();
   in.command = ballCommand(0.03);
+  in.command.target_offset = target_offset;
   in.have_command = true;
   const Eigen::Isometry3d start = kin->toolPose(in.q);
   const Eigen::Vector3d near_ball = start.translation() + Eigen::Vector3d(0.06, -0.04, -0.45);
@@ -83,7 +85,8 @@ BallRun run(bool with_depth, double floor_z) {
     in.q += out.qdot * dt;
   }
   r.end = kin->toolPose(in.q);
-  r.final_offset = (r.end.translation() - near_ball).head<2>().norm();
+  r.final_offset =
+      (r.end.translation() - near_ball - r.end.linear() * target_offset).head<2>().norm();
   return r;
 }
 
@@ -108,4 +111,19 @@ TEST(BallServo, ForceGuardStopsTheDescentOnContact) {
   // pressed in only as far as the guard force allows (8 N / 3000 N/m ~ 2.7 mm) plus one tick
   EXPECT_GT(r.end.translation().z(), floor_z - 0.004);
   EXPECT_LT(r.end.translation().z(), floor_z + 0.001);
+}
+
+TEST(BallServo, TargetOffsetPutsTheToolBesideTheBallAlongToolX) {
+  // The soft hand's pick-up: tool origin 0.12 m behind the ball, palm side (tool x) toward it.
+  const Eigen::Vector3d behind(-0.12, 0.0, 0.0);
+  const BallRun r = run(true, -10.0, behind);
+  EXPECT_LT(r.final_offset, 5e-3);  // still servoed on the near ball, now offset
+  const Eigen::Vector3d x_tool = r.end.linear().col(0);
+  EXPECT_GT(r.end.linear().col(2).dot(Eigen::Vector3d(0, 0, -1)), std::cos(0.02));
+  auto kin = loadKinematics();
+  const Eigen::Vector3d start = kin->toolPose(ballStart()).translation();
+  const Eigen::Vector3d near_ball = start + Eigen::Vector3d(0.06, -0.04, -0.45);
+  const Eigen::Vector3d tool_to_ball = near_ball - r.end.translation();
+  EXPECT_NEAR(tool_to_ball.head<2>().norm(), 0.12, 5e-3);
+  EXPECT_GT(tool_to_ball.head<2>().normalized().dot(x_tool.head<2>().normalized()), 0.99);
 }

@@ -325,3 +325,51 @@ TEST(Ibvs, ExternalServoLawIsUsedOnlyForItsOwnActivationAndWhileFresh) {
   EXPECT_NE(out.hold_reason.find("servo law not computed yet"), std::string::npos);
   EXPECT_NE(core.ibvsActivation()->id, activation->id);
 }
+
+TEST(Ibvs, FeaturePixelsProjectMemoryAndScaleGoalsToTheStream) {
+  Eigen::Isometry3d T_goal = Eigen::Isometry3d::Identity();
+  const auto points = pointScene(T_goal);
+  const auto view = pointGoalView(points, T_goal);
+  oc::FeatureSnapshot snap;
+  snap.image_time = 2.0;
+  for (int i = 0; i < 3; ++i) {
+    oc::RememberedFeature f;
+    f.goal_index = i;
+    f.p_base = points[i];
+    f.observed_time = i == 0 ? 2.0 : 1.5;  // the first matched now, the others from memory
+    snap.features.push_back(f);
+  }
+  oc::RememberedFeature behind;  // behind the camera: not drawn
+  behind.goal_index = 3;
+  behind.p_base = Eigen::Vector3d(0, 0, -1);
+  snap.features.push_back(behind);
+  oc::RememberedFeature no_goal;  // goal index out of range: not drawn
+  no_goal.goal_index = 999;
+  no_goal.p_base = points[0];
+  snap.features.push_back(no_goal);
+
+  // Same pose as the goal: current == goal. Half-resolution stream: both scale by 0.5.
+  oc::CameraIntrinsics half = testCamera();
+  half.fx *= 0.5;
+  half.fy *= 0.5;
+  half.cx = 159.75;
+  half.cy = 119.75;
+  half.width = 320;
+  half.height = 240;
+  const auto pixels = oc::featurePixels(snap, *view, half, T_goal, 0.05);
+  ASSERT_EQ(pixels.size(), 3u);
+  EXPECT_TRUE(pixels[0].observed_now);
+  EXPECT_FALSE(pixels[1].observed_now);
+  for (size_t i = 0; i < pixels.size(); ++i) {
+    EXPECT_NEAR(pixels[i].goal.x(), 0.5 * view->features[i].pixel.x(), 1e-9);
+    EXPECT_NEAR(pixels[i].current.x(), pixels[i].goal.x(), 0.3);
+    EXPECT_NEAR(pixels[i].current.y(), pixels[i].goal.y(), 0.3);
+  }
+  // Camera moved 5 cm along its x: features shift left by about fx * 0.05 / z.
+  Eigen::Isometry3d moved = T_goal;
+  moved.translation().x() += 0.05;
+  const auto shifted = oc::featurePixels(snap, *view, testCamera(), moved, 0.05);
+  ASSERT_EQ(shifted.size(), 3u);
+  const double z = points[0].z();
+  EXPECT_NEAR(shifted[0].current.x() - shifted[0].goal.x(), -525.0 * 0.05 / z, 1e-6);
+}

@@ -53,6 +53,34 @@ def test_grasp_task_front_plate_covariance():
     assert np.allclose(np.diag(by["view_front"].ft_covariance), [2, 2, 2, 0.5, 0.5, 0.5])
 
 
+def test_grasp_task_servos_the_hand_behind_the_ball():
+    task = load_task(TASKS / "ball_grasping.yaml")
+    top_down = {s.name: s for s in task.states}["top_down"].controller
+    assert top_down.type == "ball_servo"
+    offset = np.array(top_down.target_offset)
+    # behind the ball, away from the front plate: palm side (tool x) toward the ball
+    assert 0.10 <= -offset[0] <= 0.14 and offset[1] == 0
+
+
+def test_ball_servo_target_offset_refused_out_of_range(tmp_path):
+    def mutate(data):
+        ball = yaml.safe_load((TASKS / "ball_grasping.yaml").read_text())
+        data.clear()
+        data.update(ball)
+        data["states"][3]["controller"]["target_offset"] = [-0.9, 0, 0]
+
+    _refused(tmp_path, mutate, "states.top_down.controller.target_offset[0]", "-0.9")
+
+
+def test_target_offset_only_for_the_ball_servo(tmp_path):
+    _refused(
+        tmp_path,
+        _set(["states", 1, "controller", "target_offset"], [0.1, 0, 0]),
+        "target_offset",
+        "unknown key",
+    )
+
+
 def _base():
     return yaml.safe_load((TASKS / "drawer_opening.yaml").read_text())
 
