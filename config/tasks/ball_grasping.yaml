@@ -73,7 +73,7 @@ states:
       name: grasp_and_lift
       type: impedance
       motion_direction: [0, 0, -1]
-      speed: 0.04
+      speed: 0.03                 # recipe: rise at 3 cm/s
       desired_wrench: [-8, 0, 0, 0, 0, 0]   # paper -5; see description
       servo_axes: [fx]
       stiffness: [300, 300, 300, 15, 15, 15]

@@ -33,6 +33,7 @@ TOPICS = {
     "command": "/supervisor/command",
     "drawer_opening": "/sim/ground_truth/drawer_opening",
     "balls_removed": "/sim/ground_truth/balls_removed",
+    "balls_removed_ids": "/sim/ground_truth/balls_removed_ids",
     "phase": "/sim/ground_truth/phase",
     "disturbance": "/sim/disturbances",
     "controller_state": "/controller/state",
@@ -127,7 +128,7 @@ def run_episode(task, method, condition, seed, sim_timeout=None, bag=None, log_d
 def _monitor(task, launch, sim_timeout, record):
     _wait_for_param("/use_sim_time", 60)
     import rospy
-    from std_msgs.msg import Float64, Header, Int32, String
+    from std_msgs.msg import Float64, Header, Int32, Int32MultiArray, String
 
     from online_behavior_selection.msg import Belief, ControllerCommand, ControllerState
 
@@ -170,6 +171,12 @@ def _monitor(task, launch, sim_timeout, record):
             TOPICS["balls_removed"],
             Int32,
             lambda x: m.on_balls_removed(now(), x.data),
+            queue_size=10,
+        ),
+        rospy.Subscriber(
+            TOPICS["balls_removed_ids"],
+            Int32MultiArray,
+            lambda x: m.on_balls_removed_ids(now(), x.data),
             queue_size=10,
         ),
         rospy.Subscriber(

@@ -2,7 +2,9 @@
 
 Success (issue 6): drawer opening - the drawer open to at least `success_fraction` (0.9) of its
 travel; ball grasping - a ball counts as removed once lifted above the drawer's rim (the
-simulator reports the count). The timeline keeps only changes, so records stay small.
+simulator reports which balls are out; distinct balls ever out are counted, so a ball carried
+out and then dropped back still counts, and two balls out at once count twice). The timeline
+keeps only changes, so records stay small.
 """
 
 from __future__ import annotations
@@ -36,6 +38,7 @@ class EpisodeMonitor:
     drawer_opening_m: float = 0.0
     max_drawer_opening_m: float = 0.0
     balls_removed: int = 0
+    removed_ball_ids: set = field(default_factory=set)  # balls ever out of the drawer
     success_t: float | None = None
     holds: int = 0
     # fault analysis (evaluation/reliability.py): changes only
@@ -113,6 +116,12 @@ class EpisodeMonitor:
         self.balls_removed = max(self.balls_removed, int(count))
         self._check_success(t)
 
+    def on_balls_removed_ids(self, t, ids):
+        self._tick(t)
+        self.removed_ball_ids.update(int(i) for i in ids)
+        self.balls_removed = max(self.balls_removed, len(self.removed_ball_ids))
+        self._check_success(t)
+
     def success(self) -> bool:
         if self.task == "drawer_opening":
             return (
@@ -153,6 +162,7 @@ class EpisodeMonitor:
             out["drawer_travel_m"] = self.limits.drawer_travel_m
         else:
             out["balls_removed"] = self.balls_removed
+            out["removed_ball_ids"] = sorted(self.removed_ball_ids)
             out["balls_total"] = self.limits.balls_total
         return out
 

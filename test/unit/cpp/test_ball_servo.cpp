@@ -42,6 +42,7 @@ oc::BallDetectionSet detect(const std::vector<Eigen::Vector3d>& balls_base,
 
 struct BallRun {
   Eigen::Isometry3d end;
+  Eigen::Vector3d near_ball;
   double final_offset = INFINITY;  // horizontal distance of the tool origin from the near ball
 };
 
@@ -62,8 +63,11 @@ BallRun run(bool with_depth, double floor_z,
   in.command.target_offset = target_offset;
   in.have_command = true;
   const Eigen::Isometry3d start = kin->toolPose(in.q);
-  const Eigen::Vector3d near_ball = start.translation() + Eigen::Vector3d(0.06, -0.04, -0.45);
-  const Eigen::Vector3d far_ball = start.translation() + Eigen::Vector3d(-0.10, 0.12, -0.45);
+  // Balls placed around where the (offset) servo aims from the start: the near one is nearest.
+  Eigen::Vector3d aim = start.translation();
+  aim.head<2>() -= (start.linear() * target_offset).head<2>();
+  const Eigen::Vector3d near_ball = aim + Eigen::Vector3d(0.06, -0.04, -0.45);
+  const Eigen::Vector3d far_ball = aim + Eigen::Vector3d(-0.10, 0.12, -0.45);
   const oc::CameraIntrinsics camera = testCamera();
   BallRun r;
   const double dt = 0.002;
@@ -85,6 +89,7 @@ BallRun run(bool with_depth, double floor_z,
     in.q += out.qdot * dt;
   }
   r.end = kin->toolPose(in.q);
+  r.near_ball = near_ball;
   r.final_offset =
       (r.end.translation() - near_ball - r.end.linear() * target_offset).head<2>().norm();
   return r;
@@ -120,10 +125,7 @@ TEST(BallServo, TargetOffsetPutsTheToolBesideTheBallAlongToolX) {
   EXPECT_LT(r.final_offset, 5e-3);  // still servoed on the near ball, now offset
   const Eigen::Vector3d x_tool = r.end.linear().col(0);
   EXPECT_GT(r.end.linear().col(2).dot(Eigen::Vector3d(0, 0, -1)), std::cos(0.02));
-  auto kin = loadKinematics();
-  const Eigen::Vector3d start = kin->toolPose(ballStart()).translation();
-  const Eigen::Vector3d near_ball = start + Eigen::Vector3d(0.06, -0.04, -0.45);
-  const Eigen::Vector3d tool_to_ball = near_ball - r.end.translation();
+  const Eigen::Vector3d tool_to_ball = r.near_ball - r.end.translation();
   EXPECT_NEAR(tool_to_ball.head<2>().norm(), 0.12, 5e-3);
   EXPECT_GT(tool_to_ball.head<2>().normalized().dot(x_tool.head<2>().normalized()), 0.99);
 }

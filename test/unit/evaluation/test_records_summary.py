@@ -106,3 +106,16 @@ def test_monitor_drawer_success_and_timeout():
     t.on_balls_removed(0.0, 0)
     t.on_balls_removed(31.0, 1)
     assert t.finished() and t.outcome()["success"] and t.outcome()["balls_removed"] == 1
+
+
+def test_monitor_counts_distinct_balls_ever_removed():
+    m = EpisodeMonitor("ball_grasping", EpisodeLimits(sim_timeout_s=100))
+    m.on_balls_removed_ids(1.0, [])
+    assert not m.success()
+    m.on_balls_removed_ids(2.0, [2])  # lifted out ...
+    m.on_balls_removed_ids(3.0, [])  # ... and dropped back: still removed once
+    m.on_balls_removed_ids(4.0, [2])  # the same ball again is not a second one
+    assert m.success() and m.outcome()["balls_removed"] == 1
+    m.on_balls_removed_ids(5.0, [0])
+    assert m.outcome()["balls_removed"] == 2 and m.outcome()["removed_ball_ids"] == [0, 2]
+    assert m.success_t is None  # all three are needed to end early
