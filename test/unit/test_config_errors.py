@@ -6,6 +6,7 @@ nodes against a private master and read what they print):
   task file          test/unit/supervisor/test_task_spec.py::test_refuses    + supervisor node here
   scenario file      test/unit/simulation/test_sim_scenario.py               + wam_sim here
   world (sim) file   test/unit/simulation/test_sim_params.py                 + wam_sim here
+  simulator params   (wam_sim ~lockstep_timeout etc.)                         wam_sim here
   vision model file  test/unit/vision/test_vision_classifier.py              + supervisor here
   supervisor params  test/unit/supervisor/test_core.py                       + supervisor here
   controller params  test/unit/cpp/test_safety_switching.cpp (Params.*)      + controller_node here
@@ -171,3 +172,14 @@ def test_the_helper_fails_when_a_node_starts(master):
 
 if __name__ == "__main__":
     sys.exit(pytest.main([__file__, "-q"] + os.sys.argv[1:]))
+
+
+def test_simulator_parameter(master):
+    line = refuses(
+        master,
+        _python_node("online_behavior_selection.simulation.node")
+        + ["__name:=wam_sim_param", "_lockstep_timeout:=soon"],
+        "~lockstep_timeout",
+        "'soon'",
+    )
+    assert "must be a number" in line

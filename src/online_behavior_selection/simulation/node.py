@@ -129,19 +129,30 @@ class WallThrottle:
             rospy.logwarn(text)
 
 
+def _number_param(name, default, low, high, integer=False):
+    """~name as a number in [low, high], else ParamError naming it (bools are not numbers)."""
+    value = rospy.get_param(name, default)
+    kinds = (int,) if integer else (int, float)
+    if isinstance(value, bool) or not isinstance(value, kinds) or not low <= value <= high:
+        what = "an integer" if integer else "a number"
+        raise ParamError(f"{name} = {value!r}: must be {what} in [{low}, {high}]")
+    return value
+
+
 class WamSim:
     def __init__(self):
         self.task = rospy.get_param("~task", "drawer")
-        self.seed = int(rospy.get_param("~seed", 0))
+        self.seed = _number_param("~seed", 0, 0, 2**31 - 1, integer=True)
         self.realtime = bool(rospy.get_param("~realtime", False))
         world_file = rospy.get_param("~world_file", str(DEFAULT_WORLD_FILE))
         scenario_file = rospy.get_param("~scenario", "")
         self.lockstep_nodes = list(rospy.get_param("~lockstep_nodes", []))
-        self.lockstep_timeout = float(rospy.get_param("~lockstep_timeout", 2.0))
+        self.lockstep_timeout = float(_number_param("~lockstep_timeout", 2.0, 0.01, 600.0))
         # Wait for acks every lockstep_period of sim time (default: every 2 ms sample, strict).
         self.lockstep_period = rospy.get_param("~lockstep_period", 0.002)
         self.publish_wrench_stamped = bool(rospy.get_param("~publish_wrench_stamped", False))
-        self.duration = float(rospy.get_param("~duration", 0.0))  # 0: run until shutdown
+        # 0: run until shutdown
+        self.duration = float(_number_param("~duration", 0.0, 0.0, 1e6))
         self.params = load_world_params(world_file)
         rate = rospy.get_param("~camera_rate", self.params.camera.rate_hz)
         if not isinstance(rate, int | float) or not 0.0 <= rate <= 90.0:
@@ -210,7 +221,7 @@ class WamSim:
         self.bad_inflation = 0
         self.lockstep_timeouts = 0
         self.throttle = WallThrottle(2.0)
-        self.startup_timeout = float(rospy.get_param("~lockstep_startup_timeout", 30.0))
+        self.startup_timeout = float(_number_param("~lockstep_startup_timeout", 30.0, 0.0, 600.0))
 
         # The 500 Hz topics publish synchronously (queue_size None): no queue thread and no
         # thread switch per message, which is most of the per-step cost in rospy, and the
