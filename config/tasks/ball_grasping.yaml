@@ -10,9 +10,11 @@ description: >
   doc/simulation.md, test/unit/simulation/test_sim_ball_pickup.py): the hand goes down with the
   fingers pre-curled (inflation 0.21, tips ahead of and below the tool origin) with the tool
   origin 0.13 m behind the ball, not centred on it, so the curling fingertips get under the
-  ball; it slides toward the plate pressing 2 N down (not 5 N, which jams the fingertips), and it
-  lifts at inflation 0.7 (fully inflated fingers curl past the ball) pushing 8 N toward the
-  plate (5 N lets the hand back off as the fingers close).
+  ball; it slides toward the plate pressing 3 N down (recipe 2 N; the paper's 5 N model moved
+  to 4 N so that the pressed floor is told apart from free space, mean 0, in the FT noise), and
+  it lifts at inflation 0.7 (fully inflated fingers curl past the ball) pushing 8 N toward the
+  plate (5 N lets the hand back off as the fingers close); the plate-contact model is at
+  Fx = -8 N so that fingertip friction on the floor (a few N of -Fx) does not read as the plate.
 frame_convention: >
   doc/interfaces.md. FT means are the environment's force on the tool (ATI convention) after tare
   and gravity compensation, in the tool frame wam/tool at its origin: z = approach (down into the
@@ -53,20 +55,20 @@ states:
       stiffness: [300, 300, 300, 15, 15, 15]
       hand_inflation: 0.21        # pre-curled: fingertips 63 mm ahead, 87 mm below the tool
   - name: pushing_down
-    ft: {mean: [0, 0, -5, 0, 0, 0]}
+    ft: {mean: [0, 0, -4, 0, 0, 0]}   # paper -5; see description
     vision_class: top_down
     controller:
       name: push_toward_front_plate
       type: impedance
       motion_direction: [1, 0, 0]
       speed: 0.03
-      desired_wrench: [0, 0, -2, 0, 0, 0]   # paper -5; 2 N lets the fingertips slide
+      desired_wrench: [0, 0, -3, 0, 0, 0]   # paper -5; see description
       servo_axes: [fz]
       stiffness: [300, 300, 300, 15, 15, 15]
       hand_inflation: 0.21        # paper: half inflated; the pre-curl of the descent
   - name: pushing_front_plate
     ft:
-      mean: [-5, 0, 0, 0, 0, 0]
+      mean: [-8, 0, 0, 0, 0, 0]   # paper -5; see description
       covariance_diagonal: [2, 2, 150, 0.5, 0.5, 0.5]   # Fz hardly predictable here
     vision_class: top_down
     controller:

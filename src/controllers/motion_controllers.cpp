@@ -110,7 +110,7 @@ bool BallServoController::closestBall(const RobotState& state, const BallDetecti
 
 ControlResult BallServoController::compute(const RobotState& state, const Vector6d& wrench,
                                            const BallDetectionSet* balls,
-                                           const CameraIntrinsics* camera, double now) const {
+                                           const CameraIntrinsics* camera, double now) {
   ControlResult out;
   const Eigen::Matrix3d R = state.tool.linear();
   const Eigen::Vector3d z_tool = R.col(2);
@@ -118,19 +118,25 @@ ControlResult BallServoController::compute(const RobotState& state, const Vector
   Vector6d twist = Vector6d::Zero();
   twist.tail<3>() = params_.orientation_gain * z_tool.cross(z_goal);
 
-  const bool guarded = wrench.head<3>().norm() > params_.force_guard;
-  if (!guarded) twist[2] = -cmd_.speed;
-
   Eigen::Vector3d ball;
-  out.error_norm = NAN;
+  const bool remembered = have_ball_ && now - last_seen_ <= params_.target_memory;
   if (balls && now - balls->time <= params_.detection_timeout &&
-      closestBall(state, *balls, camera, &ball)) {
+      closestBall(state, *balls, camera, &ball) &&
+      (!remembered || (ball - last_ball_).norm() <= params_.same_ball)) {
+    have_ball_ = true;
+    last_ball_ = ball;
+    last_seen_ = now;
+  }
+  out.error_norm = NAN;
+  if (have_ball_ && now - last_seen_ <= params_.target_memory) {
     const Eigen::Vector2d error_xy =
-        (ball + R * cmd_.target_offset - state.tool.translation()).head<2>();
+        (last_ball_ + R * cmd_.target_offset - state.tool.translation()).head<2>();
     Eigen::Vector2d v_xy = params_.xy_gain * error_xy;
     if (v_xy.norm() > params_.max_xy_speed) v_xy *= params_.max_xy_speed / v_xy.norm();
     twist.head<2>() = v_xy;
     out.error_norm = error_xy.norm();  // m, horizontal
+    const bool guarded = wrench.head<3>().norm() > params_.force_guard;
+    if (!guarded && out.error_norm <= params_.descend_within) twist[2] = -cmd_.speed;
   }
   // Force-servoed axes are tool-frame components: replace those.
   Vector6d tool_twist;

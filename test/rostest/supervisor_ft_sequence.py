@@ -97,7 +97,11 @@ class SupervisorFtSequence(unittest.TestCase):
             self.assertEqual(maps, {state}, f"during {state} MAP was {maps}")
             for b in tail:
                 self.assertAlmostEqual(sum(b.probabilities), 1.0, places=6)
-                self.assertEqual(b.active_controller, CONTROLLERS[state])
+                # In the 0.2 s pause after each segment the wrench goes stale: the supervisor
+                # re-publishes its last belief marked stale, with the arm held.
+                held = {"wrench", "pose"} & set(b.stale_inputs)
+                expected = "hold" if held else CONTROLLERS[state]
+                self.assertEqual(b.active_controller, expected)
         with self.lock:
             names = [m.controller for m in self.commands if m.type != ControllerCommand.HOLD]
             seqs = [m.sequence for m in self.commands]

@@ -34,15 +34,19 @@ class ImpedanceController {
 // Tool z servoed to world -z, descent at speed along world -z (stopped by the force guard),
 // horizontal servo of the tool origin to the closest ball plus the command's target_offset (tool
 // frame, horizontal part; 3-D ball from the detector, or from the apparent radius when its depth
-// is missing). Flagged wrench axes are force-servoed as above.
+// is missing). It descends only within descend_within of the target: turning the tool down
+// far from the ball swings the camera off the balls, so the last ball seen (base frame) is
+// servoed on for target_memory; while remembered, detections farther than same_ball from it
+// (another ball, once the servoed one is under the hand) are not switched to. Flagged wrench axes
+// are force-servoed as above.
 class BallServoController {
  public:
   BallServoController(const BallServoParams& ball, const ImpedanceParams& impedance)
       : params_(ball), impedance_(impedance) {}
+  // The remembered ball survives re-activation (a brief switch away and back), time-bounded.
   void activate(const CommandSpec& cmd) { cmd_ = cmd; }
   ControlResult compute(const RobotState& state, const Vector6d& wrench,
-                        const BallDetectionSet* balls, const CameraIntrinsics* camera,
-                        double now) const;
+                        const BallDetectionSet* balls, const CameraIntrinsics* camera, double now);
   // Ball (base frame) closest to tool origin - R target_offset; false if none is usable.
   bool closestBall(const RobotState& state, const BallDetectionSet& balls,
                    const CameraIntrinsics* camera, Eigen::Vector3d* p_base) const;
@@ -51,6 +55,9 @@ class BallServoController {
   BallServoParams params_;
   ImpedanceParams impedance_;
   CommandSpec cmd_;
+  bool have_ball_ = false;
+  Eigen::Vector3d last_ball_ = Eigen::Vector3d::Zero();  // base frame
+  double last_seen_ = 0.0;
 };
 
 // Rotation vector (axis * angle) of R.

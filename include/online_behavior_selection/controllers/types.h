@@ -57,6 +57,9 @@ struct BallServoParams {
   double max_xy_speed = 0.08;      // m/s
   double force_guard = 8.0;        // N, |F| above it stops the descent
   double detection_timeout = 0.5;  // s, older detections are not servoed on
+  double descend_within = 0.03;    // m, no descent while the horizontal error is larger
+  double target_memory = 5.0;      // s, a ball lost from view is servoed on (base frame) this long
+  double same_ball = 0.04;         // m, a detection this near the remembered ball is that ball
   double ball_radius = 0.0335;     // m, depth from apparent radius when 3-D is missing
 };
 

@@ -54,7 +54,8 @@ Eigen::VectorXd ballStart() {
 }
 
 BallRun run(bool with_depth, double floor_z,
-            const Eigen::Vector3d& target_offset = Eigen::Vector3d::Zero()) {
+            const Eigen::Vector3d& target_offset = Eigen::Vector3d::Zero(),
+            double visible_until = INFINITY) {
   auto kin = loadKinematics();
   oc::ControllerCore core(*kin, oc::CoreParams(), {});
   Inputs in;
@@ -78,8 +79,9 @@ BallRun run(bool with_depth, double floor_z,
     in.wrench.setZero();
     if (depth > 0)
       in.wrench.head<3>() = tool.linear().transpose() * Eigen::Vector3d(0, 0, 3000 * depth);
-    const oc::BallDetectionSet balls =
+    oc::BallDetectionSet balls =
         detect({near_ball, far_ball}, kin->cameraPose(in.q), k * dt, with_depth);
+    if (k * dt > visible_until) balls.balls.clear();  // e.g. swung out of the camera's view
     oc::TickInputs ti = in.at(k * dt);
     ti.balls = &balls;
     ti.camera = &camera;
@@ -128,4 +130,35 @@ TEST(BallServo, TargetOffsetPutsTheToolBesideTheBallAlongToolX) {
   const Eigen::Vector3d tool_to_ball = r.near_ball - r.end.translation();
   EXPECT_NEAR(tool_to_ball.head<2>().norm(), 0.12, 5e-3);
   EXPECT_GT(tool_to_ball.head<2>().normalized().dot(x_tool.head<2>().normalized()), 0.99);
+}
+
+TEST(BallServo, ServoesOnTheLastBallSeenAndDescendsOnlyOverIt) {
+  // Balls seen only for the first 0.2 s: the servo still gets over the remembered one.
+  auto kin = loadKinematics();
+  const double start_z = kin->toolPose(ballStart()).translation().z();
+  const BallRun r = run(true, -10.0, Eigen::Vector3d::Zero(), 0.2);
+  EXPECT_LT(r.final_offset, 5e-3);
+  EXPECT_LT(r.end.translation().z(), start_z - 0.05);  // descended once over it
+}
+
+TEST(BallServo, NoBallNoDescent) {
+  auto kin = loadKinematics();
+  oc::ControllerCore core(*kin, oc::CoreParams(), {});
+  Inputs in;
+  in.q = ballStart();
+  in.command = ballCommand(0.05);
+  in.have_command = true;
+  const double start_z = kin->toolPose(in.q).translation().z();
+  const oc::CameraIntrinsics camera = testCamera();
+  const oc::BallDetectionSet none;
+  for (int k = 0; k < 1000; ++k) {
+    oc::TickInputs ti = in.at(k * 0.002);
+    ti.balls = &none;
+    ti.camera = &camera;
+    const oc::TickOutput out = core.tick(ti);
+    ASSERT_FALSE(out.holding) << out.hold_reason;
+    in.q += out.qdot * 0.002;
+  }
+  // turning to point down moves the tool origin a little; a blind descent would be 0.1 m
+  EXPECT_NEAR(kin->toolPose(in.q).translation().z(), start_z, 0.02);
 }
