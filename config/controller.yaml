@@ -60,3 +60,4 @@ ibvs:
   memory_max_age: 60.0       # s, remembered 3-D feature positions older than this are dropped
   min_depth: 0.05            # m
   law_timeout: 0.02          # s, timer mode: a servo-law result (own thread) older than this holds
+  twist_time_constant: 0.15  # s, low-pass on the IBVS twist (each frame steps the law; 0 = off)

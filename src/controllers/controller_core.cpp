@@ -1,5 +1,6 @@
 #include "online_behavior_selection/controllers/controller_core.h"
 
+#include <algorithm>
 #include <cmath>
 #include <sstream>
 
@@ -74,7 +75,23 @@ std::string ControllerCore::staleReason(const TickInputs& in) const {
   return "";
 }
 
+Vector6d ControllerCore::smoothIbvsTwist(const Vector6d& raw, double now) {
+  const double tau = params_.ibvs.twist_time_constant;
+  if (!ibvs_twist_primed_) {
+    ibvs_twist_ = last_twist_;
+    ibvs_twist_time_ = now;
+    ibvs_twist_primed_ = true;
+  }
+  if (tau <= 0.0) return raw;
+  const double dt = std::clamp(now - ibvs_twist_time_, 0.0, tau);
+  ibvs_twist_time_ = now;
+  ibvs_twist_ += dt / (tau + dt) * (raw - ibvs_twist_);
+  return ibvs_twist_;
+}
+
 TickOutput ControllerCore::holdOutput(const std::string& reason) {
+  last_twist_.setZero();
+  ibvs_twist_primed_ = false;
   TickOutput out;
   out.qdot = Eigen::VectorXd::Zero(kinematics_.dof());
   out.hand_inflation = hand_inflation_;  // holding never drops what the hand holds
@@ -114,6 +131,7 @@ TickOutput ControllerCore::tick(const TickInputs& in) {
         activation->view_index = index;
         activation->command = command_;
         ibvs_activation_ = activation;
+        ibvs_twist_primed_ = false;
       }
       activation_pending_ = false;
     }
@@ -131,6 +149,7 @@ TickOutput ControllerCore::tick(const TickInputs& in) {
       } else {
         result = IbvsController::toTwist(state_, *in.ibvs_law);
       }
+      if (result.hold_reason.empty()) result.twist = smoothIbvsTwist(result.twist, in.now);
     }
     if (!result.hold_reason.empty()) {
       out = holdOutput(result.hold_reason);
@@ -147,6 +166,7 @@ TickOutput ControllerCore::tick(const TickInputs& in) {
       out.qdot = safety_.toJointVelocities(state_.q, kinematics_.toolJacobian(state_.q),
                                            result.twist, &out.saturation,
                                            safety_.forceGuardEnabled() ? &force_base : nullptr);
+      last_twist_ = result.twist;
     }
   }
   out.switched = switched;

@@ -280,7 +280,10 @@ std::shared_ptr<const FeatureSnapshot> FeatureTracker::process(
     ++snapshot->matched_now;
   }
 
-  // Newest observations first; among the current image's, spread the choice over the list.
+  // Choice of the servoed subset. First the features of the previous snapshot that this image
+  // observed again: a subset that changes from frame to frame steps the servo law (a different
+  // interaction matrix each frame), which shook the arm. Then newly observed ones, spread over
+  // the list; then the newest remembered ones.
   std::vector<const RememberedFeature*> fresh, older;
   for (const auto& entry : memory) {
     if (entry.observed_time <= 0.0 || time - entry.observed_time > params_.memory_max_age) continue;
@@ -290,14 +293,28 @@ std::shared_ptr<const FeatureSnapshot> FeatureTracker::process(
     return a->observed_time > b->observed_time;
   });
   const size_t max_features = static_cast<size_t>(params_.max_features);
-  if (fresh.size() > max_features) {
-    for (size_t k = 0; k < max_features; ++k)
-      snapshot->features.push_back(*fresh[k * fresh.size() / max_features]);
+  std::vector<bool> taken(memory.size(), false);
+  auto take = [&](const RememberedFeature& e) {
+    if (snapshot->features.size() >= max_features || taken[e.goal_index]) return;
+    taken[e.goal_index] = true;
+    snapshot->features.push_back(e);
+  };
+  for (int goal : last_chosen_[view_index])
+    if (goal >= 0 && goal < static_cast<int>(memory.size()) && memory[goal].observed_time == time)
+      take(memory[goal]);
+  const size_t free_slots = max_features - std::min(max_features, snapshot->features.size());
+  std::vector<const RememberedFeature*> new_fresh;
+  for (const auto* e : fresh)
+    if (!taken[e->goal_index]) new_fresh.push_back(e);
+  if (new_fresh.size() > free_slots) {
+    for (size_t k = 0; k < free_slots; ++k) take(*new_fresh[k * new_fresh.size() / free_slots]);
   } else {
-    for (const auto* e : fresh) snapshot->features.push_back(*e);
-    for (size_t k = 0; k < older.size() && snapshot->features.size() < max_features; ++k)
-      snapshot->features.push_back(*older[k]);
+    for (const auto* e : new_fresh) take(*e);
   }
+  for (const auto* e : older) take(*e);
+  std::vector<int>& chosen = last_chosen_[view_index];
+  chosen.clear();
+  for (const auto& f : snapshot->features) chosen.push_back(f.goal_index);
   return snapshot;
 }
 

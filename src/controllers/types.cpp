@@ -104,6 +104,7 @@ std::string validateParams(const CoreParams& p) {
       positive("ibvs/memory_max_age", p.ibvs.memory_max_age),
       non_negative("ibvs/min_depth", p.ibvs.min_depth),
       positive("ibvs/law_timeout", p.ibvs.law_timeout),
+      non_negative("ibvs/twist_time_constant", p.ibvs.twist_time_constant),
   };
   for (const auto& c : checks)
     if (!c.empty()) return c;

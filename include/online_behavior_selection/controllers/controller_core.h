@@ -67,6 +67,9 @@ class ControllerCore {
   void select(const CommandSpec& cmd);
   std::string staleReason(const TickInputs& in) const;
   TickOutput holdOutput(const std::string& reason);
+  // Low-pass of the IBVS twist; starts from the twist commanded on the previous tick, so a
+  // switch into IBVS does not step the arm's velocity.
+  Vector6d smoothIbvsTwist(const Vector6d& raw, double now);
 
   ArmKinematics kinematics_;
   CoreParams params_;
@@ -85,6 +88,10 @@ class ControllerCore {
   RobotState state_;
   uint64_t activation_id_ = 0;
   std::shared_ptr<const IbvsActivation> ibvs_activation_;
+  Vector6d last_twist_ = Vector6d::Zero();  // tool twist commanded last tick (0 while holding)
+  Vector6d ibvs_twist_ = Vector6d::Zero();  // filter state of smoothIbvsTwist
+  double ibvs_twist_time_ = 0.0;
+  bool ibvs_twist_primed_ = false;
 };
 
 }  // namespace obs_controllers

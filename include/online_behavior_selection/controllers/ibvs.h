@@ -103,6 +103,7 @@ class FeatureTracker {
   SiftExtractor sift_;
   cv::BFMatcher matcher_;
   std::map<int, std::vector<RememberedFeature>> memory_;  // per view, indexed by goal feature
+  std::map<int, std::vector<int>> last_chosen_;  // per view, goal indices of the last snapshot
 };
 
 // Which IBVS activation is running (read by a servo-law thread, see IbvsLawResult).

@@ -73,6 +73,9 @@ struct IbvsParams {
   double memory_max_age = 60.0;  // s, older remembered 3-D feature positions are dropped
   double min_depth = 0.05;       // m, points nearer (or behind) the camera are not used
   double law_timeout = 0.02;     // s, an external servo-law result older than this holds
+  // s, first-order low-pass on the IBVS tool twist (0 = off). Each camera frame changes the
+  // matched feature subset and so steps the law; unfiltered, the steps shook the arm.
+  double twist_time_constant = 0.15;
 };
 
 struct CoreParams {

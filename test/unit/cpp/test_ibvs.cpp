@@ -271,6 +271,7 @@ TEST(Ibvs, ExternalServoLawIsUsedOnlyForItsOwnActivationAndWhileFresh) {
   const auto points = pointScene(T_goal);
   auto view = pointGoalView(points, T_goal);
   oc::CoreParams params;
+  params.ibvs.twist_time_constant = 0.0;  // compared tick for tick with the law run in the tick
   oc::ControllerCore core(*kin, params, {view});
   auto snapshot = std::make_shared<oc::FeatureSnapshot>();
   snapshot->view_index = 0;
@@ -324,6 +325,54 @@ TEST(Ibvs, ExternalServoLawIsUsedOnlyForItsOwnActivationAndWhileFresh) {
   EXPECT_TRUE(out.holding);
   EXPECT_NE(out.hold_reason.find("servo law not computed yet"), std::string::npos);
   EXPECT_NE(core.ibvsActivation()->id, activation->id);
+}
+
+// Each camera frame hands the tick a new law result; a law that flips sign frame to frame (a
+// changing feature subset) must not shake the arm, and a steady law must still be followed.
+TEST(Ibvs, TheTwistLowPassDampsFrameToFrameFlipsAndFollowsASteadyLaw) {
+  auto kin = loadKinematics();
+  const Eigen::Isometry3d T_goal = kin->cameraPose(workingConfiguration());
+  auto view = pointGoalView(pointScene(T_goal), T_goal);
+  oc::CoreParams filtered_params;
+  oc::CoreParams raw_params;
+  raw_params.ibvs.twist_time_constant = 0.0;
+  oc::ControllerCore filtered(*kin, filtered_params, {view});
+  oc::ControllerCore raw(*kin, raw_params, {view});
+  IbvsInputs in;
+  in.q = workingConfiguration();
+  in.command = ibvsCommand("goal");
+  oc::Vector6d v = oc::Vector6d::Zero();
+  v << 0.02, 0.0, 0.0, 0.0, 0.15, 0.0;  // camera frame: lateral + pan, the ill-conditioned pair
+  auto run = [&](oc::ControllerCore& core, bool flip, double seconds) {
+    double peak = 0.0;
+    Eigen::VectorXd last;
+    for (int k = 0; k * 0.002 < seconds; ++k) {
+      const double now = 1.0 + k * 0.002;
+      oc::TickInputs ti = in.at(now);
+      ti.ibvs_law_external = true;
+      oc::IbvsLawResult law;
+      law.time = now;
+      law.activation_id = core.ibvsActivation() ? core.ibvsActivation()->id : 0;
+      const int frame = static_cast<int>((now - 1.0) / 0.033);
+      law.v_camera = (flip && frame % 2) ? oc::Vector6d(-v) : v;
+      ti.ibvs_law = &law;
+      const oc::TickOutput out = core.tick(ti);
+      if (!out.holding) peak = std::max(peak, out.qdot.cwiseAbs().maxCoeff());
+      last = out.qdot;
+    }
+    return std::make_pair(peak, last);
+  };
+  const double raw_peak = run(raw, true, 1.0).first;
+  const double filtered_peak = run(filtered, true, 1.0).first;
+  EXPECT_GT(raw_peak, 0.05);
+  EXPECT_LT(filtered_peak, 0.3 * raw_peak) << "raw " << raw_peak;
+
+  oc::CommandSpec steady = ibvsCommand("goal");
+  steady.sequence = 2;  // a new activation starts from the previous tick's twist
+  in.command = steady;
+  const Eigen::VectorXd raw_steady = run(raw, false, 1.5).second;
+  const Eigen::VectorXd filtered_steady = run(filtered, false, 1.5).second;
+  EXPECT_LT((raw_steady - filtered_steady).norm(), 0.01 * raw_steady.norm());
 }
 
 TEST(Ibvs, FeaturePixelsProjectMemoryAndScaleGoalsToTheStream) {
