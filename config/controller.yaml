@@ -61,3 +61,4 @@ ibvs:
   min_depth: 0.05            # m
   law_timeout: 0.02          # s, timer mode: a servo-law result (own thread) older than this holds
   twist_time_constant: 0.15  # s, low-pass on the IBVS twist (each frame steps the law; 0 = off)
+  law_damping: 0.1           # mu of the law's damped inverse (L^T L + mu^2 I)^-1 L^T (0 = pinv)

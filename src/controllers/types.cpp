@@ -105,6 +105,7 @@ std::string validateParams(const CoreParams& p) {
       non_negative("ibvs/min_depth", p.ibvs.min_depth),
       positive("ibvs/law_timeout", p.ibvs.law_timeout),
       non_negative("ibvs/twist_time_constant", p.ibvs.twist_time_constant),
+      non_negative("ibvs/law_damping", p.ibvs.law_damping),
   };
   for (const auto& c : checks)
     if (!c.empty()) return c;

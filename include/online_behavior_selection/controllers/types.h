@@ -76,6 +76,11 @@ struct IbvsParams {
   // s, first-order low-pass on the IBVS tool twist (0 = off). Each camera frame changes the
   // matched feature subset and so steps the law; unfiltered, the steps shook the arm.
   double twist_time_constant = 0.15;
+  // Damping mu of the servo law's inverse, v = -lambda (L^T L + mu^2 I)^-1 L^T e (0 = ViSP's
+  // pseudo-inverse). A planar scene seen from afar makes lateral translation and pan nearly
+  // indistinguishable (a small singular value of L); undamped, image noise in that direction
+  // drove the arm back and forth at 5-15 Hz.
+  double law_damping = 0.1;
 };
 
 struct CoreParams {

@@ -55,6 +55,21 @@ def run_trial(task, method, condition, seed, out, sim_timeout, bag):
     return read_record(trial_path(out, task, method, condition, seed)), r
 
 
+def pending_trials(out, tasks, methods, conditions, trials, first_seed):
+    """([(task, method, condition, seed)] still to run, number already finished in out).
+
+    Seed-major order: an interrupted run has about as many trials in every cell."""
+    todo, done = [], 0
+    for i in range(trials):
+        for task, method, cond in itertools.product(tasks, methods, conditions):
+            seed = first_seed + i
+            if read_record(trial_path(out, task, method, cond, seed)) is not None:
+                done += 1
+            else:
+                todo.append((task, method, cond, seed))
+    return todo, done
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--task", default=",".join(TASKS), help="comma list of tasks")
@@ -81,14 +96,7 @@ def main(argv=None):
             )
     out = pathlib.Path(a.out)
     out.mkdir(parents=True, exist_ok=True)
-    todo, done = [], 0
-    for task, method, cond in itertools.product(tasks, methods, conditions):
-        for i in range(a.trials):
-            seed = a.seed + i
-            if read_record(trial_path(out, task, method, cond, seed)) is not None:
-                done += 1
-            else:
-                todo.append((task, method, cond, seed))
+    todo, done = pending_trials(out, tasks, methods, conditions, a.trials, a.seed)
     started = time.time()
     print(f"evaluate: {done} trials already finished in {out}, {len(todo)} to run")
     try:

@@ -375,6 +375,63 @@ TEST(Ibvs, TheTwistLowPassDampsFrameToFrameFlipsAndFollowsASteadyLaw) {
   EXPECT_LT((raw_steady - filtered_steady).norm(), 0.01 * raw_steady.norm());
 }
 
+// A small planar patch seen from 1 m: lateral translation and pan move its image almost alike.
+// Feature noise of a millimetre must not turn into a large velocity along that ambiguity, and a
+// real lateral offset must still shrink the image error nearly as fast as the undamped law.
+TEST(Ibvs, TheDampedLawDoesNotAmplifyTheTranslationPanAmbiguity) {
+  auto kin = loadKinematics();
+  const Eigen::VectorXd q = workingConfiguration();
+  const Eigen::Isometry3d camera = kin->cameraPose(q);
+  std::vector<Eigen::Vector3d> goal_points;
+  for (int i = 0; i < 4; ++i)
+    for (int j = 0; j < 4; ++j)
+      goal_points.push_back(camera * Eigen::Vector3d(-0.06 + 0.04 * i, -0.06 + 0.04 * j, 1.0));
+  auto view = pointGoalView(goal_points, camera);
+  // Law result with the camera at `at` (the tool pose does not enter the camera velocity).
+  auto lawFor = [&](double damping, const std::vector<Eigen::Vector3d>& seen,
+                    const Eigen::Isometry3d& at) {
+    oc::IbvsParams p;
+    p.law_damping = damping;
+    oc::IbvsController ibvs(p);
+    ibvs.activate(ibvsCommand("goal"), 0, view);
+    oc::FeatureSnapshot snap;
+    snap.view_index = 0;
+    for (size_t i = 0; i < seen.size(); ++i)
+      snap.features.push_back({static_cast<int>(i), seen[i], 1.0});
+    oc::RobotState state;
+    state.q = q;
+    state.tool = state.camera = at;
+    const oc::IbvsLawResult r = ibvs.law(state, &snap, 1.0);
+    EXPECT_TRUE(r.hold_reason.empty()) << r.hold_reason;
+    return r;
+  };
+  std::mt19937 rng(3);
+  std::normal_distribution<double> mm(0.0, 0.001);
+  std::vector<Eigen::Vector3d> noisy = goal_points;
+  for (auto& p : noisy) p += camera.linear() * Eigen::Vector3d(mm(rng), mm(rng), 0.0);
+  const double undamped = lawFor(0.0, noisy, camera).v_camera.norm();
+  const double damped = lawFor(0.1, noisy, camera).v_camera.norm();
+  EXPECT_LT(damped, 0.3 * undamped) << "undamped " << undamped;
+
+  std::vector<Eigen::Vector3d> shifted = goal_points;
+  for (auto& p : shifted) p += camera.linear() * Eigen::Vector3d(0.03, 0.0, 0.0);
+  auto errorAfterStep = [&](double damping) {
+    const oc::Vector6d v = lawFor(damping, shifted, camera).v_camera;
+    const double dt = 0.1;  // camera-frame velocity applied for dt
+    Eigen::Isometry3d moved = camera;
+    moved.translation() += camera.linear() * v.head<3>() * dt;
+    if (v.tail<3>().norm() > 0)
+      moved.linear() = camera.linear() *
+                       Eigen::AngleAxisd(v.tail<3>().norm() * dt, v.tail<3>().normalized()).matrix();
+    return lawFor(damping, shifted, moved).pixel_rms;
+  };
+  const double before = lawFor(0.0, shifted, camera).pixel_rms;
+  const double gain_undamped = before - errorAfterStep(0.0);
+  const double gain_damped = before - errorAfterStep(0.1);
+  EXPECT_GT(gain_undamped, 0.0);
+  EXPECT_GT(gain_damped, 0.7 * gain_undamped) << "before " << before;
+}
+
 TEST(Ibvs, FeaturePixelsProjectMemoryAndScaleGoalsToTheStream) {
   Eigen::Isometry3d T_goal = Eigen::Isometry3d::Identity();
   const auto points = pointScene(T_goal);

@@ -2,6 +2,7 @@
 
 import json
 
+from online_behavior_selection.evaluation.evaluate import pending_trials
 from online_behavior_selection.evaluation.monitor import EpisodeLimits, EpisodeMonitor
 from online_behavior_selection.evaluation.records import (
     RECORD_VERSION,
@@ -61,6 +62,23 @@ def test_truncated_or_foreign_records_are_not_counted(tmp_path):
     atomic_write_json(p, record("drawer_opening", "reactive", "none", 1, True))
     assert read_record(p)["seed"] == 1
     assert len(load_records(tmp_path)) == 1
+
+
+def test_resumed_run_skips_finished_trials_and_interleaves_the_cells(tmp_path):
+    cells = (["drawer_opening"], ["reactive", "linear"], ["none", "strong"])
+    todo, done = pending_trials(tmp_path, *cells, trials=3, first_seed=5)
+    assert done == 0 and len(todo) == 12
+    # seed-major: the first four trials cover every cell once
+    assert {(m, c) for _, m, c, _ in todo[:4]} == {
+        ("reactive", "none"), ("reactive", "strong"), ("linear", "none"), ("linear", "strong")
+    }
+    assert [s for *_, s in todo] == [5] * 4 + [6] * 4 + [7] * 4
+    for task, method, cond, seed in todo[:5]:  # "interrupted" after five trials
+        p = trial_path(tmp_path, task, method, cond, seed)
+        p.parent.mkdir(parents=True, exist_ok=True)
+        atomic_write_json(p, record(task, method, cond, seed, True))
+    again, done = pending_trials(tmp_path, *cells, trials=3, first_seed=5)
+    assert done == 5 and again == todo[5:]
 
 
 def test_summary_counts_and_grasp_fractions(tmp_path):
