@@ -1,8 +1,11 @@
 # Supervisor parameters (validated in src/online_behavior_selection/supervisor/params.py).
-# Tool = FT sensor side of the hand: adapter, palm, fingers and camera. Values for the shipped
-# URDF/simulator hand; measure yours (tare, then read the weight at two orientations).
-tool_mass: 0.48              # kg below the sensor's measuring plane
-tool_com: [0.0, 0.0, 0.08]   # m, in the sensor frame
+# Tool = everything the sensor carries: its tool-side plate, adapter, palm, fingers and camera.
+# Measured through the simulated sensor at rest in nine poses and inflations
+# (tools/sim_tracking_probe.py --tool-load): |F| / g and a least-squares fit of T = c x F. Measure
+# yours the same way. (The value before, 0.48 kg, left out the plate and the camera: pointing the
+# tool down after taring read a 1.8 N phantom Fx.)
+tool_mass: 0.786             # kg
+tool_com: [0.009, -0.006, 0.072]   # m, in the sensor frame
 sensor_to_tool: [0.0, 0.0, 0.125]   # wam/tool origin in the sensor frame (URDF: TOOL_OFFSET)
 lowpass_cutoff_hz: 25.0      # first-order low-pass on the compensated wrench; 0 = off
 tare_samples: 50             # samples averaged when taring (at start and on ~tare)
