@@ -19,6 +19,9 @@ float64 servo_gain                 # lambda of the servo law (1/s); 0 = nodelet 
 # motion (IMPEDANCE, BALL_SERVO)
 geometry_msgs/Vector3 motion_direction   # unit vector, tool frame
 float64 speed                      # m/s along motion_direction
+float64 motion_delay               # s (IMPEDANCE): no motion along motion_direction for this long
+                                   # after the controller starts (force servo and springs act; e.g.
+                                   # the fingers close first); 0 = at once
 
 # BALL_SERVO: where the tool origin goes relative to the closest ball, tool frame; only its
 # horizontal part (base x-y) is servoed. Zero = centred over the ball. The soft hand picks up

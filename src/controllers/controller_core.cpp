@@ -121,7 +121,7 @@ TickOutput ControllerCore::tick(const TickInputs& in) {
     state_.tool = kinematics_.toolPose(state_.q);
     state_.camera = state_.tool * kinematics_.toolToCamera();
     if (activation_pending_) {
-      if (selected_type_ == kImpedance) impedance_.activate(command_, state_);
+      if (selected_type_ == kImpedance) impedance_.activate(command_, state_, in.now);
       if (selected_type_ == kBallServo) ball_.activate(command_);
       if (selected_type_ == kIbvs) {
         const int index = viewIndex(command_.target_view);
@@ -136,7 +136,7 @@ TickOutput ControllerCore::tick(const TickInputs& in) {
       activation_pending_ = false;
     }
     ControlResult result;
-    if (selected_type_ == kImpedance) result = impedance_.compute(state_, *in.wrench);
+    if (selected_type_ == kImpedance) result = impedance_.compute(state_, *in.wrench, in.now);
     if (selected_type_ == kBallServo)
       result = ball_.compute(state_, *in.wrench, in.balls, in.camera, in.now);
     if (selected_type_ == kIbvs) {

@@ -25,15 +25,20 @@ Eigen::Vector3d rotationVector(const Eigen::Matrix3d& R) {
   return aa.axis() * aa.angle();
 }
 
-void ImpedanceController::activate(const CommandSpec& cmd, const RobotState& state) {
+void ImpedanceController::activate(const CommandSpec& cmd, const RobotState& state, double now) {
   cmd_ = cmd;
   anchor_ = state.tool;
+  activated_at_ = now;
   for (int i = 0; i < 6; ++i)
     stiffness_[i] = cmd.stiffness[i] > 0.0 ? cmd.stiffness[i] : params_.default_stiffness[i];
 }
 
-Vector6d ImpedanceController::toolFrameTwist(const RobotState& state,
-                                             const Vector6d& wrench) const {
+double ImpedanceController::speedAt(double now) const {
+  return now - activated_at_ >= cmd_.motion_delay ? cmd_.speed : 0.0;
+}
+
+Vector6d ImpedanceController::toolFrameTwist(const RobotState& state, const Vector6d& wrench,
+                                             double now) const {
   const Eigen::Matrix3d R = state.tool.linear();
   const Eigen::Vector3d dir =
       cmd_.speed > 0.0 ? cmd_.motion_direction.normalized() : Eigen::Vector3d::Zero().eval();
@@ -42,7 +47,7 @@ Vector6d ImpedanceController::toolFrameTwist(const RobotState& state,
   Eigen::Vector3d e_pos = R.transpose() * (anchor_.translation() - state.tool.translation());
   e_pos -= e_pos.dot(dir) * dir;
   const Eigen::Vector3d e_rot = rotationVector(R.transpose() * anchor_.linear());
-  const Eigen::Vector3d motion = cmd_.speed * dir;
+  const Eigen::Vector3d motion = speedAt(now) * dir;
   Vector6d twist;
   for (int i = 0; i < 6; ++i) {
     const bool linear = i < 3;
@@ -61,9 +66,10 @@ Vector6d ImpedanceController::toolFrameTwist(const RobotState& state,
   return twist;
 }
 
-ControlResult ImpedanceController::compute(const RobotState& state, const Vector6d& wrench) const {
+ControlResult ImpedanceController::compute(const RobotState& state, const Vector6d& wrench,
+                                           double now) const {
   ControlResult out;
-  out.twist = toBaseAxes(state.tool.linear(), toolFrameTwist(state, wrench));
+  out.twist = toBaseAxes(state.tool.linear(), toolFrameTwist(state, wrench, now));
   double force_error = 0.0;
   bool any_servo = false;
   for (int i = 0; i < 3; ++i) {

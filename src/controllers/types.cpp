@@ -54,6 +54,8 @@ std::string validateCommand(const CommandSpec& cmd,
       return "speed " + num(cmd.speed) + " is not a finite value >= 0";
     if (!cmd.motion_direction.allFinite()) return "motion_direction has NaN/inf";
     if (!cmd.target_offset.allFinite()) return "target_offset has NaN/inf";
+    if (!std::isfinite(cmd.motion_delay) || cmd.motion_delay < 0.0)
+      return "motion_delay " + num(cmd.motion_delay) + " is not a finite value >= 0";
     if (cmd.type == kImpedance && cmd.speed > 0.0 &&
         std::abs(cmd.motion_direction.norm() - 1.0) > 1e-3)
       return "motion_direction is not a unit vector (norm " + num(cmd.motion_direction.norm()) +

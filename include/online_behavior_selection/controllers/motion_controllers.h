@@ -16,17 +16,22 @@ struct ControlResult {
 // Wrench convention: environment's force/torque on the tool, tool frame, at the tool origin.
 // Motion along the command's direction at speed; flagged axes servo v = g (F - F_desired);
 // other axes are springs to the pose at activation: v = (K e + F) / D (F past a deadband).
+// With a motion_delay there is no motion for that long after activation (servo and springs act).
+// Times (activate's and compute's now) are seconds on the caller's clock.
 class ImpedanceController {
  public:
   explicit ImpedanceController(const ImpedanceParams& params) : params_(params) {}
-  void activate(const CommandSpec& cmd, const RobotState& state);
-  ControlResult compute(const RobotState& state, const Vector6d& wrench) const;
+  void activate(const CommandSpec& cmd, const RobotState& state, double now);
+  ControlResult compute(const RobotState& state, const Vector6d& wrench, double now) const;
   // Tool-frame twist before conversion to base axes (exposed for tests).
-  Vector6d toolFrameTwist(const RobotState& state, const Vector6d& wrench) const;
+  Vector6d toolFrameTwist(const RobotState& state, const Vector6d& wrench, double now) const;
+  // Speed along motion_direction at time now (0 during the motion delay).
+  double speedAt(double now) const;
 
  private:
   ImpedanceParams params_;
   CommandSpec cmd_;
+  double activated_at_ = 0.0;
   Vector6d stiffness_ = Vector6d::Zero();
   Eigen::Isometry3d anchor_ = Eigen::Isometry3d::Identity();
 };

@@ -26,6 +26,7 @@ struct CommandSpec {
   double servo_gain = 0.0;
   Eigen::Vector3d motion_direction = Eigen::Vector3d::Zero();
   double speed = 0.0;
+  double motion_delay = 0.0;  // IMPEDANCE: s after activation before the motion starts
   Eigen::Vector3d target_offset = Eigen::Vector3d::Zero();  // BALL_SERVO, tool frame
   Vector6d desired_wrench = Vector6d::Zero();
   std::array<bool, 6> wrench_servo_axes{};

@@ -647,6 +647,7 @@ void ControllerNodelet::onCommand(const ControllerCommand::ConstPtr& msg) {
   c.servo_gain = msg->servo_gain;
   c.motion_direction << msg->motion_direction.x, msg->motion_direction.y, msg->motion_direction.z;
   c.speed = msg->speed;
+  c.motion_delay = msg->motion_delay;
   c.target_offset << msg->target_offset.x, msg->target_offset.y, msg->target_offset.z;
   for (int i = 0; i < 6; ++i) {
     c.desired_wrench[i] = msg->desired_wrench[i];

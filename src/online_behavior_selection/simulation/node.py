@@ -530,93 +530,101 @@ class WamSim:
         self.pub_diag.publish(arr)
 
     # -- time ---------------------------------------------------------------------------------
+    def _wait_until(self, timeout, pending, on_timeout):
+        """Wait on ack_cond until pending() (called under the lock) returns nothing: True. After
+        `timeout` wall seconds, on_timeout(what was still pending) and False."""
+        deadline = time.monotonic() + timeout
+        with self.ack_cond:
+            while not rospy.is_shutdown():
+                missing = pending()
+                if not missing:
+                    return True
+                remaining = deadline - time.monotonic()
+                if remaining <= 0:
+                    on_timeout(missing)
+                    return False
+                self.ack_cond.wait(min(remaining, 0.05))
+        return False
+
     def _wait_for_acks(self, t):
         if not self.lockstep_nodes:
             return
-        deadline = time.monotonic() + self.lockstep_timeout
-        with self.ack_cond:
-            while not rospy.is_shutdown():
-                late = [
-                    n
-                    for n in self.lockstep_nodes
-                    if n not in self.absent and self.acks.get(n, -math.inf) < t - 1e-9
-                ]
-                if not late:
-                    self._wait_for_commands(t)
-                    return
-                remaining = deadline - time.monotonic()
-                if remaining <= 0:
-                    self.lockstep_timeouts += 1
-                    self.absent.update(dict.fromkeys(late, t))
-                    self.throttle.warn(
-                        "ack",
-                        f"wam_sim: lockstep ack timeout at t={t:.3f} s from {late} "
-                        f"({self.lockstep_timeouts} so far)",
-                    )
-                    return
-                self.ack_cond.wait(min(remaining, 0.05))
+
+        def late():
+            return [
+                n
+                for n in self.lockstep_nodes
+                if n not in self.absent and self.acks.get(n, -math.inf) < t - 1e-9
+            ]
+
+        def give_up(nodes):
+            self.lockstep_timeouts += 1
+            self.absent.update(dict.fromkeys(nodes, t))
+            self.throttle.warn(
+                "ack",
+                f"wam_sim: lockstep ack timeout at t={t:.3f} s from {nodes} "
+                f"({self.lockstep_timeouts} so far)",
+            )
+
+        if self._wait_until(self.lockstep_timeout, late, give_up):
+            self._wait_for_commands(t)
 
     def _wait_for_commands(self, t):
         """Wait until the commands each acking node published before its ack have arrived
         (Header.seq of an ack = commands its process has published so far). Messages published
         before the simulator was connected never arrive: after COMMAND_WAIT the shortfall is
         accepted once (counted as a resync) instead of stalling every step."""
-        deadline = time.monotonic() + COMMAND_WAIT
-        with self.ack_cond:
-            while not rospy.is_shutdown():
-                short = {}
-                for caller, announced in self.commands_announced.values():
-                    have = self.commands_received.get(caller, 0)
-                    have += self.command_offset.get(caller, 0)
-                    if have < announced:
-                        short[caller] = announced - have
-                    elif have > announced:
-                        # More than announced: a latched message replayed on connection (counted
-                        # once by its publisher). A node publishes nothing between its ack and
-                        # the next step, so re-base, or the surplus would hide a late command.
-                        self.command_offset[caller] = self.command_offset.get(caller, 0) - (
-                            have - announced
-                        )
-                if not short:
-                    return
-                remaining = deadline - time.monotonic()
-                if remaining <= 0:
-                    for caller, missing in short.items():
-                        self.command_offset[caller] = self.command_offset.get(caller, 0) + missing
-                    self.command_resyncs += 1
-                    self.throttle.warn(
-                        "cmd",
-                        f"wam_sim: t={t:.3f} s: {short} announced commands never arrived "
-                        f"(published before the simulator connected?); not waiting for them",
+
+        def short():
+            missing = {}
+            for caller, announced in self.commands_announced.values():
+                have = self.commands_received.get(caller, 0)
+                have += self.command_offset.get(caller, 0)
+                if have < announced:
+                    missing[caller] = announced - have
+                elif have > announced:
+                    # More than announced: a latched message replayed on connection (counted
+                    # once by its publisher). A node publishes nothing between its ack and
+                    # the next step, so re-base, or the surplus would hide a late command.
+                    self.command_offset[caller] = self.command_offset.get(caller, 0) - (
+                        have - announced
                     )
-                    return
-                self.ack_cond.wait(min(remaining, 0.05))
+            return missing
+
+        def resync(missing):
+            for caller, count in missing.items():
+                self.command_offset[caller] = self.command_offset.get(caller, 0) + count
+            self.command_resyncs += 1
+            self.throttle.warn(
+                "cmd",
+                f"wam_sim: t={t:.3f} s: {missing} announced commands never arrived "
+                f"(published before the simulator connected?); not waiting for them",
+            )
+
+        self._wait_until(COMMAND_WAIT, short, resync)
 
     def _wait_for_frame_acks(self, stamp_sec):
         """Block until every frame node has processed the frame stamped stamp_sec. A node that
         misses the deadline is not waited for again until it acks a frame (one stall per fault)."""
-        deadline = time.monotonic() + self.lockstep_timeout
-        with self.ack_cond:
-            while not rospy.is_shutdown():
-                late = [
-                    n
-                    for n in self.frame_nodes
-                    if n not in self.frame_absent
-                    and self.frame_acks.get(n, -math.inf) < stamp_sec - 1e-9
-                ]
-                if not late:
-                    return
-                remaining = deadline - time.monotonic()
-                if remaining <= 0:
-                    self.frame_ack_timeouts += 1
-                    self.frame_absent.update(late)
-                    self.throttle.warn(
-                        "frame_ack",
-                        f"wam_sim: frame ack timeout for the frame of t={stamp_sec:.3f} s from "
-                        f"{late} ({self.frame_ack_timeouts} so far)",
-                    )
-                    return
-                self.ack_cond.wait(min(remaining, 0.05))
+
+        def late():
+            return [
+                n
+                for n in self.frame_nodes
+                if n not in self.frame_absent
+                and self.frame_acks.get(n, -math.inf) < stamp_sec - 1e-9
+            ]
+
+        def give_up(nodes):
+            self.frame_ack_timeouts += 1
+            self.frame_absent.update(nodes)
+            self.throttle.warn(
+                "frame_ack",
+                f"wam_sim: frame ack timeout for the frame of t={stamp_sec:.3f} s from "
+                f"{nodes} ({self.frame_ack_timeouts} so far)",
+            )
+
+        self._wait_until(self.lockstep_timeout, late, give_up)
 
     def _handshake(self):
         """Repeat the t = 0 samples until every lockstep node has acked them and every frame

@@ -26,7 +26,14 @@ _CONTROLLER_KEYS = {
     "hold": {"reason"},
     "ibvs": {"target_view", "servo_gain"},
     "ball_servo": {"speed", "target_offset", "desired_wrench", "servo_axes", "stiffness"},
-    "impedance": {"motion_direction", "speed", "desired_wrench", "servo_axes", "stiffness"},
+    "impedance": {
+        "motion_direction",
+        "speed",
+        "motion_delay",
+        "desired_wrench",
+        "servo_axes",
+        "stiffness",
+    },
 }
 _REQUIRED_CONTROLLER_KEYS = {
     "hold": set(),
@@ -61,6 +68,7 @@ class ControllerSpec:
     servo_gain: float = 0.0
     motion_direction: tuple = (0.0, 0.0, 0.0)
     speed: float = 0.0
+    motion_delay: float = 0.0  # impedance: s after activation before the motion starts
     # ball_servo: tool origin relative to the closest ball, tool frame (m; horizontal part used)
     target_offset: tuple = (0.0, 0.0, 0.0)
     desired_wrench: tuple = (0.0,) * DIM
@@ -322,6 +330,8 @@ def parse_controller(raw, key, ctx) -> ControllerSpec:
         fields["servo_gain"] = ctx.number(f"{key}.servo_gain", raw["servo_gain"], 0.0, 100.0)
     if "speed" in raw:
         fields["speed"] = ctx.number(f"{key}.speed", raw["speed"], 0.0, 0.5)
+    if "motion_delay" in raw:
+        fields["motion_delay"] = ctx.number(f"{key}.motion_delay", raw["motion_delay"], 0.0, 30.0)
     if "motion_direction" in raw:
         d = np.array(ctx.vector(f"{key}.motion_direction", raw["motion_direction"], 3))
         n = np.linalg.norm(d)

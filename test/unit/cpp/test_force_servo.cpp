@@ -101,10 +101,35 @@ TEST(Impedance, HeldAxesComplyWithAnExternalPush) {
   oc::RobotState state;
   state.q = workingConfiguration();
   state.tool = kin->toolPose(state.q);
-  impedance.activate(impedanceCommand(1, Eigen::Vector3d::Zero(), 0.0), state);
+  impedance.activate(impedanceCommand(1, Eigen::Vector3d::Zero(), 0.0), state, 0.0);
   oc::Vector6d push = oc::Vector6d::Zero();
   push[1] = 11.0;  // 11 N along tool y, 1 N of it in the deadband
-  const oc::Vector6d v = impedance.toolFrameTwist(state, push);
+  const oc::Vector6d v = impedance.toolFrameTwist(state, push, 0.0);
   EXPECT_NEAR(v[1], 10.0 / params.linear_damping, 1e-12);
   EXPECT_NEAR(v.head<1>().norm() + v.tail<4>().norm(), 0.0, 1e-12);
+}
+
+// grasp_and_pull: the hand presses the handle while its fingers close, and only then pulls.
+TEST(Impedance, MotionStartsOnlyAfterTheDelayOfEachActivation) {
+  auto kin = loadKinematics();
+  oc::ImpedanceController impedance{oc::ImpedanceParams()};
+  oc::RobotState state;
+  state.q = workingConfiguration();
+  state.tool = kin->toolPose(state.q);
+  oc::CommandSpec pull = impedanceCommand(1, Eigen::Vector3d(0, 0, -1), 0.03);
+  pull.motion_delay = 2.0;
+  impedance.activate(pull, state, 10.0);
+  const oc::Vector6d none = oc::Vector6d::Zero();
+  EXPECT_NEAR(impedance.toolFrameTwist(state, none, 10.0)[2], 0.0, 1e-12);
+  EXPECT_NEAR(impedance.toolFrameTwist(state, none, 11.9)[2], 0.0, 1e-12);
+  EXPECT_NEAR(impedance.toolFrameTwist(state, none, 12.0)[2], -0.03, 1e-12);
+  EXPECT_NEAR(impedance.toolFrameTwist(state, none, 30.0)[2], -0.03, 1e-12);
+  impedance.activate(pull, state, 40.0);  // a switch away and back waits again
+  EXPECT_NEAR(impedance.speedAt(41.5), 0.0, 1e-12);
+  pull.motion_delay = 0.0;
+  impedance.activate(pull, state, 50.0);
+  EXPECT_NEAR(impedance.speedAt(50.0), 0.03, 1e-12);
+  pull.motion_delay = -1.0;
+  EXPECT_NE(oc::validateCommand(pull, [](const std::string&) { return true; }).find("motion_delay"),
+            std::string::npos);
 }

@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 import yaml
 
+from online_behavior_selection.supervisor.core import command_fields
 from online_behavior_selection.supervisor.task_spec import TaskFileError, load_task
 
 TASKS = pathlib.Path(__file__).resolve().parents[3] / "config" / "tasks"
@@ -77,6 +78,24 @@ def test_target_offset_only_for_the_ball_servo(tmp_path):
         tmp_path,
         _set(["states", 1, "controller", "target_offset"], [0.1, 0, 0]),
         "target_offset",
+        "unknown key",
+    )
+
+
+def test_pull_waits_while_the_fingers_close(tmp_path):
+    task = load_task(TASKS / "drawer_opening.yaml")
+    pull = {s.name: s for s in task.states}["handle_grasped"].controller
+    assert pull.motion_delay > 0 and command_fields(pull, "handle_grasped")["motion_delay"] == pull.motion_delay
+    _refused(
+        tmp_path,
+        _set(["states", 3, "controller", "motion_delay"], -1.0),
+        "states.handle_grasped.controller.motion_delay",
+        "-1.0",
+    )
+    _refused(
+        tmp_path,
+        _set(["states", 0, "controller", "motion_delay"], 1.0),  # IBVS has no speed
+        "motion_delay",
         "unknown key",
     )
 
