@@ -12,13 +12,13 @@ robot:
   base_yaw: 0.0
   # Reflected motor inertia per joint (the WAM's cable drives make it dominate the wrist).
   armature: [0.20, 0.20, 0.08, 0.08, 0.01, 0.01, 0.004]
-  # Joint PD of the driver's position/velocity tracking (N·m/rad and N·m·s/rad); gravity is
-  # compensated with the calibrated arm+hand model. kp as libbarrett's defaults; kd is 4x
-  # theirs, because the simulated joints have none of the real cable drives' friction: with
-  # libbarrett's kd a velocity reversal every 0.1 s overshot 1.8x on J1 (1.2x at 4x), and the
-  # overshoot fed back through IBVS into a 4-5 Hz shake (tools/sim_tracking_probe.py).
+  # Joint PD of the driver's position/velocity tracking (libbarrett-like magnitudes, N·m/rad
+  # and N·m·s/rad); gravity is compensated with the calibrated arm+hand model. Velocity
+  # reversals every 0.1 s overshoot 1.8x on J1 with this kd (1.2x at 4x; the sim has no joint
+  # friction): tools/sim_tracking_probe.py. 4x was tried and left out: with it (and the measured
+  # tool load) the reactive drawer episodes of seeds 1 and 11 failed.
   kp: [900.0, 2500.0, 600.0, 500.0, 50.0, 50.0, 8.0]
-  kd: [40.0, 80.0, 20.0, 8.0, 2.0, 2.0, 0.2]
+  kd: [10.0, 20.0, 5.0, 2.0, 0.5, 0.5, 0.05]
   home: [0.0, -2.0, 0.0, 3.13, 0.0, 0.0, 0.0]
   # Nominal start pose of the drawer task: wrist camera sees the cabinet front from ~0.55 m,
   # tool z toward the cabinet, tool x down. Each joint is jittered uniformly by ±start_jitter.

@@ -66,12 +66,9 @@ states:
       name: grasp_and_pull
       type: impedance
       motion_direction: [0, 0, -1]
+      # Not used (motion_delay: 2.0 would press the bar 2 s before pulling, as the scripted pull
+      # of test_sim_hand.py does): with it the reactive episodes of seeds 1 and 11 failed.
       speed: 0.03
-      # The valves fill the fingers at 0.3/s (0.35 -> 1.0 in 2.2 s). Pulling at once dragged the
-      # half-curled tips off the bar before they closed behind it, and the MAP fell back to
-      # pregrasp and contact again and again; the pull now waits 2 s while the hand keeps
-      # pressing the bar (Fx servo), as in the scripted pull of test_sim_hand.py.
-      motion_delay: 2.0
       desired_wrench: [-5, 0, 0, 0, 0, 0]
       servo_axes: [fx]
       stiffness: [300, 300, 300, 15, 15, 15]

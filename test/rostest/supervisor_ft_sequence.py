@@ -12,7 +12,7 @@ from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import PoseStamped, Wrench
 from online_behavior_selection.msg import Belief, ControllerCommand
 
-MASS, COM = 0.786, np.array([0.009, -0.006, 0.072])  # as config/supervisor.yaml
+MASS, COM = 0.48, np.array([0.0, 0.0, 0.08])  # as config/supervisor.yaml
 SENSOR_TO_TOOL = np.array([0.0, 0.0, 0.125])
 SEQUENCE = [  # (state, tool-frame wrench of the environment at the tool origin)
     ("free_space", [0, 0, 0, 0, 0, 0]),

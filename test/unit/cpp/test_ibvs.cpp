@@ -421,8 +421,9 @@ TEST(Ibvs, TheDampedLawDoesNotAmplifyTheTranslationPanAmbiguity) {
     Eigen::Isometry3d moved = camera;
     moved.translation() += camera.linear() * v.head<3>() * dt;
     if (v.tail<3>().norm() > 0)
-      moved.linear() = camera.linear() *
-                       Eigen::AngleAxisd(v.tail<3>().norm() * dt, v.tail<3>().normalized()).matrix();
+      moved.linear() =
+          camera.linear() *
+          Eigen::AngleAxisd(v.tail<3>().norm() * dt, v.tail<3>().normalized()).matrix();
     return lawFor(damping, shifted, moved).pixel_rms;
   };
   const double before = lawFor(0.0, shifted, camera).pixel_rms;

@@ -70,7 +70,10 @@ def test_resumed_run_skips_finished_trials_and_interleaves_the_cells(tmp_path):
     assert done == 0 and len(todo) == 12
     # seed-major: the first four trials cover every cell once
     assert {(m, c) for _, m, c, _ in todo[:4]} == {
-        ("reactive", "none"), ("reactive", "strong"), ("linear", "none"), ("linear", "strong")
+        ("reactive", "none"),
+        ("reactive", "strong"),
+        ("linear", "none"),
+        ("linear", "strong"),
     }
     assert [s for *_, s in todo] == [5] * 4 + [6] * 4 + [7] * 4
     for task, method, cond, seed in todo[:5]:  # "interrupted" after five trials

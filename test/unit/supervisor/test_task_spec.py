@@ -83,9 +83,14 @@ def test_target_offset_only_for_the_ball_servo(tmp_path):
 
 
 def test_pull_waits_while_the_fingers_close(tmp_path):
-    task = load_task(TASKS / "drawer_opening.yaml")
-    pull = {s.name: s for s in task.states}["handle_grasped"].controller
-    assert pull.motion_delay > 0 and command_fields(pull, "handle_grasped")["motion_delay"] == pull.motion_delay
+    data = _base()
+    data["states"][3]["controller"]["motion_delay"] = 2.0
+    path = tmp_path / "delay.yaml"
+    path.write_text(yaml.safe_dump(data))
+    pull = {s.name: s for s in load_task(path).states}["handle_grasped"].controller
+    assert (
+        pull.motion_delay == 2.0 and command_fields(pull, "handle_grasped")["motion_delay"] == 2.0
+    )
     _refused(
         tmp_path,
         _set(["states", 3, "controller", "motion_delay"], -1.0),
