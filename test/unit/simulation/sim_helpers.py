@@ -26,3 +26,13 @@ def place_arm(world, position, rotation, starts):
             mujoco.mj_forward(world.model, world.data)
             return q
     raise AssertionError(f"no IK solution for {position}")
+
+
+def set_hand_curl(world, inflation):
+    """Start the hand at rest at this inflation (finger joints already curled, valves there)."""
+    m, d = world.model, world.data
+    for j in range(m.njnt):
+        if m.joint(j).name.startswith("hand/finger"):
+            d.qpos[m.jnt_qposadr[j]] = inflation * world.params.hand.curl_at_full_inflation
+    world.inflation = inflation
+    world.set_inflation(inflation)

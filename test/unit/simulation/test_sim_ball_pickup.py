@@ -10,7 +10,7 @@ ball's true position here (the episode servos on the ball detector instead).
 
 import mujoco
 import numpy as np
-from sim_helpers import frame
+from sim_helpers import frame, set_hand_curl
 
 from online_behavior_selection.simulation import ground_truth
 from online_behavior_selection.simulation.kinematics import solve_tool_pose
@@ -58,11 +58,7 @@ def scripted_ball_pickup(world, ball):
     d.qpos[world.arm_qpos] = q
     d.qvel[:] = 0.0
     world.set_arm_reference(q, np.zeros(7))
-    for j in range(m.njnt):
-        if m.joint(j).name.startswith("hand/finger"):
-            d.qpos[m.jnt_qposadr[j]] = PRE_CURL * params.hand.curl_at_full_inflation
-    world.inflation = PRE_CURL
-    world.set_inflation(PRE_CURL)
+    set_hand_curl(world, PRE_CURL)
     mujoco.mj_forward(m, d)
     for _ in range(100):
         world.step()

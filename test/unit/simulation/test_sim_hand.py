@@ -3,7 +3,7 @@ inflated it carries the ball while the arm lifts, deflated the ball falls out.""
 
 import mujoco
 import numpy as np
-from sim_helpers import frame, place_arm
+from sim_helpers import frame, place_arm, set_hand_curl
 
 from online_behavior_selection.simulation import ground_truth
 from online_behavior_selection.simulation.kinematics import solve_tool_pose
@@ -21,11 +21,7 @@ def hand_with_ball(params, curl):
     R = frame([0, 0, -1], [1, 0, 0])  # tool z down, fingers curl toward +x
     place_arm(world, IN_AIR, R, DOWN_STARTS)
     m, d = world.model, world.data
-    for j in range(m.njnt):
-        if m.joint(j).name.startswith("hand/finger"):
-            d.qpos[m.jnt_qposadr[j]] = curl * params.hand.curl_at_full_inflation
-    world.inflation = curl
-    world.set_inflation(curl)
+    set_hand_curl(world, curl)
     ball = world.ball_bodies[0]
     adr = m.jnt_qposadr[m.body_jntadr[ball]]
     d.qpos[adr : adr + 3] = world.tool_position_world() + world.tool_axes_world() @ BALL_IN_CUP
@@ -84,7 +80,6 @@ def scripted_handle_pull(world, steps=6000, runner=None):
     """The DESIGN.md §6 recipe, scripted on what the robot senses (tared FT) plus the servo:
     approach the plate, slide down it compliantly, stop when the bar pushes the fingers up,
     inflate fully, pull straight back. Returns (final stage, phases seen, opening per 10 ms)."""
-    params = world.params
     m, d = world.model, world.data
     axis = world.drawer_axis_world()  # out of the cabinet, toward the robot
     front = d.xpos[world.drawer_body].copy()
@@ -92,11 +87,7 @@ def scripted_handle_pull(world, steps=6000, runner=None):
     above_bar = np.array([0.0, 0.0, Drawer.HANDLE_Z + 0.12])
     target = front + axis * 0.07 + above_bar
     q = place_arm(world, target, R, HORIZONTAL_STARTS)
-    for j in range(m.njnt):
-        if m.joint(j).name.startswith("hand/finger"):
-            d.qpos[m.jnt_qposadr[j]] = PRE_CURL * params.hand.curl_at_full_inflation
-    world.inflation = PRE_CURL
-    world.set_inflation(PRE_CURL)
+    set_hand_curl(world, PRE_CURL)
     mujoco.mj_forward(m, d)
     for _ in range(200):
         world.step()
