@@ -4,8 +4,8 @@ the controller holds for the expected reason within the configured timeout plus 
 periods, the belief shows the stale input, nothing non-finite is commanded, and the controller
 runs again once the input (or the restarted node) is back.
 
-Parameters: ~fault (ft_silent | supervisor_killed), ~transport_slack (s, default 0.002: the
-last wrench sample reaches the controller up to one step after it was measured).
+Parameters: ~fault (ft_silent | camera_silent | supervisor_killed), ~transport_slack (s,
+default 0.002: the last sample reaches the controller up to one step after it was measured).
 """
 
 import math
@@ -21,13 +21,28 @@ from std_msgs.msg import String
 
 FIRED = re.compile(r"t=([0-9.]+) s event \d+: (\w+)")
 AGE = re.compile(r"\(([0-9.eE+-]+) s old\)")
-ACTION = {"ft_silent": "silence_topic", "supervisor_killed": "kill_node"}
+ACTION = {
+    "ft_silent": "silence_topic",
+    "camera_silent": "silence_topic",
+    "supervisor_killed": "kill_node",
+}
 # the controller's own staleness check, or the supervisor's HOLD for the same reason if its
 # watchdog timer happens to fire first
 WRENCH_HOLD = ("wrench stale", "HOLD selected: stale input: wrench")
 # a killed supervisor: that, or the respawned supervisor's own start-up HOLD if it is back
 # before the wrench timeout ran out (the simulator waits up to lockstep_timeout for it)
-EXPECTED_HOLD = {"ft_silent": WRENCH_HOLD, "supervisor_killed": (*WRENCH_HOLD, "HOLD selected: ")}
+EXPECTED_HOLD = {
+    "ft_silent": WRENCH_HOLD,
+    "camera_silent": ("images stale",),  # IBVS needs images; the supervisor does not hold
+    "supervisor_killed": (*WRENCH_HOLD, "HOLD selected: "),
+}
+TIMEOUT_PARAM = {  # the controller's timeout for the silenced input
+    "ft_silent": "/controller/wrench_timeout",
+    "camera_silent": "/controller/image_timeout",
+    "supervisor_killed": "/controller/wrench_timeout",
+}
+# what the belief lists as stale, and the controller it shows meanwhile (None: any)
+STALE_BELIEF = {"ft_silent": ("wrench", "hold"), "camera_silent": ("image", None)}
 WALL_LIMIT = 400.0  # s; the simulation runs far slower than real time on a loaded CI machine
 
 
@@ -77,7 +92,7 @@ class FaultInjection(unittest.TestCase):
     def test_hold_reason_timing_and_resumption(self):
         deadline = time.monotonic() + WALL_LIMIT
         rate = float(rospy.get_param("/controller/rate"))
-        timeout = float(rospy.get_param("/controller/wrench_timeout"))
+        timeout = float(rospy.get_param(TIMEOUT_PARAM[self.fault]))
         t_f = self._wait("fault", lambda: self.fault_t, deadline)
 
         def hold():
@@ -90,7 +105,7 @@ class FaultInjection(unittest.TestCase):
                 None,
             )
 
-        held = self._wait("'wrench stale' hold", hold, deadline)
+        held = self._wait(f"{EXPECTED_HOLD[self.fault][0]!r} hold", hold, deadline)
         latency = held[0] - t_f
         allowed = timeout + 2.0 / rate + self.slack
         rospy.loginfo(f"{self.fault}: fault at {t_f:.3f} s, hold after {latency * 1e3:.1f} ms")
@@ -99,19 +114,24 @@ class FaultInjection(unittest.TestCase):
             # the controller's own check: the last wrench it received was this old when it held
             # (the fault time itself is only when the scenario fired, not the last sample)
             age = float(age.group(1))
-            self.assertLessEqual(age, allowed, f"held with the wrench {age:.4f} s old")
+            self.assertLessEqual(age, allowed, f"held with the input {age:.4f} s old")
             self.assertGreaterEqual(age, timeout, "held before the timeout ran out")
         else:  # the (restarted) supervisor's HOLD: before the timeout would have held anyway
             self.assertLessEqual(latency, allowed, f"held {latency:.4f} s after the fault")
 
         def stale_belief():
+            stale, shown = STALE_BELIEF[self.fault]
             return next(
-                (b for b in self.beliefs if b[0] >= t_f and "wrench" in b[1] and b[2] == "hold"),
+                (
+                    b
+                    for b in self.beliefs
+                    if b[0] >= t_f and stale in b[1] and shown in (None, b[2])
+                ),
                 None,
             )
 
-        if self.fault == "ft_silent":  # a killed supervisor publishes no belief at all
-            self._wait("belief listing the stale wrench", stale_belief, deadline)
+        if self.fault in STALE_BELIEF:  # a killed supervisor publishes no belief at all
+            self._wait("belief listing the stale input", stale_belief, deadline)
 
         def resumed():
             return next((s for s in self.states if s[0] > held[0] and not s[1]), None)
