@@ -3,8 +3,10 @@
 // rendered images recovers the goal features' 3-D positions; closed loop on rendered images.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <random>
+#include <set>
 
 #include "ibvs_scene.h"
 #include "test_helpers.h"
@@ -234,6 +236,37 @@ TEST_F(RenderedScene, MatchingRecoversTheGoalFeaturesIn3dAndMemoryOutlivesTheVie
   cv::Mat back_bgr, back_depth;
   plane_.render(kin_->cameraPose(in.q), testCamera(), &back_bgr, &back_depth);
   EXPECT_GT(cv::countNonZero(back_depth), back_depth.total() / 2);
+}
+
+// Consecutive frames match slightly different sets; the servoed subset must keep the features of
+// the previous snapshot that the new frame observed again (a reshuffled subset steps the law).
+TEST_F(RenderedScene, TheServoedSubsetIsKeptFromFrameToFrame) {
+  oc::FeatureTracker tracker({view_}, params_.ibvs);
+  Eigen::VectorXd q = q_goal_;
+  q[0] += 0.03;
+  const Eigen::Isometry3d T1 = kin_->cameraPose(q);
+  q[0] += 0.004;  // the next frame, the camera moved a little
+  const Eigen::Isometry3d T2 = kin_->cameraPose(q);
+  cv::Mat bgr1, depth1, bgr2, depth2;
+  plane_.render(T1, testCamera(), &bgr1, &depth1);
+  plane_.render(T2, testCamera(), &bgr2, &depth2);
+  auto first = tracker.process(0, bgr1, depth1, testCamera(), T1, 1.0);
+  auto second = tracker.process(0, bgr2, depth2, testCamera(), T2, 1.033);
+  ASSERT_EQ(first->features.size(), static_cast<size_t>(params_.ibvs.max_features));
+  ASSERT_GT(second->matched_now, params_.ibvs.max_features);
+  std::vector<int> again_in_order;  // first-snapshot features observed in the second frame
+  for (const auto& f : first->features) {
+    const bool again = std::any_of(
+        second->features.begin(), second->features.end(), [&](const oc::RememberedFeature& g) {
+          return g.goal_index == f.goal_index && g.observed_time == 1.033;
+        });
+    if (again) again_in_order.push_back(f.goal_index);
+  }
+  EXPECT_GT(again_in_order.size(), static_cast<size_t>(params_.ibvs.max_features / 2));
+  // all of them kept, first and in their order (so the servo law can reuse its task)
+  ASSERT_LE(again_in_order.size(), second->features.size());
+  for (size_t k = 0; k < again_in_order.size(); ++k)
+    EXPECT_EQ(second->features[k].goal_index, again_in_order[k]) << "position " << k;
 }
 
 TEST_F(RenderedScene, ClosedLoopOnRenderedImagesConverges) {
