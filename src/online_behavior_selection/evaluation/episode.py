@@ -221,6 +221,7 @@ def _monitor(task, launch, sim_timeout, record):
     )
     record["safety_worst"] = rospy.get_param("/safety_monitor/worst", None)
     record["safety_peak"] = rospy.get_param("/safety_monitor/peak", None)
+    record["safety_events"] = rospy.get_param("/safety_monitor/events", None)  # [[t, kind]]
     rospy.signal_shutdown("episode finished")
     return m
 

@@ -85,6 +85,9 @@ class SafetyMonitorNode:
         rospy.set_param("~violations", m.total)
         rospy.set_param("~violations_by_kind", dict(m.counts))
         rospy.set_param("~worst", {k: round(float(v), 4) for k, v in m.worst.items()})
+        # when each violation began (the last max_events): lets an evaluation tell violations
+        # during a scripted push from the controllers' own
+        rospy.set_param("~events", [[round(float(v.t), 3), v.kind] for v in m.events])
 
     def _on_command(self, msg):
         with self.lock:
