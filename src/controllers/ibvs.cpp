@@ -369,20 +369,19 @@ bool IbvsController::cameraVelocity(const RobotState& state, const FeatureSnapsh
     task_indices_ = scratch_indices_;
   }
   task_->setLambda(gain_);
-  const vpColVector v = task_->computeControlLaw();  // also updates the task's L and e
   if (params_.law_damping > 0.0) {
-    const vpMatrix L = task_->getInteractionMatrix();
-    const vpColVector e = task_->getError();
-    Eigen::MatrixXd Le(L.getRows(), 6);
-    Eigen::VectorXd ee(e.getRows());
-    for (unsigned r = 0; r < L.getRows(); ++r) {
-      for (unsigned c = 0; c < 6; ++c) Le(r, c) = L[r][c];
-      ee[r] = e[r];
-    }
+    // ViSP's interaction matrix and error; the damped inverse instead of its SVD pseudo-inverse
+    // (computeControlLaw would compute that too, for nothing).
+    const vpMatrix L = task_->computeInteractionMatrix();
+    const vpColVector e = task_->computeError();
+    using RowMajorL = Eigen::Matrix<double, Eigen::Dynamic, 6, Eigen::RowMajor>;
+    const Eigen::Map<const RowMajorL> Le(L.data, L.getRows(), 6);  // vpMatrix is row-major
+    const Eigen::Map<const Eigen::VectorXd> ee(e.data, e.getRows());
     Eigen::Matrix<double, 6, 6> normal = Le.transpose() * Le;
     normal.diagonal().array() += params_.law_damping * params_.law_damping;
     *v_camera = -gain_ * normal.ldlt().solve(Le.transpose() * ee);
   } else {
+    const vpColVector v = task_->computeControlLaw();
     for (int i = 0; i < 6; ++i) (*v_camera)[i] = v[i];
   }
   *pixel_rms = view_->camera.fx * std::sqrt(sum_sq / n);

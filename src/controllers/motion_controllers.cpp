@@ -125,16 +125,15 @@ ControlResult BallServoController::compute(const RobotState& state, const Vector
   twist.tail<3>() = params_.orientation_gain * z_tool.cross(z_goal);
 
   Eigen::Vector3d ball;
-  const bool remembered = have_ball_ && now - last_seen_ <= params_.target_memory;
   if (balls && now - balls->time <= params_.detection_timeout &&
       closestBall(state, *balls, camera, &ball) &&
-      (!remembered || (ball - last_ball_).norm() <= params_.same_ball)) {
+      (!remembers(now) || (ball - last_ball_).norm() <= params_.same_ball)) {
     have_ball_ = true;
     last_ball_ = ball;
     last_seen_ = now;
   }
   out.error_norm = NAN;
-  if (have_ball_ && now - last_seen_ <= params_.target_memory) {
+  if (remembers(now)) {
     const Eigen::Vector2d error_xy =
         (last_ball_ + R * cmd_.target_offset - state.tool.translation()).head<2>();
     Eigen::Vector2d v_xy = params_.xy_gain * error_xy;

@@ -57,6 +57,11 @@ class BallServoController {
                    const CameraIntrinsics* camera, Eigen::Vector3d* p_base) const;
 
  private:
+  // A ball was seen within target_memory before now.
+  bool remembers(double now) const {
+    return have_ball_ && now - last_seen_ <= params_.target_memory;
+  }
+
   BallServoParams params_;
   ImpedanceParams impedance_;
   CommandSpec cmd_;
