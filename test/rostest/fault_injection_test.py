@@ -14,6 +14,7 @@ import sys
 import threading
 import time
 import unittest
+from typing import NamedTuple
 
 import rospy
 from online_behavior_selection.msg import Belief, ControllerState
@@ -21,34 +22,40 @@ from std_msgs.msg import String
 
 FIRED = re.compile(r"t=([0-9.]+) s event \d+: (\w+)")
 AGE = re.compile(r"\(([0-9.eE+-]+) s old\)")
-ACTION = {
-    "ft_silent": "silence_topic",
-    "camera_silent": "silence_topic",
-    "supervisor_killed": "kill_node",
-}
+
+
+class Fault(NamedTuple):
+    action: str  # the scenario action that injects it
+    holds: tuple  # hold reasons that count (prefixes)
+    timeout_param: str  # the controller's timeout for the silenced input
+    stale_belief: tuple | None  # (input the belief lists as stale, controller shown or None: any)
+
+
 # the controller's own staleness check, or the supervisor's HOLD for the same reason if its
 # watchdog timer happens to fire first
 WRENCH_HOLD = ("wrench stale", "HOLD selected: stale input: wrench")
-# a killed supervisor: that, or the respawned supervisor's own start-up HOLD if it is back
-# before the wrench timeout ran out (the simulator waits up to lockstep_timeout for it)
-EXPECTED_HOLD = {
-    "ft_silent": WRENCH_HOLD,
-    "camera_silent": ("images stale",),  # IBVS needs images; the supervisor does not hold
-    "supervisor_killed": (*WRENCH_HOLD, "HOLD selected: "),
+FAULTS = {
+    "ft_silent": Fault(
+        "silence_topic", WRENCH_HOLD, "/controller/wrench_timeout", ("wrench", "hold")
+    ),
+    # IBVS needs images; the supervisor does not hold, it only drops the vision evidence
+    "camera_silent": Fault(
+        "silence_topic", ("images stale",), "/controller/image_timeout", ("image", None)
+    ),
+    # a killed supervisor: the wrench hold, or the respawned supervisor's own start-up HOLD if it
+    # is back before the wrench timeout ran out (the simulator waits up to lockstep_timeout for
+    # it); a killed supervisor publishes no belief at all
+    "supervisor_killed": Fault(
+        "kill_node", (*WRENCH_HOLD, "HOLD selected: "), "/controller/wrench_timeout", None
+    ),
 }
-TIMEOUT_PARAM = {  # the controller's timeout for the silenced input
-    "ft_silent": "/controller/wrench_timeout",
-    "camera_silent": "/controller/image_timeout",
-    "supervisor_killed": "/controller/wrench_timeout",
-}
-# what the belief lists as stale, and the controller it shows meanwhile (None: any)
-STALE_BELIEF = {"ft_silent": ("wrench", "hold"), "camera_silent": ("image", None)}
 WALL_LIMIT = 400.0  # s; the simulation runs far slower than real time on a loaded CI machine
 
 
 class FaultInjection(unittest.TestCase):
     def setUp(self):
         self.fault = rospy.get_param("~fault")
+        self.spec = FAULTS[self.fault]
         self.slack = float(rospy.get_param("~transport_slack", 0.002))
         self.lock = threading.Lock()
         self.fault_t = None
@@ -60,7 +67,7 @@ class FaultInjection(unittest.TestCase):
 
     def _on_disturbance(self, msg):
         m = FIRED.search(msg.data)
-        if m and m.group(2) == ACTION[self.fault]:
+        if m and m.group(2) == self.spec.action:
             with self.lock:
                 self.fault_t = float(m.group(1))
 
@@ -92,7 +99,7 @@ class FaultInjection(unittest.TestCase):
     def test_hold_reason_timing_and_resumption(self):
         deadline = time.monotonic() + WALL_LIMIT
         rate = float(rospy.get_param("/controller/rate"))
-        timeout = float(rospy.get_param(TIMEOUT_PARAM[self.fault]))
+        timeout = float(rospy.get_param(self.spec.timeout_param))
         t_f = self._wait("fault", lambda: self.fault_t, deadline)
 
         def hold():
@@ -100,12 +107,12 @@ class FaultInjection(unittest.TestCase):
                 (
                     s
                     for s in self.states
-                    if s[0] >= t_f and s[1] and s[2].startswith(EXPECTED_HOLD[self.fault])
+                    if s[0] >= t_f and s[1] and s[2].startswith(self.spec.holds)
                 ),
                 None,
             )
 
-        held = self._wait(f"{EXPECTED_HOLD[self.fault][0]!r} hold", hold, deadline)
+        held = self._wait(f"{self.spec.holds[0]!r} hold", hold, deadline)
         latency = held[0] - t_f
         allowed = timeout + 2.0 / rate + self.slack
         rospy.loginfo(f"{self.fault}: fault at {t_f:.3f} s, hold after {latency * 1e3:.1f} ms")
@@ -120,7 +127,7 @@ class FaultInjection(unittest.TestCase):
             self.assertLessEqual(latency, allowed, f"held {latency:.4f} s after the fault")
 
         def stale_belief():
-            stale, shown = STALE_BELIEF[self.fault]
+            stale, shown = self.spec.stale_belief
             return next(
                 (
                     b
@@ -130,7 +137,7 @@ class FaultInjection(unittest.TestCase):
                 None,
             )
 
-        if self.fault in STALE_BELIEF:  # a killed supervisor publishes no belief at all
+        if self.spec.stale_belief is not None:
             self._wait("belief listing the stale input", stale_belief, deadline)
 
         def resumed():

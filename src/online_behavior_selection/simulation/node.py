@@ -154,9 +154,7 @@ class WamSim:
         # 0: run until shutdown
         self.duration = float(_number_param("~duration", 0.0, 0.0, 1e6))
         self.params = load_world_params(world_file)
-        rate = rospy.get_param("~camera_rate", self.params.camera.rate_hz)
-        if not isinstance(rate, int | float) or not 0.0 <= rate <= 90.0:
-            raise ParamError(f"~camera_rate = {rate!r}: must be a number in [0, 90]")
+        rate = _number_param("~camera_rate", self.params.camera.rate_hz, 0.0, 90.0)
         self.params.camera.rate_hz = float(rate)
         if self.task not in ("drawer", "balls"):
             raise ParamError(f"~task = {self.task!r}: must be 'drawer' or 'balls'")
