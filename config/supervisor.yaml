@@ -11,6 +11,10 @@ tool_mass: 0.48             # kg
 tool_com: [0.0, 0.0, 0.08]   # m, in the sensor frame
 sensor_to_tool: [0.0, 0.0, 0.125]   # wam/tool origin in the sensor frame (URDF: TOOL_OFFSET)
 lowpass_cutoff_hz: 25.0      # first-order low-pass on the compensated wrench; 0 = off
+# Hz of HMM updates (A per update), each on the mean wrench of its cycle; 0 = one update per FT
+# sample (500 Hz). Off: at 30 Hz, 3 of 3 paired reactive drawer episodes that succeed per sample
+# failed (seeds 2 none, 1 and 11 light; README "Filter rate").
+filter_rate: 0.0
 tare_samples: 50             # samples averaged when taring (at start and on ~tare)
 ft_max_abs_reading: 1000.0   # N or N*m; larger raw components are rejected as sensor faults
 wrench_timeout: 0.1          # s without FT -> HOLD

@@ -1,6 +1,7 @@
 """The supervisor's core: filter, measurement models and selector, with no ROS in it.
 
-One `update` per processed wrench sample: predict with A, update with the FT likelihood and
+One `update` per filter cycle (the mean processed wrench of its samples, see
+wrench_processing.CycleAverager): predict with A, update with the FT likelihood and
 with the vision evidence that arrived since the previous update (each image is used once),
 then select. A decision names exactly one state, hence exactly one controller.
 """

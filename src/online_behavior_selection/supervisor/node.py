@@ -1,7 +1,7 @@
 """rospy wrapper around SupervisorCore: topics in, Belief and ControllerCommand out.
 
 Threads: rospy runs each subscription's callback on its own thread. The wrench callback owns
-the filter (one update per sample). The image callback classifies on its thread and hands the
+the filter (one update per filter cycle of samples). The image callback classifies on its thread and hands the
 result over under `_lock`, which is held only for the hand-over and the filter update itself,
 never across the classification.
 """
@@ -28,7 +28,7 @@ from online_behavior_selection.msg import Belief, ControllerCommand
 from .core import SupervisorCore, command_fields, hold_fields
 from .params import ParameterError, read_parameters, resolve_package_path
 from .task_spec import TaskFileError, load_task
-from .wrench_processing import WrenchPreprocessor, quaternion_to_matrix
+from .wrench_processing import CycleAverager, WrenchPreprocessor, quaternion_to_matrix
 
 # Lockstep publishes synchronously (queue_size=None) on purpose; rospy warns about it.
 warnings.filterwarnings("ignore", message="The publisher should be created with an explicit")
@@ -90,6 +90,7 @@ class SupervisorNode:
             p.tare_samples,
             p.ft_max_abs_reading,
         )
+        self.cycle = CycleAverager(1.0 / p.filter_rate if p.filter_rate > 0 else 0.0)
         self._lock = threading.Lock()
         self._R_base_tool = None
         self._last = {"wrench": None, "pose": None, "image": None}
@@ -221,17 +222,22 @@ class SupervisorNode:
         with self._lock:
             env = self.wrench_proc.process(raw, R, stamp)
             rejection = self.wrench_proc.last_rejection
+            decision = None
             if env is None:
-                decision = None
+                self.cycle.reset()  # taring: the next cycle starts with the first tared sample
             else:
-                decision = self.core.update(env, stamp)
-                self._last_decision = decision
-                self._update_seconds.append(time.perf_counter() - t_start)
+                cycle_mean = self.cycle.add(env, stamp)
+                if cycle_mean is not None:
+                    decision = self.core.update(cycle_mean, stamp)
+                    self._last_decision = decision
+                    self._update_seconds.append(time.perf_counter() - t_start)
         if rejection is not None:
             self._reject("wrench", f"{self.params.wrench_topic}: {rejection}")
         elif env is not None:
+            # every sample: the nodelet force-servoes on this topic at the FT rate
             self._publish_wrench(env, stamp_ros)
-            self._publish_decision(decision, stamp_ros)
+            if decision is not None:
+                self._publish_decision(decision, stamp_ros)
         else:
             self._publish_hold("taring the FT sensor", stamp_ros)
         self._ack_wrench(stamp_ros)

@@ -31,6 +31,7 @@ class SupervisorParams:
     tool_com: tuple
     sensor_to_tool: tuple
     lowpass_cutoff_hz: float
+    filter_rate: float
     tare_samples: int
     ft_max_abs_reading: float
     wrench_timeout: float
@@ -116,6 +117,7 @@ def read_parameters(get, namespace: str = "~") -> SupervisorParams:
         tool_com=vector3("tool_com", [0.0, 0.0, 0.0]),
         sensor_to_tool=vector3("sensor_to_tool", [0.0, 0.0, 0.0]),
         lowpass_cutoff_hz=number("lowpass_cutoff_hz", 25.0, 0.0, 1000.0),
+        filter_rate=number("filter_rate", 0.0, 0.0, 10000.0),
         tare_samples=number("tare_samples", 50, 1, 100000, integer=True),
         ft_max_abs_reading=number("ft_max_abs_reading", 1000.0, 1e-3, 1e6),
         wrench_timeout=number("wrench_timeout", 0.1, 1e-3, 10.0),

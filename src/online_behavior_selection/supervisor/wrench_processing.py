@@ -122,3 +122,44 @@ class WrenchPreprocessor:
         alpha = dt / (dt + tau)
         self._filtered = self._filtered + alpha * (w - self._filtered)
         return self._filtered
+
+
+class CycleAverager:
+    """Groups processed wrench samples into filter cycles of `period` seconds (sample stamps).
+
+    The FT sensor runs at 500 Hz, but A_ii = 0.95 says the state "changes slowly" only per
+    filter update: at 500 Hz it would mean a prior dwell of 40 ms, and the 25 Hz low-passed
+    samples are far from independent, so one sample's few nats would decide the MAP. One update
+    per cycle, on the mean of that cycle's samples, keeps both meanings. period 0: every sample
+    is a cycle. `add` returns the cycle's mean when the sample closes it, else None.
+    """
+
+    def __init__(self, period: float):
+        if not period >= 0 or not math.isfinite(period):
+            raise ValueError(f"cycle period must be >= 0, got {period}")
+        self.period = float(period)
+        self.reset()
+
+    def reset(self) -> None:
+        self._sum = np.zeros(6)
+        self._count = 0
+        self._close_at = None  # stamp that closes the current cycle; cycles tile time
+
+    def add(self, wrench, stamp: float):
+        if self.period == 0.0:
+            return np.asarray(wrench, dtype=float)
+        if self._close_at is None or stamp < self._close_at - 2 * self.period:
+            self.reset()  # first sample, or the clock went back (bag loop, sim reset)
+            self._close_at = stamp + self.period
+        self._sum += wrench
+        self._count += 1
+        if stamp < self._close_at - 1e-6:  # tolerance: stamps are rounded to nanoseconds
+            return None
+        mean = self._sum / self._count
+        self._sum = np.zeros(6)
+        self._count = 0
+        # the next boundary on the same grid, or a new grid after a gap of more than a cycle
+        self._close_at += self.period
+        if stamp >= self._close_at:
+            self._close_at = stamp + self.period
+        return mean

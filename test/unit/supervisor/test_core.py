@@ -97,6 +97,7 @@ def test_parameters_validated_with_names():
     params = {"task": "drawer_opening", "method": "reactive"}
     p = read_parameters(lambda k, d: params.get(k, d), "/supervisor/")
     assert p.task_file.endswith("drawer_opening.yaml")
+    assert p.filter_rate == 0.0  # one update per sample unless asked
     for bad, needle in [
         ({"method": "random"}, "/supervisor/method"),
         ({"task": "no_such_task"}, "/supervisor/task"),
@@ -104,6 +105,7 @@ def test_parameters_validated_with_names():
         ({"tool_com": [0, 0]}, "/supervisor/tool_com"),
         ({"lockstep": "yes"}, "/supervisor/lockstep"),
         ({"tare_samples": 2.5}, "/supervisor/tare_samples"),
+        ({"filter_rate": -30.0}, "/supervisor/filter_rate"),
     ]:
         merged = {**params, **bad}
         with pytest.raises(ParameterError, match=needle):

@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 from online_behavior_selection.supervisor.wrench_processing import (
+    CycleAverager,
     WrenchPreprocessor,
     quaternion_to_matrix,
 )
@@ -97,3 +98,58 @@ def test_impossible_readings_are_rejected_with_reason():
     assert "beyond" in p.last_rejection
     assert p.process([1.0, 0, 0, 0, 0, 0], np.eye(3), 0.004) is not None
     assert p.last_rejection is None
+
+
+def feed(averager, samples, rate=500.0, t0=10.0):
+    """(stamp, mean) of each cycle the samples close."""
+    out = []
+    for i, w in enumerate(samples):
+        mean = averager.add(np.asarray(w, dtype=float), t0 + i / rate)
+        if mean is not None:
+            out.append((t0 + i / rate, mean))
+    return out
+
+
+def test_cycles_tile_time_at_the_filter_rate():
+    # 2 s of 500 Hz samples into 30 Hz cycles: 60 cycles, not 500/18 = 27.8 per second
+    cycles = feed(CycleAverager(1 / 30), [np.zeros(6)] * 1000)
+    assert len(cycles) in (59, 60)
+    gaps = np.diff([t for t, _ in cycles])
+    assert np.all(np.abs(gaps - 1 / 30) < 0.0021)
+
+
+def test_cycle_mean_is_the_mean_of_its_own_samples():
+    # a step at sample 25: the first 10 ms cycle (samples 0-5) sees zeros only, the cycle
+    # holding the step sees the fraction of samples after it, later cycles the full step
+    samples = [np.zeros(6)] * 25 + [np.array([0, 0, -5.0, 0, 0, 0])] * 25
+    cycles = feed(CycleAverager(0.01), samples)
+    fz = [m[2] for _, m in cycles]
+    assert fz[0] == 0.0
+    assert fz[-1] == -5.0
+    assert any(-5.0 < f < 0.0 for f in fz)  # the straddling cycle is a true average
+    assert sorted(fz, reverse=True) == fz
+
+
+def test_period_zero_is_one_update_per_sample():
+    samples = [np.full(6, float(i)) for i in range(7)]
+    cycles = feed(CycleAverager(0.0), samples)
+    assert [m[0] for _, m in cycles] == list(range(7))
+
+
+def test_a_gap_or_a_clock_reset_starts_a_new_grid():
+    a = CycleAverager(0.1)
+    assert a.add(np.ones(6), 0.0) is None
+    assert a.add(np.ones(6), 0.1) is not None
+    # 5 s of silence: the next sample opens a fresh cycle instead of closing a stale one
+    assert a.add(np.full(6, 3.0), 5.0) is not None  # closes the grid point it passed
+    assert a.add(np.full(6, 3.0), 5.05) is None
+    np.testing.assert_allclose(a.add(np.full(6, 3.0), 5.1), 3.0)
+    # bag loop: time goes back 5 s
+    assert a.add(np.full(6, 7.0), 0.0) is None
+    np.testing.assert_allclose(a.add(np.full(6, 7.0), 0.1), 7.0)
+
+
+def test_bad_period_is_refused():
+    for bad in (-0.1, math.nan, math.inf):
+        with pytest.raises(ValueError, match="cycle period"):
+            CycleAverager(bad)
