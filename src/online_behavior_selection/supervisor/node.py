@@ -1,9 +1,9 @@
 """rospy wrapper around SupervisorCore: topics in, Belief and ControllerCommand out.
 
 Threads: rospy runs each subscription's callback on its own thread. The wrench callback owns
-the filter (one update per filter cycle of samples). The image callback classifies on its thread and hands the
-result over under `_lock`, which is held only for the hand-over and the filter update itself,
-never across the classification.
+the filter (one update per filter cycle, by default per sample). The image callback classifies
+on its thread and hands the result over under `_lock`, which is held only for the hand-over
+and the filter update itself, never across the classification.
 """
 
 from __future__ import annotations
