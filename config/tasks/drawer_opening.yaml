@@ -58,7 +58,12 @@ states:
       stiffness: [300, 300, 300, 15, 15, 15]
       hand_inflation: 0.35
   - name: handle_grasped
-    ft: {mean: [-5, 0, 0, 0, -0.1, 0]}
+    # The paper's mean is Fx = -5, Fz = 0. Here Fz is spread (std 3 N about -2): the fingers land
+    # on the bar while slide_down_to_handle still servoes Fz = -5, and pulling the rolling drawer
+    # reads about +1. With Fz = 0 +- 0.45 the pressed-and-pushing wrench (Fx -5.5, Fz -7.5) stayed
+    # front_plate_contact, and the slide pressed the bar without grasping: undisturbed seeds 3, 5,
+    # 8 failed that now succeed (README, "Handle model").
+    ft: {mean: [-5, 0, -2, 0, -0.1, 0], covariance_diagonal: [0.2, 0.2, 9.0, 0.05, 0.05, 0.05]}
     vision_class: front_plate_view
     controller:
       # The paper's text says "maintain Fz = -5 N" here, but its expected input is Fx = -5 N:
