@@ -22,6 +22,25 @@ def test_shipped_tasks_load(name):
     assert all(s.controller.name for s in task.states)
 
 
+@pytest.mark.parametrize(
+    "wrench, state",
+    [
+        # wrenches read in simulated episodes (benchmarks/bag_wrench_map.py), tool frame
+        ([0.2, 0.0, -0.2, 0.0, -0.05, 0.0], "free_space"),  # free space (vision splits pregrasp)
+        ([0.0, 0.2, -4.7, 0.05, 0.0, 0.0], "front_plate_contact"),  # pushing the plate
+        ([-5.5, 0.1, -7.5, 0.0, -0.1, 0.0], "handle_grasped"),  # landed on the bar, still pushing
+        ([-3.5, 0.3, 0.8, 0.03, -0.17, 0.09], "handle_grasped"),  # pulling the rolling drawer
+        ([-5.6, 0.1, 5.3, 0.06, -0.13, 0.2], "drawer_open"),  # pulling against the open stop
+    ],
+)
+def test_drawer_ft_models_name_the_measured_contacts(wrench, state):
+    task = load_task(TASKS / "drawer_opening.yaml")
+    ll = task.ft_model().log_likelihood(wrench)
+    best = task.state_names[int(np.argmax(ll))]
+    # free_space and pregrasp share the FT model
+    assert best == state or {best, state} == {"free_space", "pregrasp"}
+
+
 def test_drawer_task_has_the_papers_states_and_forces():
     task = load_task(TASKS / "drawer_opening.yaml")
     assert task.state_names == [
@@ -33,7 +52,9 @@ def test_drawer_task_has_the_papers_states_and_forces():
     ]
     by = {s.name: s for s in task.states}
     assert np.allclose(by["front_plate_contact"].ft_mean, [0, 0, -5, 0, 0, 0])
-    assert np.allclose(by["handle_grasped"].ft_mean, [-5, 0, 0, 0, -0.1, 0])
+    # the paper's Fx = -5 N and Ty = -0.1 N m; Fz spread about -2 N (see the task file)
+    assert np.allclose(by["handle_grasped"].ft_mean, [-5, 0, -2, 0, -0.1, 0])
+    assert np.isclose(by["handle_grasped"].ft_covariance[2, 2], 9.0)
     assert np.allclose(by["drawer_open"].ft_mean, [-5, 0, 5, 0, -0.1, 0])
     assert np.allclose(np.diag(by["free_space"].ft_covariance), [0.2] * 3 + [0.05] * 3)
     assert by["free_space"].controller.type == "ibvs"
