@@ -1,13 +1,16 @@
 #!/usr/bin/env python3
 """Figures of one recorded episode bag (no ROS; rosbags): the processed wrench and the MAP state.
 
-  benchmarks/bag_wrench_map.py EPISODE.bag [--window 2.0]
+  benchmarks/bag_wrench_map.py EPISODE.bag [--window 2.0] [--trace T0 T1]
 
 Prints, per window of simulated time: the std and mean of the supervisor's processed force
 (/supervisor/wrench, Fx Fy Fz), how many times the MAP state changed (/supervisor/belief), and the
 true phase (/sim/ground_truth/phase) at the window's middle; then per true phase the mean and
-std of the whole processed wrench. Bags from `python -m online_behavior_selection.evaluation.episode
-... --bag` have all three topics. Run with the package's interpreter (`source tools/env.sh`).
+std of the whole processed wrench. With --trace, instead, every Belief between T0 and T1 s (from
+the first wrench): MAP, probabilities and FT log-likelihoods, and the tool-frame velocity from
+/wam/pose over the preceding 50 ms. Bags from
+`python -m online_behavior_selection.evaluation.episode ... --bag` have all these topics. Run
+with the package's interpreter (`source tools/env.sh`).
 """
 
 import argparse
@@ -18,6 +21,7 @@ import pathlib
 import numpy as np
 from rosbags.highlevel import AnyReader
 from rosbags.typesys import Stores, get_types_from_msg, get_typestore
+from scipy.spatial.transform import Rotation
 
 MSG_DIR = pathlib.Path(__file__).resolve().parents[1] / "msg"
 
@@ -27,14 +31,15 @@ def _stamp(msg):
 
 
 def read(bag):
-    """(wrench rows [t, Fx, Fy, Fz, Tx, Ty, Tz], MAP changes [(t, state)], phases [(t, phase)])."""
+    """(wrench rows [t, Fx, Fy, Fz, Tx, Ty, Tz], MAP changes [(t, state)], phases [(t, phase)],
+    beliefs [(t, map_state, probabilities, ft_log_likelihood)], poses [(t, p, R)])."""
     store = get_typestore(Stores.ROS1_NOETIC)
     store.register(
         get_types_from_msg(
             (MSG_DIR / "Belief.msg").read_text(), "online_behavior_selection/msg/Belief"
         )
     )
-    wrench, map_changes, phases = [], [], []
+    wrench, map_changes, phases, beliefs, poses = [], [], [], [], []
     with AnyReader([pathlib.Path(bag)], default_typestore=store) as reader:
         for conn, t, raw in reader.messages():
             if conn.topic == "/supervisor/wrench":
@@ -43,15 +48,21 @@ def read(bag):
                 wrench.append([_stamp(m), f.x, f.y, f.z, tq.x, tq.y, tq.z])
             elif conn.topic == "/supervisor/belief":
                 m = reader.deserialize(raw, conn.msgtype)
+                beliefs.append((_stamp(m), m.map_state, m.probabilities, m.ft_log_likelihood))
                 if not map_changes or map_changes[-1][1] != m.map_state:
                     map_changes.append((_stamp(m), m.map_state))
+            elif conn.topic == "/wam/pose":
+                m = reader.deserialize(raw, conn.msgtype)
+                p, q = m.pose.position, m.pose.orientation
+                R = Rotation.from_quat([q.x, q.y, q.z, q.w]).as_matrix()
+                poses.append((_stamp(m), np.array([p.x, p.y, p.z]), R))
             elif conn.topic == "/sim/ground_truth/phase":
                 m = reader.deserialize(raw, conn.msgtype)
                 if not phases or phases[-1][1] != m.data:
                     phases.append((t * 1e-9, m.data))
     if not wrench or not phases:
         raise SystemExit(f"{bag}: needs /supervisor/wrench and /sim/ground_truth/phase")
-    return np.array(wrench), map_changes, phases
+    return np.array(wrench), map_changes, phases, beliefs, poses
 
 
 def phase_at(phases, t):
@@ -59,13 +70,35 @@ def phase_at(phases, t):
     return phases[max(i, 0)][1]
 
 
+def trace(beliefs, poses, t0, start, stop):
+    """Each belief in [start, stop) s after t0, with the tool-frame velocity of the last 50 ms."""
+    pose_t = [p[0] for p in poses]
+    for t, map_state, probabilities, ft_ll in beliefs:
+        if not start <= t - t0 < stop:
+            continue
+        v = np.full(3, np.nan)
+        j = bisect.bisect_right(pose_t, t) - 1
+        i = bisect.bisect_left(pose_t, t - 0.05)
+        if 0 <= i < j:
+            (ta, pa, _), (tb, pb, R) = poses[i], poses[j]
+            v = R.T @ (pb - pa) / (tb - ta)
+        print(
+            f"{t - t0:7.3f} {map_state:20s} p {np.round(probabilities, 2)} "
+            f"ft_ll {np.round(ft_ll, 1)} v_tool {np.round(1e3 * v, 1)} mm/s"
+        )
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("bag")
     ap.add_argument("--window", type=float, default=2.0, help="s of simulated time")
+    ap.add_argument("--trace", type=float, nargs=2, metavar=("T0", "T1"), help="s from start")
     a = ap.parse_args()
-    w, map_changes, phases = read(a.bag)
+    w, map_changes, phases, beliefs, poses = read(a.bag)
     t0 = w[0, 0]
+    if a.trace:
+        trace(beliefs, poses, t0, *a.trace)
+        return
     np.set_printoptions(precision=2, suppress=True)
     print("window_s  force_std(Fx Fy Fz)  force_mean(Fx Fy Fz)  MAP_changes  true_phase")
     for start in np.arange(0.0, w[-1, 0] - t0, a.window):
