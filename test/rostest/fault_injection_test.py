@@ -113,8 +113,9 @@ class FaultInjection(unittest.TestCase):
         for (t0, _), (t1, v1) in itertools.pairwise(self.commands):
             if t1 < t_f:
                 continue
-            if stopped is None and (t1 - t0 > 4 * period or v1 == 0.0):
-                stopped = t0 if t1 - t0 > 4 * period else t1
+            gap = t1 - t0 > 4 * period
+            if stopped is None and (gap or v1 == 0.0):
+                stopped = t0 if gap else t1
             if stopped is not None and t1 > stopped and v1 > 0.0:
                 return stopped, t1
         return None
@@ -201,6 +202,9 @@ class FaultInjection(unittest.TestCase):
                 deadline,
             )
             self.assertAlmostEqual(fresh[3], 1.0, places=6)
+        self._assert_outputs_sound()
+
+    def _assert_outputs_sound(self):
         with self.lock:
             self.assertTrue(all(s[3] for s in self.states), "non-finite joint velocities")
             for b in self.beliefs:
@@ -225,10 +229,7 @@ class FaultInjection(unittest.TestCase):
             return next((s for s in self.states if s[0] >= resumed and not s[1]), None)
 
         self._wait("controller running again", running, deadline)
-        with self.lock:
-            self.assertTrue(all(s[3] for s in self.states), "non-finite joint velocities")
-            for b in self.beliefs:
-                self.assertAlmostEqual(b[3], 1.0, places=6)
+        self._assert_outputs_sound()
 
 
 if __name__ == "__main__":
