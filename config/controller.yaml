@@ -46,6 +46,7 @@ ball_servo:
   force_guard: 8.0           # N, |F| above it stops the descent
   detection_timeout: 0.5     # s, older detections are ignored
   descend_within: 0.03       # m, the tool descends only once over its target
+  approach_height: 0.2       # m, tool origin above the ball while off target (fingertips clear the rim; in reach)
   target_memory: 5.0         # s, a ball that left the view is still servoed on (base frame)
   same_ball: 0.04            # m, detections farther from the remembered ball are other balls
   ball_radius: 0.0335        # m, depth from apparent size when a detection has no 3-D position

@@ -44,7 +44,9 @@ states:
     vision_class: view_steep
     controller: {name: ibvs_to_top_down, type: ibvs, target_view: top_down, hand_inflation: 0.0}
   - name: top_down
-    ft: {mean: [0, 0, 0, 0, 0, 0]}
+    # Free space with the tool pointing down reads Fx -1.7 N, Fz +0.7 N (ball seed 1 bag,
+    # session 5): the phantom of the shipped tool_mass (config/supervisor.yaml, KNOWN WRONG).
+    ft: {mean: [-1.7, 0, 0.7, 0, 0, 0]}
     vision_class: top_down        # top-down views, balls at various places and heights
     controller:
       name: descend_behind_closest_ball
@@ -55,15 +57,21 @@ states:
       stiffness: [300, 300, 300, 15, 15, 15]
       hand_inflation: 0.21        # pre-curled: fingertips 63 mm ahead, 87 mm below the tool
   - name: pushing_down
-    ft: {mean: [0, 0, -4, 0, 0, 0]}   # paper -5; see description
+    # Sliding on the floor reads Fx -3.8 +- 1.0 N (fingertip friction, the ball pushed ahead),
+    # Fz -2.6 +- 1.3 N (the 3 N servo; ball seed 1 bag, session 5). Paper (0, 0, -5).
+    ft: {mean: [-4, 0, -3, 0, 0, 0]}
     vision_class: top_down
     controller:
       name: push_toward_front_plate
       type: impedance
+      # The slide is a force servo on Fx toward the plate's -8 N (0.004 m/s/N: 3 cm/s in free
+      # space, slower against the floor's friction, stopped pressing 8 N on the plate or a ball
+      # pinched against it). A speed along tool x instead stops where speed x damping + deadband
+      # balance (4 N at 3 cm/s): short of the plate model, so the MAP never reached it (session 5).
       motion_direction: [1, 0, 0]
-      speed: 0.03
-      desired_wrench: [0, 0, -3, 0, 0, 0]   # paper -5; see description
-      servo_axes: [fz]
+      speed: 0.0
+      desired_wrench: [-8, 0, -3, 0, 0, 0]   # paper -5; see description
+      servo_axes: [fx, fz]
       stiffness: [300, 300, 300, 15, 15, 15]
       hand_inflation: 0.21        # paper: half inflated; the pre-curl of the descent
   - name: pushing_front_plate
@@ -76,6 +84,7 @@ states:
       type: impedance
       motion_direction: [0, 0, -1]
       speed: 0.03                 # recipe: rise at 3 cm/s
+      motion_delay: 1.5           # recipe: squeeze, then rise once the fingers have closed
       desired_wrench: [-8, 0, 0, 0, 0, 0]   # paper -5; see description
       servo_axes: [fx]
       stiffness: [300, 300, 300, 15, 15, 15]

@@ -141,7 +141,16 @@ ControlResult BallServoController::compute(const RobotState& state, const Vector
     twist.head<2>() = v_xy;
     out.error_norm = error_xy.norm();  // m, horizontal
     const bool guarded = wrench.head<3>().norm() > params_.force_guard;
-    if (!guarded && out.error_norm <= params_.descend_within) twist[2] = -cmd_.speed;
+    if (out.error_norm <= params_.descend_within) {
+      if (!guarded) twist[2] = -cmd_.speed;
+    } else {
+      // Off target: come down to the approach height above the ball, so the horizontal servo
+      // runs where the arm can reach with the tool pointing down (not at the start pose's
+      // height). Never up: a brief switch here from the slide must not lift the hand.
+      const double z_error =
+          last_ball_.z() + params_.approach_height - state.tool.translation().z();
+      if (!guarded) twist[2] = std::clamp(params_.xy_gain * z_error, -cmd_.speed, 0.0);
+    }
   }
   // Force-servoed axes are tool-frame components: replace those.
   Vector6d tool_twist;

@@ -141,6 +141,48 @@ TEST(BallServo, ServoesOnTheLastBallSeenAndDescendsOnlyOverIt) {
   EXPECT_LT(r.end.translation().z(), start_z - 0.05);  // descended once over it
 }
 
+TEST(BallServo, ComesToTheApproachHeightWhileOffTargetAndDescendsOnlyOverIt) {
+  // A ball 0.2 m to the side and 0.45 m down: the tool comes down to approach_height above it
+  // while centring, not below it, then descends once within descend_within.
+  auto kin = loadKinematics();
+  const oc::BallServoParams defaults;
+  oc::ControllerCore core(*kin, oc::CoreParams(), {});
+  Inputs in;
+  in.q = ballStart();
+  in.command = ballCommand(0.05);
+  in.have_command = true;
+  const Eigen::Isometry3d start = kin->toolPose(in.q);
+  const Eigen::Vector3d ball = start.translation() + Eigen::Vector3d(0.2, 0.0, -0.45);
+  const oc::CameraIntrinsics camera = testCamera();
+  oc::BallDetectionSet seen;  // 3-D detection of the ball in the camera frame, every tick
+  seen.balls.resize(1);
+  double lowest_off_target = INFINITY, lowest = INFINITY, min_error = INFINITY;
+  double height_on_arrival = NAN;  // above the ball, when first within descend_within
+  for (int k = 0; k * 0.002 < 12.0; ++k) {
+    oc::TickInputs ti = in.at(k * 0.002);
+    seen.time = k * 0.002;
+    seen.balls[0].p_camera = kin->cameraPose(in.q).inverse() * ball;
+    ti.balls = &seen;
+    ti.camera = &camera;
+    const oc::TickOutput out = core.tick(ti);
+    ASSERT_FALSE(out.holding) << out.hold_reason;
+    in.q += out.qdot * 0.002;
+    const Eigen::Vector3d p = kin->toolPose(in.q).translation();
+    const double error = (p - ball).head<2>().norm();
+    const double height = p.z() - ball.z();
+    min_error = std::min(min_error, error);
+    if (std::isnan(height_on_arrival) && error <= defaults.descend_within)
+      height_on_arrival = height;
+    lowest = std::min(lowest, height);
+    if (error > defaults.descend_within + 0.005)
+      lowest_off_target = std::min(lowest_off_target, height);
+  }
+  EXPECT_LT(min_error, 5e-3);
+  EXPECT_LT(height_on_arrival, 0.45 - 0.1);  // came down while centring, from 0.45 m above
+  EXPECT_GT(lowest_off_target, defaults.approach_height - 0.01);
+  EXPECT_LT(lowest, defaults.approach_height - 0.1);  // descended once over it
+}
+
 TEST(BallServo, NoBallNoDescent) {
   auto kin = loadKinematics();
   oc::ControllerCore core(*kin, oc::CoreParams(), {});

@@ -82,8 +82,9 @@ def test_each_decision_names_one_controller_and_sequence_counts_changes():
     task = load_task(TASKS / "ball_grasping.yaml")
     core = SupervisorCore(task, "reactive")
     seqs = []
-    for wrench in ([0, 0, 0, 0, 0, 0], [0, 0, -5, 0, 0, 0], [-5, 0, 0, 0, 0, 0]):
-        d = drive(core, wrench, 30)
+    means = {s.name: s.ft_mean for s in task.states}
+    for state in ("view_front", "pushing_down", "pushing_front_plate"):
+        d = drive(core, list(means[state]), 30)
         fields = command_fields(
             task.states[d.selected_index].controller, task.state_names[d.selected_index]
         )
