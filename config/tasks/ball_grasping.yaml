@@ -10,9 +10,9 @@ description: >
   doc/simulation.md, test/unit/simulation/test_sim_ball_pickup.py): the hand goes down with the
   fingers pre-curled (inflation 0.21, tips ahead of and below the tool origin) with the tool
   origin 0.13 m behind the ball, not centred on it, so the curling fingertips get under the
-  ball; it slides toward the plate pressing 3 N down (recipe 2 N; the paper's 5 N model moved
-  to 4 N so that the pressed floor is told apart from free space, mean 0, in the FT noise), and
-  it lifts at inflation 0.7 (fully inflated fingers curl past the ball) pushing 8 N toward the
+  ball; it comes down to 0.2 m above the ball before centring over it (in reach pointing down);
+  it slides toward the plate pressing 3 N down (recipe 2 N) by a force servo toward the plate's
+  8 N, and it lifts at inflation 0.7 (fully inflated fingers curl past the ball) pushing 8 N toward the
   plate (5 N lets the hand back off as the fingers close); the plate-contact model is at
   Fx = -8 N so that fingertip friction on the floor (a few N of -Fx) does not read as the plate.
 frame_convention: >
