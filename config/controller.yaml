@@ -47,6 +47,7 @@ ball_servo:
   detection_timeout: 0.5     # s, older detections are ignored
   descend_within: 0.03       # m, the tool descends only once over its target
   approach_height: 0.2       # m, tool origin above the ball while off target (fingertips clear the rim; in reach)
+  approach_band: 0.05        # m, below approach_height - this and off target: rise before moving sideways
   target_memory: 5.0         # s, a ball that left the view is still servoed on (base frame)
   same_ball: 0.04            # m, detections farther from the remembered ball are other balls
   ball_radius: 0.0335        # m, depth from apparent size when a detection has no 3-D position

@@ -83,7 +83,10 @@ states:
       name: grasp_and_lift
       type: impedance
       motion_direction: [0, 0, -1]
-      speed: 0.03                 # recipe: rise at 3 cm/s
+      # The recipe rises at 3 cm/s. The admittance yields (F - 1 N deadband) / 100 N s/m to the
+      # load along the lift: the pinched ball drags the hand down with Fz +3.5 N (ball seed 1
+      # bag, session 5), and at 3 cm/s it rose at 5 mm/s. 5.5 cm/s leaves the recipe's 3 cm/s.
+      speed: 0.055
       motion_delay: 1.5           # recipe: squeeze, then rise once the fingers have closed
       desired_wrench: [-8, 0, 0, 0, 0, 0]   # paper -5; see description
       servo_axes: [fx]

@@ -144,12 +144,19 @@ ControlResult BallServoController::compute(const RobotState& state, const Vector
     if (out.error_norm <= params_.descend_within) {
       if (!guarded) twist[2] = -cmd_.speed;
     } else {
-      // Off target: come down to the approach height above the ball, so the horizontal servo
-      // runs where the arm can reach with the tool pointing down (not at the start pose's
-      // height). Never up: a brief switch here from the slide must not lift the hand.
-      const double z_error =
-          last_ball_.z() + params_.approach_height - state.tool.translation().z();
-      if (!guarded) twist[2] = std::clamp(params_.xy_gain * z_error, -cmd_.speed, 0.0);
+      // Off target: go to the approach height above the ball, so the horizontal servo runs
+      // where the arm reaches with the tool pointing down (not at the start pose's height), and
+      // above the other balls and the drawer's walls. Low in the drawer and farther than
+      // 2 descend_within off, rise first (no horizontal motion): sweeping there drags the
+      // fingers through the balls, and a brief switch here from the slide must not pull the hand
+      // back along the floor.
+      const double height = state.tool.translation().z() - last_ball_.z();
+      double v_z =
+          std::clamp(params_.xy_gain * (params_.approach_height - height), -cmd_.speed, cmd_.speed);
+      if (guarded) v_z = std::max(v_z, 0.0);
+      twist[2] = v_z;
+      const bool low = height < params_.approach_height - params_.approach_band;
+      if (low && out.error_norm > 2.0 * params_.descend_within) twist.head<2>().setZero();
     }
   }
   // Force-servoed axes are tool-frame components: replace those.

@@ -99,6 +99,7 @@ std::string validateParams(const CoreParams& p) {
       positive("ball_servo/detection_timeout", p.ball.detection_timeout),
       positive("ball_servo/descend_within", p.ball.descend_within),
       positive("ball_servo/approach_height", p.ball.approach_height),
+      positive("ball_servo/approach_band", p.ball.approach_band),
       non_negative("ball_servo/target_memory", p.ball.target_memory),
       positive("ball_servo/same_ball", p.ball.same_ball),
       positive("ball_servo/ball_radius", p.ball.ball_radius),

@@ -40,11 +40,12 @@ class ImpedanceController {
 // horizontal servo of the tool origin to the closest ball plus the command's target_offset (tool
 // frame, horizontal part; 3-D ball from the detector, or from the apparent radius when its depth
 // is missing). It descends only within descend_within of the target; off target, it servoes the
-// tool origin down to approach_height above the ball (reachable pointing down; never up). Turning
-// the tool down far from the ball swings the camera off the balls, so the last ball seen (base
-// frame) is servoed on for target_memory; while remembered, detections farther than same_ball from
-// it (another ball, once the servoed one is under the hand) are not switched to. Flagged wrench
-// axes are force-servoed as above.
+// tool origin to approach_height above the ball (reachable pointing down), and when lower than
+// approach_height - approach_band and more than 2 descend_within off, it rises before moving
+// sideways. Turning the tool down far from the ball swings the camera off the balls, so the last
+// ball seen (base frame) is servoed on for target_memory; while remembered, detections farther than
+// same_ball from it (another ball, once the servoed one is under the hand) are not switched to.
+// Flagged wrench axes are force-servoed as above.
 class BallServoController {
  public:
   BallServoController(const BallServoParams& ball, const ImpedanceParams& impedance)

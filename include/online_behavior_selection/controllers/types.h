@@ -60,6 +60,7 @@ struct BallServoParams {
   double detection_timeout = 0.5;  // s, older detections are not servoed on
   double descend_within = 0.03;    // m, no descent while the horizontal error is larger
   double approach_height = 0.2;    // m, tool origin above the ball centre while off target
+  double approach_band = 0.05;     // m, lower than approach_height - this: rise before moving
   double target_memory = 5.0;      // s, a ball lost from view is servoed on (base frame) this long
   double same_ball = 0.04;         // m, a detection this near the remembered ball is that ball
   double ball_radius = 0.0335;     // m, depth from apparent radius when 3-D is missing

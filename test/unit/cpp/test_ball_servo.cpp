@@ -183,6 +183,43 @@ TEST(BallServo, ComesToTheApproachHeightWhileOffTargetAndDescendsOnlyOverIt) {
   EXPECT_LT(lowest, defaults.approach_height - 0.1);  // descended once over it
 }
 
+TEST(BallServo, LowInTheDrawerAndOffTargetItRisesBeforeMovingSideways) {
+  // A ball 0.2 m to the side at the tool's height minus 0.1 m (after a lift, say): no horizontal
+  // motion until the tool is back within approach_band of approach_height, then it centres.
+  auto kin = loadKinematics();
+  const oc::BallServoParams defaults;
+  oc::ControllerCore core(*kin, oc::CoreParams(), {});
+  Inputs in;
+  in.q = ballStart();
+  in.command = ballCommand(0.05);
+  in.have_command = true;
+  const Eigen::Isometry3d start = kin->toolPose(in.q);
+  const Eigen::Vector3d ball = start.translation() + Eigen::Vector3d(0.2, 0.0, -0.1);
+  const oc::CameraIntrinsics camera = testCamera();
+  oc::BallDetectionSet seen;
+  seen.balls.resize(1);
+  double sideways_while_low = 0.0, min_error = INFINITY;
+  bool risen = false;  // once within approach_band of approach_height
+  for (int k = 0; k * 0.002 < 10.0; ++k) {
+    oc::TickInputs ti = in.at(k * 0.002);
+    seen.time = k * 0.002;
+    seen.balls[0].p_camera = kin->cameraPose(in.q).inverse() * ball;
+    ti.balls = &seen;
+    ti.camera = &camera;
+    const oc::TickOutput out = core.tick(ti);
+    ASSERT_FALSE(out.holding) << out.hold_reason;
+    in.q += out.qdot * 0.002;
+    const Eigen::Vector3d p = kin->toolPose(in.q).translation();
+    min_error = std::min(min_error, (p - ball).head<2>().norm());
+    risen = risen || p.z() - ball.z() >= defaults.approach_height - defaults.approach_band;
+    if (!risen)
+      sideways_while_low = std::max(sideways_while_low, (p - start.translation()).head<2>().norm());
+  }
+  // turning the tool to point down moves the tool origin a few centimetres by itself
+  EXPECT_LT(sideways_while_low, 0.04);
+  EXPECT_LT(min_error, 5e-3);
+}
+
 TEST(BallServo, NoBallNoDescent) {
   auto kin = loadKinematics();
   oc::ControllerCore core(*kin, oc::CoreParams(), {});
