@@ -10,8 +10,9 @@ File format (doc/simulation.md):
 
 Conditions: time (s, sim time >=), ee_within (m, tool in front of the drawer plate within),
 first_pull (true: the hand pulls the drawer for the first time), ball_grasped (n: the n-th
-grasp of any ball has happened), balls_removed (n: exactly n balls are out of the drawer),
-ee_over_drawer (true: tool above the drawer's open interior).
+grasp of any ball has happened; a grasp counts once held 0.2 s, GraspCounter), balls_removed
+(n: exactly n balls are out of the drawer), ee_over_drawer (true: tool above the drawer's open
+interior).
 Actions: push_ee {force[3] world N, duration, body: hand|wrist}, hold_drawer {duration | n_pulls,
 max_force}, pull_ball_from_hand {force, duration}, push_drawer_closed {force, duration},
 occlude_camera {duration}, ft_bias {wrench[6]}, silence_topic {topic, duration}.
@@ -43,6 +44,35 @@ ACTIONS = (
     "unload_nodelet",
 )
 PROCESS_FAULTS = ("kill_node", "unload_nodelet")
+
+
+class GraspCounter:
+    """Grasps of balls (the ball_grasped condition), debounced: a grasp counts once a ball has
+    been held for hold_s, and a release shorter than regrasp_gap_s continues the same grasp.
+    Counted per contact step, a closing soft hand gave three grasps of one ball within 0.16 s,
+    so the strong scenario's one push after a grasp came three times (ball pilot, session 5)."""
+
+    def __init__(self, hold_s=0.2, regrasp_gap_s=0.5):
+        self.hold_s = hold_s
+        self.regrasp_gap_s = regrasp_gap_s
+        self.count = 0
+        self._held_since = {}  # ball -> time the current hold began
+        self._counted = set()  # balls whose current grasp has been counted
+        self._released_at = {}  # ball -> time its last hold ended
+
+    def update(self, t, grasped):
+        for ball in list(self._held_since):
+            if ball not in grasped:
+                del self._held_since[ball]
+                self._released_at[ball] = t
+        for ball in grasped:
+            if ball not in self._held_since:
+                self._held_since[ball] = t
+                if t - self._released_at.get(ball, -math.inf) >= self.regrasp_gap_s:
+                    self._counted.discard(ball)  # a new grasp, not the same one resumed
+            if ball not in self._counted and t - self._held_since[ball] >= self.hold_s:
+                self._counted.add(ball)
+                self.count += 1
 
 
 def _check_action(c, name):
@@ -157,14 +187,17 @@ class ScenarioRunner:
         self.active = []  # [action, start, end]
         self._pulls = ground_truth.PullTracker()
         self.first_pull_seen = False
-        self.grasp_count = 0
-        self._grasped = set()
+        self._grasps = GraspCounter()
         self.fired_log = []
         self.ft_bias = np.zeros(6)
 
     @property
     def pull_count(self):
         return self._pulls.count
+
+    @property
+    def grasp_count(self):
+        return self._grasps.count
 
     def _condition(self, key, value, t, contacts):
         w = self.world
@@ -194,8 +227,7 @@ class ScenarioRunner:
         grasped = {
             i for i in range(len(w.ball_bodies)) if ground_truth.ball_grasped(w, contacts, i)
         }
-        self.grasp_count += len(grasped - self._grasped)
-        self._grasped = grasped
+        self._grasps.update(t, grasped)
 
     def step(self, t, contacts):
         """Update triggers at time t; returns the effects for this step (see Effects)."""

@@ -7,7 +7,11 @@ import pytest
 
 from online_behavior_selection.simulation import ground_truth
 from online_behavior_selection.simulation.params import ParamError
-from online_behavior_selection.simulation.scenario import ScenarioRunner, load_scenario
+from online_behavior_selection.simulation.scenario import (
+    GraspCounter,
+    ScenarioRunner,
+    load_scenario,
+)
 from online_behavior_selection.simulation.world import World
 
 SCENARIOS = pathlib.Path(__file__).resolve().parents[3] / "config" / "scenarios"
@@ -99,3 +103,33 @@ def test_scenario_for_the_other_task_is_refused(params):
     world = World(params, "balls", seed=0)
     with pytest.raises(ParamError, match="task"):
         ScenarioRunner(load_scenario(SCENARIOS / "drawer_light.yaml"), world)
+
+
+def test_grasp_counter_counts_held_grasps_not_contact_flicker():
+    dt = 0.002
+    c = GraspCounter(hold_s=0.2, regrasp_gap_s=0.5)
+    t = 0.0
+    # a closing hand: ball 1 held and lost every few steps for 0.3 s, never 0.2 s at a time
+    for k in range(150):
+        c.update(t, {1} if k % 20 < 15 else set())
+        t += dt
+    assert c.count == 0
+    for _ in range(150):  # then held 0.3 s: one grasp
+        c.update(t, {1})
+        t += dt
+    assert c.count == 1
+    for k in range(100):  # short releases (< 0.5 s) and re-holds: the same grasp
+        c.update(t, {1} if k % 50 < 40 else set())
+        t += dt
+    assert c.count == 1
+    for _ in range(300):  # released 0.6 s, then held again 0.3 s: a second grasp
+        c.update(t, set())
+        t += dt
+    for _ in range(150):
+        c.update(t, {1})
+        t += dt
+    assert c.count == 2
+    for _ in range(150):  # another ball held while the first is: a third
+        c.update(t, {1, 2})
+        t += dt
+    assert c.count == 3
