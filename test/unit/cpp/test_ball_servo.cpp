@@ -97,6 +97,34 @@ BallRun run(bool with_depth, double floor_z,
   return r;
 }
 
+// Servoes on one ball at `ball_offset` from the start tool position (base frame), detected in
+// 3-D every tick, for `seconds`; calls on_tick(tool position, ball) after each tick.
+template <typename OnTick>
+void servoOnOneBall(const Eigen::Vector3d& ball_offset, double seconds, OnTick on_tick) {
+  auto kin = loadKinematics();
+  oc::ControllerCore core(*kin, oc::CoreParams(), {});
+  Inputs in;
+  in.q = ballStart();
+  in.command = ballCommand(0.05);
+  in.have_command = true;
+  const Eigen::Vector3d ball = kin->toolPose(in.q).translation() + ball_offset;
+  const oc::CameraIntrinsics camera = testCamera();
+  oc::BallDetectionSet seen;
+  seen.balls.resize(1);
+  for (int k = 0; k * 0.002 < seconds; ++k) {
+    oc::TickInputs ti = in.at(k * 0.002);
+    seen.time = k * 0.002;
+    seen.balls[0].p_camera = kin->cameraPose(in.q).inverse() * ball;
+    ti.balls = &seen;
+    ti.camera = &camera;
+    const oc::TickOutput out = core.tick(ti);
+    EXPECT_FALSE(out.holding) << out.hold_reason;
+    if (out.holding) return;
+    in.q += out.qdot * 0.002;
+    on_tick(kin->toolPose(in.q).translation(), ball);
+  }
+}
+
 }  // namespace
 
 TEST(BallServo, PointsDownDescendsAndCentresOverTheClosestBall) {
@@ -144,39 +172,20 @@ TEST(BallServo, ServoesOnTheLastBallSeenAndDescendsOnlyOverIt) {
 TEST(BallServo, ComesToTheApproachHeightWhileOffTargetAndDescendsOnlyOverIt) {
   // A ball 0.2 m to the side and 0.45 m down: the tool comes down to approach_height above it
   // while centring, not below it, then descends once within descend_within.
-  auto kin = loadKinematics();
   const oc::BallServoParams defaults;
-  oc::ControllerCore core(*kin, oc::CoreParams(), {});
-  Inputs in;
-  in.q = ballStart();
-  in.command = ballCommand(0.05);
-  in.have_command = true;
-  const Eigen::Isometry3d start = kin->toolPose(in.q);
-  const Eigen::Vector3d ball = start.translation() + Eigen::Vector3d(0.2, 0.0, -0.45);
-  const oc::CameraIntrinsics camera = testCamera();
-  oc::BallDetectionSet seen;  // 3-D detection of the ball in the camera frame, every tick
-  seen.balls.resize(1);
   double lowest_off_target = INFINITY, lowest = INFINITY, min_error = INFINITY;
   double height_on_arrival = NAN;  // above the ball, when first within descend_within
-  for (int k = 0; k * 0.002 < 12.0; ++k) {
-    oc::TickInputs ti = in.at(k * 0.002);
-    seen.time = k * 0.002;
-    seen.balls[0].p_camera = kin->cameraPose(in.q).inverse() * ball;
-    ti.balls = &seen;
-    ti.camera = &camera;
-    const oc::TickOutput out = core.tick(ti);
-    ASSERT_FALSE(out.holding) << out.hold_reason;
-    in.q += out.qdot * 0.002;
-    const Eigen::Vector3d p = kin->toolPose(in.q).translation();
-    const double error = (p - ball).head<2>().norm();
-    const double height = p.z() - ball.z();
-    min_error = std::min(min_error, error);
-    if (std::isnan(height_on_arrival) && error <= defaults.descend_within)
-      height_on_arrival = height;
-    lowest = std::min(lowest, height);
-    if (error > defaults.descend_within + 0.005)
-      lowest_off_target = std::min(lowest_off_target, height);
-  }
+  servoOnOneBall(Eigen::Vector3d(0.2, 0.0, -0.45), 12.0,
+                 [&](const Eigen::Vector3d& p, const Eigen::Vector3d& ball) {
+                   const double error = (p - ball).head<2>().norm();
+                   const double height = p.z() - ball.z();
+                   min_error = std::min(min_error, error);
+                   if (std::isnan(height_on_arrival) && error <= defaults.descend_within)
+                     height_on_arrival = height;
+                   lowest = std::min(lowest, height);
+                   if (error > defaults.descend_within + 0.005)
+                     lowest_off_target = std::min(lowest_off_target, height);
+                 });
   EXPECT_LT(min_error, 5e-3);
   EXPECT_LT(height_on_arrival, 0.45 - 0.1);  // came down while centring, from 0.45 m above
   EXPECT_GT(lowest_off_target, defaults.approach_height - 0.01);
@@ -186,35 +195,17 @@ TEST(BallServo, ComesToTheApproachHeightWhileOffTargetAndDescendsOnlyOverIt) {
 TEST(BallServo, LowInTheDrawerAndOffTargetItRisesBeforeMovingSideways) {
   // A ball 0.2 m to the side at the tool's height minus 0.1 m (after a lift, say): no horizontal
   // motion until the tool is back within approach_band of approach_height, then it centres.
-  auto kin = loadKinematics();
   const oc::BallServoParams defaults;
-  oc::ControllerCore core(*kin, oc::CoreParams(), {});
-  Inputs in;
-  in.q = ballStart();
-  in.command = ballCommand(0.05);
-  in.have_command = true;
-  const Eigen::Isometry3d start = kin->toolPose(in.q);
-  const Eigen::Vector3d ball = start.translation() + Eigen::Vector3d(0.2, 0.0, -0.1);
-  const oc::CameraIntrinsics camera = testCamera();
-  oc::BallDetectionSet seen;
-  seen.balls.resize(1);
+  const Eigen::Vector3d start = loadKinematics()->toolPose(ballStart()).translation();
   double sideways_while_low = 0.0, min_error = INFINITY;
   bool risen = false;  // once within approach_band of approach_height
-  for (int k = 0; k * 0.002 < 10.0; ++k) {
-    oc::TickInputs ti = in.at(k * 0.002);
-    seen.time = k * 0.002;
-    seen.balls[0].p_camera = kin->cameraPose(in.q).inverse() * ball;
-    ti.balls = &seen;
-    ti.camera = &camera;
-    const oc::TickOutput out = core.tick(ti);
-    ASSERT_FALSE(out.holding) << out.hold_reason;
-    in.q += out.qdot * 0.002;
-    const Eigen::Vector3d p = kin->toolPose(in.q).translation();
-    min_error = std::min(min_error, (p - ball).head<2>().norm());
-    risen = risen || p.z() - ball.z() >= defaults.approach_height - defaults.approach_band;
-    if (!risen)
-      sideways_while_low = std::max(sideways_while_low, (p - start.translation()).head<2>().norm());
-  }
+  servoOnOneBall(
+      Eigen::Vector3d(0.2, 0.0, -0.1), 10.0,
+      [&](const Eigen::Vector3d& p, const Eigen::Vector3d& ball) {
+        min_error = std::min(min_error, (p - ball).head<2>().norm());
+        risen = risen || p.z() - ball.z() >= defaults.approach_height - defaults.approach_band;
+        if (!risen) sideways_while_low = std::max(sideways_while_low, (p - start).head<2>().norm());
+      });
   // turning the tool to point down moves the tool origin a few centimetres by itself
   EXPECT_LT(sideways_while_low, 0.04);
   EXPECT_LT(min_error, 5e-3);
