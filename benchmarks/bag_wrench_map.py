@@ -1,14 +1,15 @@
 #!/usr/bin/env python3
 """Figures of one recorded episode bag (no ROS; rosbags): the processed wrench and the MAP state.
 
-  benchmarks/bag_wrench_map.py EPISODE.bag [--window 2.0] [--trace T0 T1]
+  benchmarks/bag_wrench_map.py EPISODE.bag [--window 2.0] [--trace T0 T1] [--poses STEP]
 
 Prints, per window of simulated time: the std and mean of the supervisor's processed force
 (/supervisor/wrench, Fx Fy Fz), how many times the MAP state changed (/supervisor/belief), and the
 true phase (/sim/ground_truth/phase) at the window's middle; then per true phase the mean and
 std of the whole processed wrench. With --trace, instead, every Belief between T0 and T1 s (from
 the first wrench): MAP, probabilities and FT log-likelihoods, and the tool-frame velocity from
-/wam/pose over the preceding 50 ms. Bags from
+/wam/pose over the preceding 50 ms. With --poses, instead, every STEP s: the tool position and
+the tool z axis (base frame, /wam/pose) and the true phase. Bags from
 `python -m online_behavior_selection.evaluation.episode ... --bag` have all these topics. Run
 with the package's interpreter (`source tools/env.sh`).
 """
@@ -88,16 +89,31 @@ def trace(beliefs, poses, t0, start, stop):
         )
 
 
+def print_poses(poses, phases, t0, step):
+    """The tool pose every step s after t0: position and z axis (base frame), true phase."""
+    pose_t = [p[0] for p in poses]
+    for s in np.arange(0.0, pose_t[-1] - t0, step):
+        _, p, R = poses[min(bisect.bisect_left(pose_t, t0 + s), len(poses) - 1)]
+        print(
+            f"{s:7.1f} p {np.round(p, 3)} z_tool {np.round(R[:, 2], 2)} "
+            f"phase {phase_at(phases, t0 + s)}"
+        )
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("bag")
     ap.add_argument("--window", type=float, default=2.0, help="s of simulated time")
     ap.add_argument("--trace", type=float, nargs=2, metavar=("T0", "T1"), help="s from start")
+    ap.add_argument("--poses", type=float, metavar="STEP", help="s between printed tool poses")
     a = ap.parse_args()
     w, map_changes, phases, beliefs, poses = read(a.bag)
     t0 = w[0, 0]
     if a.trace:
         trace(beliefs, poses, t0, *a.trace)
+        return
+    if a.poses:
+        print_poses(poses, phases, t0, a.poses)
         return
     np.set_printoptions(precision=2, suppress=True)
     print("window_s  force_std(Fx Fy Fz)  force_mean(Fx Fy Fz)  MAP_changes  true_phase")
