@@ -44,9 +44,7 @@ states:
     vision_class: view_steep
     controller: {name: ibvs_to_top_down, type: ibvs, target_view: top_down, hand_inflation: 0.0}
   - name: top_down
-    # Free space with the tool pointing down reads Fx -1.7 N, Fz +0.7 N (ball seed 1 bag,
-    # session 5): the phantom of the shipped tool_mass (config/supervisor.yaml, KNOWN WRONG).
-    ft: {mean: [-1.7, 0, 0.7, 0, 0, 0]}
+    ft: {mean: [0, 0, 0, 0, 0, 0]}
     vision_class: top_down        # top-down views, balls at various places and heights
     controller:
       name: descend_behind_closest_ball

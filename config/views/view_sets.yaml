@@ -77,7 +77,7 @@ tasks:
       top_down: top_down
     classes:
       # Approach angles below horizontal (the ground-truth phases of simulation/ground_truth.py
-      # split at 25, 50 and 70 deg): front ~18, high ~37, steep ~60, top-down ~74..90. A
+      # split at 25, 50 and 70 deg): front ~18, high (the start) ~46, steep ~60, top-down ~74..90. A
       # straight-down camera reaches only base x <= 0.70 (the drawer floor starts at ~0.73), so
       # the top-down views stand over the front plate and lean up to ~16 deg into the drawer.
       view_front:
@@ -91,12 +91,19 @@ tasks:
         seed: 21
         held_out_count: 40
         held_out_seed: 121
+      # view_high is the start view: around the camera of the nominal start pose
+      # (config/sim/world.yaml start_balls; eye and floor point measured on the model), wide
+      # enough for the start's +-0.04 rad joint jitter (seeds 1-12: eye within 5 cm, 42-50 deg;
+      # the ground truth calls 11 of them view_high). Until session 6 it was a view at 37 deg
+      # from (0.28, 0, 0.66) that no episode passes, and the start views read as top_down,
+      # view_front or view_high about equally; trained on the start as view_front instead, the
+      # IBVS to the 37-deg view and the one to view_steep took turns for 60 s (seed 1).
       view_high:
         kind: sphere
-        eye: [0.28, 0.0, 0.66]
-        target: [-0.12, 0.0, 0.36]
-        radius: 0.03
-        angle_deg: 4
+        eye: [0.41, 0.058, 0.835]
+        target: [-0.062, 0.079, 0.34]
+        radius: 0.05
+        angle_deg: 5
         hand_inflation: 0.0
         count: 100
         seed: 22
