@@ -50,6 +50,8 @@ ball_servo:
   approach_band: 0.05        # m, below approach_height - this and off target: rise before moving sideways
   target_memory: 5.0         # s, a ball that left the view is still servoed on (base frame)
   same_ball: 0.04            # m, detections farther from the remembered ball are other balls
+  blocked_after: 2.0         # s guarded (|F| > force_guard) over the target: approach blocked, next ball
+  blocked_memory: 30.0       # s a blocked ball is skipped
   ball_radius: 0.0335        # m, depth from apparent size when a detection has no 3-D position
 
 ibvs:

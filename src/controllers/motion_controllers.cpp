@@ -88,8 +88,15 @@ ControlResult ImpedanceController::compute(const RobotState& state, const Vector
   return out;
 }
 
+bool BallServoController::isBlocked(const Eigen::Vector3d& p, double now) const {
+  for (const auto& b : blocked_)
+    if (now - b.since <= params_.blocked_memory && (p - b.p_base).norm() <= params_.same_ball)
+      return true;
+  return false;
+}
+
 bool BallServoController::closestBall(const RobotState& state, const BallDetectionSet& balls,
-                                      const CameraIntrinsics* camera,
+                                      const CameraIntrinsics* camera, double now,
                                       Eigen::Vector3d* p_base) const {
   double best = INFINITY;
   const Eigen::Vector3d ball_goal =
@@ -104,6 +111,7 @@ bool BallServoController::closestBall(const RobotState& state, const BallDetecti
                               (ball.v - camera->cy) / camera->fy * z, z);
     }
     const Eigen::Vector3d p = state.camera * p_cam;
+    if (isBlocked(p, now)) continue;
     // Nearest to where the ball should be, so a ball under the offset tool does not win.
     const double d = (p - ball_goal).norm();
     if (d < best) {
@@ -126,12 +134,16 @@ ControlResult BallServoController::compute(const RobotState& state, const Vector
 
   Eigen::Vector3d ball;
   if (balls && now - balls->time <= params_.detection_timeout &&
-      closestBall(state, *balls, camera, &ball) &&
+      closestBall(state, *balls, camera, now, &ball) &&
       (!remembers(now) || (ball - last_ball_).norm() <= params_.same_ball)) {
-    have_ball_ = true;
+    if (!remembers(now)) guarded_on_target_ = 0.0;  // a new target
+    have_ball_ = seen_a_ball_ = true;
     last_ball_ = ball;
     last_seen_ = now;
   }
+  const double dt = std::isfinite(last_tick_) ? std::clamp(now - last_tick_, 0.0, 0.1) : 0.0;
+  last_tick_ = now;
+  const bool guarded = wrench.head<3>().norm() > params_.force_guard;
   out.error_norm = NAN;
   if (remembers(now)) {
     const Eigen::Vector2d error_xy =
@@ -140,9 +152,21 @@ ControlResult BallServoController::compute(const RobotState& state, const Vector
     if (v_xy.norm() > params_.max_xy_speed) v_xy *= params_.max_xy_speed / v_xy.norm();
     twist.head<2>() = v_xy;
     out.error_norm = error_xy.norm();  // m, horizontal
-    const bool guarded = wrench.head<3>().norm() > params_.force_guard;
     if (out.error_norm <= params_.descend_within) {
       if (!guarded) twist[2] = -cmd_.speed;
+      if (guarded) guarded_on_target_ += dt;
+      if (guarded_on_target_ >= params_.blocked_after) {
+        // Pressed for this long over the target without the supervisor switching to a contact
+        // state: the hand cannot get there (ball seed 1: 40-58 N on the cabinet for 50 s).
+        blocked_.erase(std::remove_if(blocked_.begin(), blocked_.end(),
+                                      [&](const BlockedBall& b) {
+                                        return now - b.since > params_.blocked_memory;
+                                      }),
+                       blocked_.end());
+        blocked_.push_back({last_ball_, now});
+        have_ball_ = false;
+        guarded_on_target_ = 0.0;
+      }
     } else {
       // Off target: go to the approach height above the ball, so the horizontal servo runs
       // where the arm reaches with the tool pointing down (not at the start pose's height), and
@@ -158,6 +182,17 @@ ControlResult BallServoController::compute(const RobotState& state, const Vector
       const bool low = height < params_.approach_height - params_.approach_band;
       if (low && out.error_norm > 2.0 * params_.descend_within) twist.head<2>().setZero();
     }
+  } else if (seen_a_ball_) {
+    // Lost or given up: back to approach_height above the last ball, where the camera sees the
+    // drawer floor (low by the cabinet, it saw only the blocked ball, and stayed there).
+    const double height = state.tool.translation().z() - last_ball_.z();
+    twist[2] = std::clamp(params_.xy_gain * (params_.approach_height - height), 0.0, cmd_.speed);
+  }
+  if (guarded) {
+    // Yield to the contact: move along the environment's force on the tool (base frame).
+    const Eigen::Vector3d f = R * wrench.head<3>();
+    const double excess = f.norm() - params_.force_guard;
+    twist.head<3>() += std::min(impedance_.force_gain * excess, cmd_.speed) * f.normalized();
   }
   // Force-servoed axes are tool-frame components: replace those.
   Vector6d tool_twist;

@@ -102,6 +102,8 @@ std::string validateParams(const CoreParams& p) {
       positive("ball_servo/approach_band", p.ball.approach_band),
       non_negative("ball_servo/target_memory", p.ball.target_memory),
       positive("ball_servo/same_ball", p.ball.same_ball),
+      positive("ball_servo/blocked_after", p.ball.blocked_after),
+      non_negative("ball_servo/blocked_memory", p.ball.blocked_memory),
       positive("ball_servo/ball_radius", p.ball.ball_radius),
       positive("ibvs/default_gain", p.ibvs.default_gain),
       positive("ibvs/image_scale", p.ibvs.image_scale),

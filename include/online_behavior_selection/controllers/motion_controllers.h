@@ -3,6 +3,8 @@
 // base-frame axes, v at the tool origin.
 #pragma once
 
+#include <vector>
+
 #include "online_behavior_selection/controllers/types.h"
 
 namespace obs_controllers {
@@ -45,6 +47,11 @@ class ImpedanceController {
 // sideways. Turning the tool down far from the ball swings the camera off the balls, so the last
 // ball seen (base frame) is servoed on for target_memory; while remembered, detections farther than
 // same_ball from it (another ball, once the servoed one is under the hand) are not switched to.
+// While guarded the tool backs off along the contact force (at force_gain per newton above the
+// guard, capped at speed). Guarded over the target for blocked_after in all, the ball's approach is
+// blocked (the hand presses on the cabinet, say, and no contact state explains the force): that
+// ball is skipped for blocked_memory and the closest other one is servoed on. With no ball
+// remembered (lost or given up) it rises to approach_height above the last one, without descent.
 // Flagged wrench axes are force-servoed as above.
 class BallServoController {
  public:
@@ -54,22 +61,33 @@ class BallServoController {
   void activate(const CommandSpec& cmd) { cmd_ = cmd; }
   ControlResult compute(const RobotState& state, const Vector6d& wrench,
                         const BallDetectionSet* balls, const CameraIntrinsics* camera, double now);
-  // Ball (base frame) closest to tool origin - R target_offset; false if none is usable.
+  // Ball (base frame) closest to tool origin - R target_offset, not blocked at `now`; false if
+  // none is usable.
   bool closestBall(const RobotState& state, const BallDetectionSet& balls,
-                   const CameraIntrinsics* camera, Eigen::Vector3d* p_base) const;
+                   const CameraIntrinsics* camera, double now, Eigen::Vector3d* p_base) const;
 
  private:
   // A ball was seen within target_memory before now.
   bool remembers(double now) const {
     return have_ball_ && now - last_seen_ <= params_.target_memory;
   }
+  // p (base frame) is within same_ball of a ball found blocked within blocked_memory.
+  bool isBlocked(const Eigen::Vector3d& p, double now) const;
 
   BallServoParams params_;
   ImpedanceParams impedance_;
   CommandSpec cmd_;
   bool have_ball_ = false;
+  bool seen_a_ball_ = false;  // last_ball_ holds a ball seen (for its height)
   Eigen::Vector3d last_ball_ = Eigen::Vector3d::Zero();  // base frame
   double last_seen_ = 0.0;
+  double guarded_on_target_ = 0.0;  // s, guarded over the current ball (time of ticks)
+  double last_tick_ = NAN;
+  struct BlockedBall {
+    Eigen::Vector3d p_base;
+    double since;
+  };
+  std::vector<BlockedBall> blocked_;
 };
 
 // Rotation vector (axis * angle) of R.

@@ -63,6 +63,8 @@ struct BallServoParams {
   double approach_band = 0.05;     // m, lower than approach_height - this: rise before moving
   double target_memory = 5.0;      // s, a ball lost from view is servoed on (base frame) this long
   double same_ball = 0.04;         // m, a detection this near the remembered ball is that ball
+  double blocked_after = 2.0;      // s guarded over the target: its approach is blocked, next ball
+  double blocked_memory = 30.0;    // s a blocked ball is not servoed on
   double ball_radius = 0.0335;     // m, depth from apparent radius when 3-D is missing
 };
 

@@ -213,6 +213,8 @@ NodeConfig readConfig(const ros::NodeHandle& pnh) {
   p.get("ball_servo/approach_band", &k.ball.approach_band);
   p.get("ball_servo/target_memory", &k.ball.target_memory);
   p.get("ball_servo/same_ball", &k.ball.same_ball);
+  p.get("ball_servo/blocked_after", &k.ball.blocked_after);
+  p.get("ball_servo/blocked_memory", &k.ball.blocked_memory);
   p.get("ball_servo/ball_radius", &k.ball.ball_radius);
   p.get("ibvs/default_gain", &k.ibvs.default_gain);
   p.get("ibvs/ratio_test", &k.ibvs.ratio_test);

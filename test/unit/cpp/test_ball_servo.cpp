@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <functional>
 
 #include "ibvs_scene.h"
 #include "test_helpers.h"
@@ -42,9 +43,13 @@ oc::BallDetectionSet detect(const std::vector<Eigen::Vector3d>& balls_base,
 
 struct BallRun {
   Eigen::Isometry3d end;
-  Eigen::Vector3d near_ball;
+  Eigen::Vector3d near_ball, far_ball;
   double final_offset = INFINITY;  // horizontal distance of the tool origin from the near ball
+  double far_offset = INFINITY;    // ... from the far ball
 };
+
+// Environment force on the tool (base frame) at a tool position, given the near ball.
+using ContactForce = std::function<Eigen::Vector3d(const Eigen::Vector3d&, const Eigen::Vector3d&)>;
 
 // Tool tilted ~17 degrees from pointing down, over the drawer.
 Eigen::VectorXd ballStart() {
@@ -55,9 +60,10 @@ Eigen::VectorXd ballStart() {
 
 BallRun run(bool with_depth, double floor_z,
             const Eigen::Vector3d& target_offset = Eigen::Vector3d::Zero(),
-            double visible_until = INFINITY) {
+            double visible_until = INFINITY, const ContactForce& contact = {}, double seconds = 6.0,
+            const oc::CoreParams& params = oc::CoreParams(), bool far_seen = true) {
   auto kin = loadKinematics();
-  oc::ControllerCore core(*kin, oc::CoreParams(), {});
+  oc::ControllerCore core(*kin, params, {});
   Inputs in;
   in.q = ballStart();
   in.command = ballCommand(0.03);
@@ -72,15 +78,18 @@ BallRun run(bool with_depth, double floor_z,
   const oc::CameraIntrinsics camera = testCamera();
   BallRun r;
   const double dt = 0.002;
-  for (int k = 0; k * dt < 6.0; ++k) {
+  for (int k = 0; k * dt < seconds; ++k) {
     const Eigen::Isometry3d tool = kin->toolPose(in.q);
     // floor contact: a spring pushing the tool up (environment force on the tool, tool frame)
     const double depth = floor_z - tool.translation().z();
+    Eigen::Vector3d force = Eigen::Vector3d::Zero();
+    if (depth > 0) force.z() = 3000 * depth;
+    if (contact) force += contact(tool.translation(), near_ball);
     in.wrench.setZero();
-    if (depth > 0)
-      in.wrench.head<3>() = tool.linear().transpose() * Eigen::Vector3d(0, 0, 3000 * depth);
-    oc::BallDetectionSet balls =
-        detect({near_ball, far_ball}, kin->cameraPose(in.q), k * dt, with_depth);
+    in.wrench.head<3>() = tool.linear().transpose() * force;
+    oc::BallDetectionSet balls = detect(far_seen ? std::vector<Eigen::Vector3d>{near_ball, far_ball}
+                                                 : std::vector<Eigen::Vector3d>{near_ball},
+                                        kin->cameraPose(in.q), k * dt, with_depth);
     if (k * dt > visible_until) balls.balls.clear();  // e.g. swung out of the camera's view
     oc::TickInputs ti = in.at(k * dt);
     ti.balls = &balls;
@@ -92,8 +101,10 @@ BallRun run(bool with_depth, double floor_z,
   }
   r.end = kin->toolPose(in.q);
   r.near_ball = near_ball;
-  r.final_offset =
-      (r.end.translation() - near_ball - r.end.linear() * target_offset).head<2>().norm();
+  r.far_ball = far_ball;
+  const Eigen::Vector3d aimed = r.end.translation() - r.end.linear() * target_offset;
+  r.final_offset = (aimed - near_ball).head<2>().norm();
+  r.far_offset = (aimed - far_ball).head<2>().norm();
   return r;
 }
 
@@ -146,6 +157,61 @@ TEST(BallServo, ForceGuardStopsTheDescentOnContact) {
   // pressed in only as far as the guard force allows (8 N / 3000 N/m ~ 2.7 mm) plus one tick
   EXPECT_GT(r.end.translation().z(), floor_z - 0.004);
   EXPECT_LT(r.end.translation().z(), floor_z + 0.001);
+}
+
+// A shelf 0.1 m below the start over the near ball only (the hand landing on the cabinet, say):
+// a spring pushing the tool up while it is within 8 cm of that ball, horizontally.
+Eigen::Vector3d shelfOverTheNearBall(const Eigen::Vector3d& tool, const Eigen::Vector3d& near,
+                                     double shelf_z) {
+  const double depth = shelf_z - tool.z();
+  if (depth <= 0 || (tool - near).head<2>().norm() > 0.08) return Eigen::Vector3d::Zero();
+  return Eigen::Vector3d(0, 0, 3000 * depth);
+}
+
+TEST(BallServo, GuardedOverTheTargetForBlockedAfterItServoesOnTheOtherBall) {
+  auto kin = loadKinematics();
+  const double shelf_z = kin->toolPose(ballStart()).translation().z() - 0.10;
+  const ContactForce shelf = [&](const Eigen::Vector3d& tool, const Eigen::Vector3d& near) {
+    return shelfOverTheNearBall(tool, near, shelf_z);
+  };
+  const BallRun r = run(true, -10.0, Eigen::Vector3d::Zero(), INFINITY, shelf, 15.0);
+  EXPECT_LT(r.far_offset, 5e-3);  // gave the near ball up and went over the far one
+  EXPECT_LT(r.end.translation().z(), shelf_z - 0.05);  // and descended there
+  // Without the rule (blocked_after beyond the run) it stays on the shelf over the near ball.
+  oc::CoreParams never;
+  never.ball.blocked_after = 100.0;
+  const BallRun stuck = run(true, -10.0, Eigen::Vector3d::Zero(), INFINITY, shelf, 15.0, never);
+  EXPECT_LT(stuck.final_offset, 0.03);
+  EXPECT_GT(stuck.end.translation().z(), shelf_z - 0.01);
+}
+
+TEST(BallServo, HavingGivenUpTheOnlyBallItRisesToTheApproachHeight) {
+  // The only ball in view, a shelf 0.1 m above it (below approach_height): it comes down onto the
+  // shelf, gives the ball up, and rises back to approach_height above it (where the camera sees
+  // the drawer), with no descent while no ball is servoed on.
+  auto kin = loadKinematics();
+  const double ball_z = kin->toolPose(ballStart()).translation().z() - 0.45;  // as in run()
+  const ContactForce shelf = [&](const Eigen::Vector3d& tool, const Eigen::Vector3d& near) {
+    return shelfOverTheNearBall(tool, near, ball_z + 0.10);
+  };
+  const BallRun r =
+      run(true, -10.0, Eigen::Vector3d::Zero(), INFINITY, shelf, 25.0, oc::CoreParams(), false);
+  const oc::BallServoParams defaults;
+  EXPECT_NEAR(r.end.translation().z() - r.near_ball.z(), defaults.approach_height, 0.01);
+}
+
+TEST(BallServo, GuardedItBacksOffAlongTheContactForce) {
+  // A 40 N sideways push on the tool (a wall): over 1 s it moves along the push by up to
+  // `speed` x 1 s (the back-off's cap: 3 cm) more than the servo alone takes it; 1.9 cm measured.
+  const ContactForce wall = [](const Eigen::Vector3d&, const Eigen::Vector3d&) {
+    return Eigen::Vector3d(0.0, 40.0, 0.0);
+  };
+  oc::CoreParams no_blocking;
+  no_blocking.ball.blocked_after = 100.0;
+  const BallRun free = run(true, -10.0, Eigen::Vector3d::Zero(), INFINITY, {}, 1.0, no_blocking);
+  const BallRun pushed =
+      run(true, -10.0, Eigen::Vector3d::Zero(), INFINITY, wall, 1.0, no_blocking);
+  EXPECT_GT(pushed.end.translation().y() - free.end.translation().y(), 0.015);
 }
 
 TEST(BallServo, TargetOffsetPutsTheToolBesideTheBallAlongToolX) {
