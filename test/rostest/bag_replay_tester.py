@@ -13,13 +13,14 @@ Private parameters (expected values and tolerances, set in the .test file):
                       true phase at some time in [t - lag, t] (it may trail the truth)
   max_delay           s; each phase of `phases` must be shown within this delay of its first
                       true segment lasting >= min_phase_duration
-  phases              true phases that must be recognised: a list (each within max_delay)
-                      or a mapping {phase: its own max delay in s}
+  phases              true phases that must be recognised (default none): a list (each within
+                      max_delay) or a mapping {phase: its own max delay in s}
   min_phase_duration  s (default 0.3)
   skip_start          s after the bag's start not scored (tare, first image; default 1.0)
   rate                rosbag play rate (default 1.0)
   never_back          true: the signal must never return to an earlier state of the task
                       file's order (the linear selector's rule; default false)
+  final_state         optional: the signal's last state must be this one
   report              optional path: the measured figures are written there as JSON
 """
 
@@ -110,7 +111,7 @@ class BagReplay(unittest.TestCase):
             end,
             float(p["min_agreement"]),
             float(p.get("max_delay", math.inf)),
-            p["phases"],
+            p.get("phases", {}),
             float(p.get("min_phase_duration", 0.3)),
             float(p.get("lag", 0.0)),
         )
@@ -140,6 +141,8 @@ class BagReplay(unittest.TestCase):
             os.replace(p["report"] + ".tmp", p["report"])
         self.assertTrue(verdict.ok, "; ".join(verdict.failures) + f" (figures {figures})")
         self.assertEqual(back, [], f"went back to an earlier state: {back[:5]}")
+        if p.get("final_state"):  # where the selection ends (e.g. a linear order that waits)
+            self.assertEqual(est[-1][1], p["final_state"], f"~final_state (figures {figures})")
 
 
 if __name__ == "__main__":
