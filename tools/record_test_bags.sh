@@ -16,8 +16,8 @@ out_dir="${OBS_BAG_DIR:-test/data}"
 mkdir -p "$out_dir"
 
 # name task method condition seed sim-seconds (at most; a drawer episode stops 2 s after
-# success). The ball task's linear replays get linear episodes: the reactive funnel leaves IBVS
-# for top_down before the view_steep goal, so its bags hold no view the linear order needs next.
+# success). The ball task's linear replays get linear episodes (each method replays its own
+# runs; the drawer's linear replays still use the reactive bags).
 BAGS=(
   "drawer_none drawer_opening reactive none 3 45"
   "drawer_strong drawer_opening reactive strong 1 45"
