@@ -10,7 +10,6 @@ Run with the package's interpreter (`source tools/env.sh`; MUJOCO_GL=egl renders
 """
 
 import argparse
-import math
 import pathlib
 
 import cv2
@@ -18,6 +17,7 @@ import mujoco
 import numpy as np
 
 from online_behavior_selection.simulation.camera import CameraRenderer
+from online_behavior_selection.simulation.ground_truth import approach_below_horizontal_deg
 from online_behavior_selection.simulation.view_capture import WORLD_TASKS
 from online_behavior_selection.simulation.world import World
 from online_behavior_selection.simulation.world_params import load_world_params
@@ -39,8 +39,7 @@ def main():
     for seed in range(a.seeds[0], a.seeds[1] + 1):
         world = World(params, WORLD_TASKS[a.task], seed)
         mujoco.mj_forward(world.model, world.data)
-        approach = world.tool_axes_world()[:, 2]
-        below = math.degrees(math.asin(float(np.clip(-approach[2], -1.0, 1.0))))
+        below = approach_below_horizontal_deg(world)
         renderer = CameraRenderer(world.model, params.camera)
         try:
             rgb, _ = renderer.render(world.data.qpos)

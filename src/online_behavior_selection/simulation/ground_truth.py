@@ -109,6 +109,12 @@ def drawer_phase(world, contacts):
     return "free_space"
 
 
+def approach_below_horizontal_deg(world):
+    """The tool's approach axis (z) below horizontal, in degrees (90 = pointing straight down)."""
+    approach = world.tool_axes_world()[:, 2]
+    return math.degrees(math.asin(float(np.clip(-approach[2], -1.0, 1.0))))
+
+
 def ball_phase(world, contacts):
     balls = set(world.ball_geoms)
     front = {world.front_geom}
@@ -117,8 +123,7 @@ def ball_phase(world, contacts):
         return "pushing_front_plate"
     if touched or contacts.touching(world.hand_geoms, world.drawer_geoms):
         return "pushing_down"
-    approach = world.tool_axes_world()[:, 2]
-    below_horizontal = math.degrees(math.asin(float(np.clip(-approach[2], -1.0, 1.0))))
+    below_horizontal = approach_below_horizontal_deg(world)
     if below_horizontal >= 70.0:
         return "top_down"
     if below_horizontal >= 50.0:
