@@ -91,6 +91,7 @@ Vector6d ControllerCore::smoothIbvsTwist(const Vector6d& raw, double now) {
 
 TickOutput ControllerCore::holdOutput(const std::string& reason) {
   last_twist_.setZero();
+  last_qdot_.setZero(kinematics_.dof());  // a stop is never ramped
   ibvs_twist_primed_ = false;
   TickOutput out;
   out.qdot = Eigen::VectorXd::Zero(kinematics_.dof());
@@ -163,12 +164,21 @@ TickOutput ControllerCore::tick(const TickInputs& in) {
       out.error_norm = result.error_norm;
       Eigen::Vector3d force_base = Eigen::Vector3d::Zero();  // environment on tool, base axes
       if (safety_.forceGuardEnabled()) force_base = state_.tool.linear() * in.wrench->head<3>();
-      out.qdot = safety_.toJointVelocities(state_.q, kinematics_.toolJacobian(state_.q),
-                                           result.twist, &out.saturation,
-                                           safety_.forceGuardEnabled() ? &force_base : nullptr);
+      const Eigen::VectorXd wanted = safety_.toJointVelocities(
+          state_.q, kinematics_.toolJacobian(state_.q), result.twist, &out.saturation,
+          safety_.forceGuardEnabled() ? &force_base : nullptr);
+      if (last_qdot_.size() != wanted.size()) last_qdot_.setZero(wanted.size());
+      // The ramp can keep a joint moving toward its limit for a few ticks, so the joint-limit
+      // margin is applied again after it: the margin wins over the ramp.
+      out.qdot = safety_.limitJoints(
+          state_.q,
+          safety_.limitAcceleration(last_qdot_, wanted, in.now - last_tick_time_, &out.saturation),
+          &out.saturation);
+      last_qdot_ = out.qdot;
       last_twist_ = result.twist;
     }
   }
+  last_tick_time_ = in.now;
   out.switched = switched;
   return out;
 }

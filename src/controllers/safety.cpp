@@ -67,6 +67,19 @@ Eigen::VectorXd SafetyLimiter::limitJoints(const Eigen::VectorXd& q, const Eigen
   return out;
 }
 
+Eigen::VectorXd SafetyLimiter::limitAcceleration(const Eigen::VectorXd& previous,
+                                                 const Eigen::VectorXd& qdot, double dt,
+                                                 SaturationFlags* flags) const {
+  if (params_.max_joint_acceleration <= 0.0 || previous.size() != qdot.size()) return qdot;
+  if (!previous.allFinite() || !qdot.allFinite()) return Eigen::VectorXd::Zero(qdot.size());
+  const double allowed = params_.max_joint_acceleration * std::clamp(dt, 0.0, kMaxAccelerationStep);
+  const Eigen::VectorXd step = qdot - previous;
+  const double largest = step.cwiseAbs().maxCoeff();
+  if (largest <= allowed) return qdot;
+  flags->acceleration = true;
+  return previous + step * (allowed / largest);
+}
+
 Eigen::VectorXd SafetyLimiter::toJointVelocities(const Eigen::VectorXd& q,
                                                  const Matrix6Xd& jacobian, const Vector6d& twist,
                                                  SaturationFlags* flags,

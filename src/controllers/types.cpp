@@ -82,6 +82,7 @@ std::string validateParams(const CoreParams& p) {
       non_negative("dls_damping", p.safety.dls_damping),
       non_negative("max_contact_force", p.safety.max_contact_force),
       non_negative("force_backoff_speed", p.safety.force_backoff_speed),
+      non_negative("max_joint_acceleration", p.safety.max_joint_acceleration),
       positive("joint_state_timeout", p.joint_state_timeout),
       positive("wrench_timeout", p.wrench_timeout),
       positive("image_timeout", p.image_timeout),

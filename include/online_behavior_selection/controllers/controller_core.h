@@ -89,6 +89,10 @@ class ControllerCore {
   uint64_t activation_id_ = 0;
   std::shared_ptr<const IbvsActivation> ibvs_activation_;
   Vector6d last_twist_ = Vector6d::Zero();  // tool twist commanded last tick (0 while holding)
+  // Joint velocities sent last tick (0 while holding) and that tick's time: the acceleration
+  // limit ramps from them.
+  Eigen::VectorXd last_qdot_;
+  double last_tick_time_ = 0.0;
   Vector6d ibvs_twist_ = Vector6d::Zero();  // filter state of smoothIbvsTwist
   double ibvs_twist_time_ = 0.0;
   bool ibvs_twist_primed_ = false;

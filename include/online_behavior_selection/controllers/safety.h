@@ -19,6 +19,9 @@ struct SafetyParams {
   // off along the force. 0 = off. When on, every controller needs a fresh wrench to move.
   double max_contact_force = 0.0;
   double force_backoff_speed = 0.02;  // m/s, away from the contact while the guard is active
+  // Largest change of any joint's velocity command per second (rad/s^2). 0 = off. A stop (HOLD)
+  // is never ramped: it zeroes the command at once.
+  double max_joint_acceleration = 2.0;
 };
 
 struct SaturationFlags {
@@ -26,7 +29,10 @@ struct SaturationFlags {
   bool joint_velocity = false;  // joint velocities were scaled down to their limits
   bool joint_limit = false;     // a joint inside its margin was stopped or slowed
   bool force_guard = false;     // the contact force was above the limit: pushing removed
-  bool any() const { return cartesian || joint_velocity || joint_limit || force_guard; }
+  bool acceleration = false;    // the change since the last command was scaled down
+  bool any() const {
+    return cartesian || joint_velocity || joint_limit || force_guard || acceleration;
+  }
 };
 
 class SafetyLimiter {
@@ -54,6 +60,13 @@ class SafetyLimiter {
   Eigen::VectorXd toJointVelocities(const Eigen::VectorXd& q, const Matrix6Xd& jacobian,
                                     const Vector6d& twist, SaturationFlags* flags,
                                     const Eigen::Vector3d* contact_force = nullptr) const;
+
+  // The step from `previous` to `qdot` scaled down (one factor for all joints, so the step keeps
+  // its direction) to at most max_joint_acceleration * dt on every joint; dt is clamped to
+  // [0, kMaxAccelerationStep] so that a late tick cannot jump. Off: qdot unchanged.
+  Eigen::VectorXd limitAcceleration(const Eigen::VectorXd& previous, const Eigen::VectorXd& qdot,
+                                    double dt, SaturationFlags* flags) const;
+  static constexpr double kMaxAccelerationStep = 0.01;  // s, five 500 Hz periods
 
   const Eigen::VectorXd& velocityLimits() const { return velocity_limits_; }
 

@@ -196,6 +196,7 @@ NodeConfig readConfig(const ros::NodeHandle& pnh) {
   p.get("dls_damping", &k.safety.dls_damping);
   p.get("max_contact_force", &k.safety.max_contact_force);
   p.get("force_backoff_speed", &k.safety.force_backoff_speed);
+  p.get("max_joint_acceleration", &k.safety.max_joint_acceleration);
   p.getVector6("impedance/default_stiffness", &k.impedance.default_stiffness);
   p.get("impedance/linear_damping", &k.impedance.linear_damping);
   p.get("impedance/angular_damping", &k.impedance.angular_damping);

@@ -305,6 +305,7 @@ TEST(Ibvs, ExternalServoLawIsUsedOnlyForItsOwnActivationAndWhileFresh) {
   auto view = pointGoalView(points, T_goal);
   oc::CoreParams params;
   params.ibvs.twist_time_constant = 0.0;  // compared tick for tick with the law run in the tick
+  params.safety.max_joint_acceleration = 0.0;
   oc::ControllerCore core(*kin, params, {view});
   auto snapshot = std::make_shared<oc::FeatureSnapshot>();
   snapshot->view_index = 0;
@@ -369,6 +370,9 @@ TEST(Ibvs, TheTwistLowPassDampsFrameToFrameFlipsAndFollowsASteadyLaw) {
   oc::CoreParams filtered_params;
   oc::CoreParams raw_params;
   raw_params.ibvs.twist_time_constant = 0.0;
+  // the twist filter is measured on its own, without the joint acceleration ramp after it
+  filtered_params.safety.max_joint_acceleration = 0.0;
+  raw_params.safety.max_joint_acceleration = 0.0;
   oc::ControllerCore filtered(*kin, filtered_params, {view});
   oc::ControllerCore raw(*kin, raw_params, {view});
   IbvsInputs in;

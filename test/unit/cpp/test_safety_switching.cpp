@@ -99,6 +99,9 @@ class CoreTest : public ::testing::Test {
  protected:
   void SetUp() override {
     kin_ = loadKinematics();
+    // These tests compare single ticks with the controller laws; the acceleration ramp that
+    // follows them has tests of its own (CoreRamp).
+    params_.safety.max_joint_acceleration = 0.0;
     core_ = std::make_unique<oc::ControllerCore>(
         *kin_, params_, std::vector<std::shared_ptr<const oc::GoalView>>());
     in_.q = workingConfiguration();
@@ -386,4 +389,79 @@ TEST(Params, ForceGuardParametersAreValidated) {
   p = oc::CoreParams();
   p.safety.force_backoff_speed = NAN;
   EXPECT_NE(oc::validateParams(p).find("force_backoff_speed"), std::string::npos);
+}
+
+TEST(Safety, AccelerationLimitScalesTheStepKeepsItsDirectionAndClampsLateTicks) {
+  auto kin = loadKinematics();
+  oc::SafetyParams p = safetyParams();
+  p.max_joint_acceleration = 2.0;
+  const oc::SafetyLimiter safety(kin->limits(), p);
+  Eigen::VectorXd previous = Eigen::VectorXd::Zero(7);
+  previous[1] = 0.3;
+  Eigen::VectorXd wanted = Eigen::VectorXd::Zero(7);
+  wanted[1] = -0.3;  // a reversal
+  wanted[3] = 0.15;
+  oc::SaturationFlags flags;
+  const Eigen::VectorXd out = safety.limitAcceleration(previous, wanted, 0.002, &flags);
+  EXPECT_TRUE(flags.acceleration);
+  EXPECT_NEAR((out - previous).cwiseAbs().maxCoeff(), 2.0 * 0.002, 1e-12);
+  const Eigen::VectorXd step = out - previous, asked = wanted - previous;
+  EXPECT_NEAR(step.normalized().dot(asked.normalized()), 1.0, 1e-12);  // same direction
+  // A tick 1 s late may still only change as much as one of kMaxAccelerationStep.
+  oc::SaturationFlags late;
+  const Eigen::VectorXd after_gap = safety.limitAcceleration(previous, wanted, 1.0, &late);
+  EXPECT_NEAR((after_gap - previous).cwiseAbs().maxCoeff(),
+              2.0 * oc::SafetyLimiter::kMaxAccelerationStep, 1e-12);
+  // Time standing still or running back allows no change; a small step passes unchanged.
+  oc::SaturationFlags none;
+  EXPECT_LT((safety.limitAcceleration(previous, wanted, -0.5, &none) - previous).norm(), 1e-15);
+  Eigen::VectorXd near = previous;
+  near[1] += 0.001;
+  oc::SaturationFlags small;
+  EXPECT_EQ(safety.limitAcceleration(previous, near, 0.002, &small), near);
+  EXPECT_FALSE(small.acceleration);
+  // Off: unchanged.
+  p.max_joint_acceleration = 0.0;
+  oc::SaturationFlags off;
+  EXPECT_EQ(oc::SafetyLimiter(kin->limits(), p).limitAcceleration(previous, wanted, 0.002, &off),
+            wanted);
+}
+
+TEST(CoreRamp, AReversingSwitchRampsEveryTickAndAHoldStillStopsAtOnce) {
+  auto kin = loadKinematics();
+  oc::CoreParams params;  // the shipped ramp, 2 rad/s^2
+  ASSERT_GT(params.safety.max_joint_acceleration, 0.0);
+  const double per_tick = params.safety.max_joint_acceleration * 0.002 + 1e-12;
+  oc::ControllerCore core(*kin, params, {});
+  Inputs in;
+  in.q = workingConfiguration();
+  in.have_command = true;
+  in.command = impedanceCommand(1, Eigen::Vector3d::UnitZ(), 0.05);
+  Eigen::VectorXd previous = Eigen::VectorXd::Zero(7);
+  double t = 0.0;
+  for (int i = 0; i < 200; ++i, t += 0.002) {  // 0.4 s: up to speed
+    const oc::TickOutput out = core.tick(in.at(t));
+    ASSERT_FALSE(out.holding) << out.hold_reason;
+    EXPECT_LE((out.qdot - previous).cwiseAbs().maxCoeff(), per_tick) << "tick " << i;
+    previous = out.qdot;
+  }
+  const Eigen::Vector3d z_tool = kin->toolPose(in.q).linear().col(2);
+  EXPECT_NEAR((kin->toolJacobian(in.q) * previous).head<3>().dot(z_tool), 0.05, 2e-3);
+  // The supervisor flips to the opposite motion: the command passes through zero gradually.
+  in.command = impedanceCommand(2, -Eigen::Vector3d::UnitZ(), 0.05);
+  bool ramped = false;
+  for (int i = 0; i < 200; ++i, t += 0.002) {
+    const oc::TickOutput out = core.tick(in.at(t));
+    EXPECT_LE((out.qdot - previous).cwiseAbs().maxCoeff(), per_tick) << "tick " << i;
+    ramped = ramped || out.saturation.acceleration;
+    previous = out.qdot;
+  }
+  EXPECT_TRUE(ramped);
+  EXPECT_NEAR((kin->toolJacobian(in.q) * previous).head<3>().dot(z_tool), -0.05, 2e-3);
+  // A HOLD is a stop, not a ramp: zero on its first tick.
+  oc::CommandSpec hold;
+  hold.sequence = 3;
+  hold.type = oc::kHold;
+  in.command = hold;
+  EXPECT_EQ(core.tick(in.at(t)).qdot.norm(), 0.0);
 }
