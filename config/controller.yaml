@@ -25,11 +25,13 @@ max_joint_velocity: 0.5      # rad/s (the URDF allows 1.5; the lower one applies
 max_linear_speed: 0.15       # m/s at the tool origin
 max_angular_speed: 0.5       # rad/s
 joint_limit_margin: 0.05     # rad kept free before every URDF joint limit
+joint_limit_recovery_gain: 2.0  # 1/s: a joint a load pushed inside the margin moves back out
+                             # at this times its depth (0 = off)
 dls_damping: 0.02            # damped least squares lambda
 max_contact_force: 60.0      # N, above it: stop pushing, back off (0 = off; on: every controller
                              # needs a fresh wrench, so a silent FT sensor holds the arm)
 force_backoff_speed: 0.02    # m/s, back-off speed along the contact force
-max_joint_acceleration: 2.0  # rad/s^2, largest change of a joint's command per second (0 = off);
+max_joint_acceleration: 4.0  # rad/s^2, largest change of a joint's command per second (0 = off);
                              # a HOLD still stops at once
 
 impedance:

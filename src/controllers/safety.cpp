@@ -63,6 +63,17 @@ Eigen::VectorXd SafetyLimiter::limitJoints(const Eigen::VectorXd& q, const Eigen
       out[i] = std::copysign(allowed, out[i]);
       flags->joint_limit = true;
     }
+    // Inside the margin on either side: at least the recovery speed away from that limit.
+    const double depth_upper = margin - (limits_.upper[i] - q[i]);
+    const double depth_lower = margin - (q[i] - limits_.lower[i]);
+    const double recover = params_.joint_limit_recovery_gain;
+    if (recover > 0.0 && depth_upper > 0.0) {
+      const double away = -std::min(recover * depth_upper, velocity_limits_[i]);
+      if (out[i] > away) out[i] = away, flags->joint_limit = true;
+    } else if (recover > 0.0 && depth_lower > 0.0) {
+      const double away = std::min(recover * depth_lower, velocity_limits_[i]);
+      if (out[i] < away) out[i] = away, flags->joint_limit = true;
+    }
   }
   return out;
 }

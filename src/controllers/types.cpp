@@ -79,6 +79,7 @@ std::string validateParams(const CoreParams& p) {
       positive("max_linear_speed", p.safety.max_linear_speed),
       positive("max_angular_speed", p.safety.max_angular_speed),
       non_negative("joint_limit_margin", p.safety.joint_limit_margin),
+      non_negative("joint_limit_recovery_gain", p.safety.joint_limit_recovery_gain),
       non_negative("dls_damping", p.safety.dls_damping),
       non_negative("max_contact_force", p.safety.max_contact_force),
       non_negative("force_backoff_speed", p.safety.force_backoff_speed),

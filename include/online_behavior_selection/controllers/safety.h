@@ -14,14 +14,17 @@ struct SafetyParams {
   double max_linear_speed = 0.15;    // m/s at the tool origin
   double max_angular_speed = 0.5;    // rad/s
   double joint_limit_margin = 0.05;  // rad kept free before each URDF limit
-  double dls_damping = 0.02;         // lambda of damped least squares (m, rad)
+  // A joint found inside its margin (a load deflected it past where the command stopped it) is
+  // moved back out at this rate times its depth in the margin (1/s). 0 = off.
+  double joint_limit_recovery_gain = 2.0;
+  double dls_damping = 0.02;  // lambda of damped least squares (m, rad)
   // Contact force guard: above this |F| (N) the tool stops pushing into the contact and backs
   // off along the force. 0 = off. When on, every controller needs a fresh wrench to move.
   double max_contact_force = 0.0;
   double force_backoff_speed = 0.02;  // m/s, away from the contact while the guard is active
   // Largest change of any joint's velocity command per second (rad/s^2). 0 = off. A stop (HOLD)
   // is never ramped: it zeroes the command at once.
-  double max_joint_acceleration = 2.0;
+  double max_joint_acceleration = 4.0;
 };
 
 struct SaturationFlags {
@@ -52,7 +55,8 @@ class SafetyLimiter {
   Eigen::VectorXd dampedLeastSquares(const Matrix6Xd& jacobian, const Vector6d& twist) const;
   // All joints are scaled by one factor so that none exceeds its velocity limit (keeps the
   // direction of motion). Then, within 2*margin of a limit the speed toward it ramps down to zero
-  // at limit - margin and stays zero beyond (motion away from the limit stays allowed).
+  // at limit - margin; inside the margin the joint moves away at no less than
+  // joint_limit_recovery_gain * depth (faster motion away stays allowed).
   Eigen::VectorXd limitJoints(const Eigen::VectorXd& q, const Eigen::VectorXd& qdot,
                               SaturationFlags* flags) const;
   // The whole chain: force guard (if contact_force is given), cap, DLS, limits. Non-finite

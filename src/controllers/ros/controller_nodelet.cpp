@@ -193,6 +193,7 @@ NodeConfig readConfig(const ros::NodeHandle& pnh) {
   p.get("max_linear_speed", &k.safety.max_linear_speed);
   p.get("max_angular_speed", &k.safety.max_angular_speed);
   p.get("joint_limit_margin", &k.safety.joint_limit_margin);
+  p.get("joint_limit_recovery_gain", &k.safety.joint_limit_recovery_gain);
   p.get("dls_damping", &k.safety.dls_damping);
   p.get("max_contact_force", &k.safety.max_contact_force);
   p.get("force_backoff_speed", &k.safety.force_backoff_speed);

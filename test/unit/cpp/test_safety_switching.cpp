@@ -2,6 +2,7 @@
 // refusal of bad commands and holding on stale inputs.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <random>
 
@@ -52,7 +53,7 @@ TEST(Safety, JointVelocityScalingKeepsTheDirection) {
   EXPECT_NEAR((out / out.norm() - qdot / qdot.norm()).norm(), 0.0, 1e-12);
 }
 
-TEST(Safety, JointInsideItsMarginDoesNotMoveFurtherButMayLeave) {
+TEST(Safety, JointInsideItsMarginMovesBackOutAndMayLeaveFaster) {
   auto kin = loadKinematics();
   const oc::SafetyLimiter safety(kin->limits(), safetyParams());
   Eigen::VectorXd q = workingConfiguration();
@@ -61,7 +62,8 @@ TEST(Safety, JointInsideItsMarginDoesNotMoveFurtherButMayLeave) {
   toward[1] = 0.3;
   away[1] = -0.3;
   oc::SaturationFlags flags;
-  EXPECT_EQ(safety.limitJoints(q, toward, &flags)[1], 0.0);
+  // 0.02 rad deep in the margin: not further, and back out at the recovery gain times the depth
+  EXPECT_NEAR(safety.limitJoints(q, toward, &flags)[1], -2.0 * 0.02, 1e-9);
   EXPECT_TRUE(flags.joint_limit);
   oc::SaturationFlags flags_away;
   EXPECT_DOUBLE_EQ(safety.limitJoints(q, away, &flags_away)[1], -0.3);
@@ -83,6 +85,37 @@ TEST(Safety, JointLimitMarginHoldsInAClosedLoopPushingIntoTheLimit) {
     q += safety.limitJoints(q, qdot, &flags) * dt;
   }
   for (int i = 0; i < 7; ++i) EXPECT_LE(q[i], kin->limits().upper[i] - 0.05 + 1e-9) << i;
+}
+
+TEST(Safety, AJointALoadDeflectsIntoTheMarginIsBroughtBackOut) {
+  // The driver's servo tracks a reference; a load that grows after the command has stopped the
+  // joint at its margin (pulling the drawer harder on the soft wrist joint 6) deflects the joint
+  // 0.03 rad past the reference, into the margin. Without recovery it stays 0.03 rad inside;
+  // with it, the reference backs off until the joint is at the margin again.
+  auto kin = loadKinematics();
+  for (const double gain : {0.0, 2.0}) {
+    oc::SafetyParams p = safetyParams();
+    p.joint_limit_recovery_gain = gain;
+    const oc::SafetyLimiter safety(kin->limits(), p);
+    Eigen::VectorXd reference = workingConfiguration();
+    reference[5] = kin->limits().upper[5] - 0.15;
+    Eigen::VectorXd q = reference;
+    for (int k = 0; k < 5000; ++k) {  // 10 s commanding joint 6 toward its upper limit
+      const double t = k * 0.002;
+      const double deflection = 0.03 * std::clamp((t - 2.0) / 2.0, 0.0, 1.0);
+      q = reference;
+      q[5] += deflection;
+      Eigen::VectorXd qdot = Eigen::VectorXd::Zero(7);
+      qdot[5] = 0.3;
+      oc::SaturationFlags flags;
+      reference += safety.limitJoints(q, qdot, &flags) * 0.002;
+    }
+    const double room = kin->limits().upper[5] - q[5];
+    if (gain > 0.0)
+      EXPECT_NEAR(room, p.joint_limit_margin, 2e-3);
+    else
+      EXPECT_NEAR(room, p.joint_limit_margin - 0.03, 2e-3);
+  }
 }
 
 TEST(Safety, NonFiniteTwistGivesZeros) {
