@@ -31,8 +31,9 @@ dls_damping: 0.02            # damped least squares lambda
 max_contact_force: 60.0      # N, above it: stop pushing, back off (0 = off; on: every controller
                              # needs a fresh wrench, so a silent FT sensor holds the arm)
 force_backoff_speed: 0.02    # m/s, back-off speed along the contact force
-max_joint_acceleration: 4.0  # rad/s^2, largest change of a joint's command per second (0 = off);
-                             # a HOLD still stops at once
+max_joint_acceleration: 0.0  # rad/s^2, largest change of a joint's command per second; 0 = off
+                             # (4.0 lost pushed drawer episodes: doc/controllers.md); a HOLD
+                             # always stops at once
 
 impedance:
   default_stiffness: [300.0, 300.0, 300.0, 10.0, 10.0, 10.0]  # used where the command says 0

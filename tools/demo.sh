@@ -10,10 +10,9 @@ bash "$REPO/tools/setup.sh" || exit 1
 source "$REPO/tools/env.sh"
 OUT="${1:-$REPO/out/demo}"
 status=0
-# task condition seed; drawer seed 3: seed 1 fails since session 7's acceleration ramp
-# (results/drawer_opening_2026-12-17); ball seed 2: seed 1 removes no ball since session 6
-# (README, "Ball grasping (session 6)"), seed 2 removes one
-for spec in "drawer_opening strong 3" "ball_grasping none 2"; do
+# task condition seed; ball seed 2: seed 1 removes no ball since session 6 (README, "Ball
+# grasping (session 6)"), seed 2 removes one
+for spec in "drawer_opening strong 1" "ball_grasping none 2"; do
   set -- $spec
   rosrun online_behavior_selection run_episode --task "$1" --method reactive --condition "$2" \
     --seed "$3" --out "$OUT" --plot --print-timeline || status=1

@@ -22,9 +22,10 @@ struct SafetyParams {
   // off along the force. 0 = off. When on, every controller needs a fresh wrench to move.
   double max_contact_force = 0.0;
   double force_backoff_speed = 0.02;  // m/s, away from the contact while the guard is active
-  // Largest change of any joint's velocity command per second (rad/s^2). 0 = off. A stop (HOLD)
-  // is never ramped: it zeroes the command at once.
-  double max_joint_acceleration = 4.0;
+  // Largest change of any joint's velocity command per second (rad/s^2). 0 = off, as shipped:
+  // 4 rad/s^2 removed the undisturbed tool-speed overshoot but lost pushed drawer episodes
+  // (doc/controllers.md). A stop (HOLD) is never ramped: it zeroes the command at once.
+  double max_joint_acceleration = 0.0;
 };
 
 struct SaturationFlags {

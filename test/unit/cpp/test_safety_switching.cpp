@@ -462,8 +462,8 @@ TEST(Safety, AccelerationLimitScalesTheStepKeepsItsDirectionAndClampsLateTicks) 
 
 TEST(CoreRamp, AReversingSwitchRampsEveryTickAndAHoldStillStopsAtOnce) {
   auto kin = loadKinematics();
-  oc::CoreParams params;  // the shipped ramp, 2 rad/s^2
-  ASSERT_GT(params.safety.max_joint_acceleration, 0.0);
+  oc::CoreParams params;
+  params.safety.max_joint_acceleration = 4.0;  // off as shipped; the value session 7 tried
   const double per_tick = params.safety.max_joint_acceleration * 0.002 + 1e-12;
   oc::ControllerCore core(*kin, params, {});
   Inputs in;
