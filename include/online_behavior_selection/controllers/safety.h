@@ -31,7 +31,7 @@ struct SafetyParams {
 struct SaturationFlags {
   bool cartesian = false;       // the tool twist was scaled down to the speed cap
   bool joint_velocity = false;  // joint velocities were scaled down to their limits
-  bool joint_limit = false;     // a joint inside its margin was stopped or slowed
+  bool joint_limit = false;     // a joint near its limit was slowed, stopped or moved back out
   bool force_guard = false;     // the contact force was above the limit: pushing removed
   bool acceleration = false;    // the change since the last command was scaled down
   bool any() const {
