@@ -168,12 +168,13 @@ TickOutput ControllerCore::tick(const TickInputs& in) {
           state_.q, kinematics_.toolJacobian(state_.q), result.twist, &out.saturation,
           safety_.forceGuardEnabled() ? &force_base : nullptr);
       if (last_qdot_.size() != wanted.size()) last_qdot_.setZero(wanted.size());
-      // The ramp can keep a joint moving toward its limit for a few ticks, so the joint-limit
-      // margin is applied again after it: the margin wins over the ramp.
-      out.qdot = safety_.limitJoints(
-          state_.q,
-          safety_.limitAcceleration(last_qdot_, wanted, in.now - last_tick_time_, &out.saturation),
-          &out.saturation);
+      out.qdot =
+          safety_.limitAcceleration(last_qdot_, wanted, in.now - last_tick_time_, &out.saturation);
+      // A ramped command can keep a joint moving toward its limit for a few ticks, so the
+      // joint-limit margin is applied again after the ramp (only when it acted: otherwise the
+      // command is the one toJointVelocities already limited). The margin wins over the ramp.
+      if (out.saturation.acceleration)
+        out.qdot = safety_.limitJoints(state_.q, out.qdot, &out.saturation);
       last_qdot_ = out.qdot;
       last_twist_ = result.twist;
     }
