@@ -88,6 +88,12 @@ balls:
   friction: 1.0
   rgba: [0.80, 1.0, 0.10, 1.0]   # fluorescent yellow-green, absent from every texture
   max_distance_from_plate: 0.11  # balls start within this of the front plate (in reach top-down)
+  # The experimenter takes a ball the hand has lifted out of the drawer's box once it has been
+  # out this long, and puts it aside out of view (behind the robot), so that the hand is empty
+  # for the next ball: the paper counts balls removed of three, and its four states have no
+  # place-the-ball step. A ball that falls back in before then is not taken. false: never.
+  experimenter_takes_removed: true
+  experimenter_take_delay: 1.0   # s
 camera:
   width: 640
   height: 480

@@ -28,7 +28,11 @@ from online_behavior_selection.simulation.camera import CameraRenderer, intrinsi
 from online_behavior_selection.simulation.driver_rules import DriverRules
 from online_behavior_selection.simulation.ft_sensor import FtSensorModel
 from online_behavior_selection.simulation.params import ParamError
-from online_behavior_selection.simulation.scenario import ScenarioRunner, load_scenario
+from online_behavior_selection.simulation.scenario import (
+    BallCollector,
+    ScenarioRunner,
+    load_scenario,
+)
 from online_behavior_selection.simulation.world import ARM_JOINT_NAMES, World
 from online_behavior_selection.simulation.world_params import (
     DEFAULT_WORLD_FILE,
@@ -195,6 +199,13 @@ class WamSim:
             self.scenario = ScenarioRunner(
                 load_scenario(scenario_file), self.world, self._log_disturbance
             )
+
+        balls = self.params.balls
+        self.ball_collector = (
+            BallCollector(balls.experimenter_take_delay)
+            if self.task == "balls" and balls.experimenter_takes_removed
+            else None
+        )
 
         self.lock = threading.Lock()
         self.pending = []  # (kind, payload) from callbacks, applied at the next step
@@ -676,6 +687,12 @@ class WamSim:
             effects = self.scenario.step(t, contacts) if self.scenario else None
             w.step(effects.external if effects else ())
             t = w.time
+            if self.ball_collector:
+                for ball in self.ball_collector.update(t, ground_truth.balls_removed(w)):
+                    w.set_ball_aside(ball)
+                    self._log_disturbance(
+                        f"experimenter: t={t:.3f} s took ball {ball}, lifted out, and put it aside"
+                    )
             stamp = rospy.Time.from_sec(t)
             self.pub_clock.publish(Clock(clock=stamp))
             silenced = effects.silenced if effects else set()

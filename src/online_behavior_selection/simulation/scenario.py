@@ -75,6 +75,33 @@ class GraspCounter:
                 self.count += 1
 
 
+class BallCollector:
+    """The experimenter's part of the ball task: a ball that has stayed out of the drawer's box
+    for delay_s is taken (out of the hand, or wherever it lies) and put aside, once. A ball that
+    goes back in before then (dropped into the drawer) starts over when it next comes out."""
+
+    def __init__(self, delay_s):
+        self.delay_s = delay_s
+        self._out_since = {}  # ball -> time it left the drawer's box, while it stays out
+        self.taken = []  # balls put aside, in order
+
+    def update(self, t, removed):
+        """removed: the balls out of the drawer's box now. Returns the balls to take now."""
+        removed = set(removed)
+        for ball in list(self._out_since):
+            if ball not in removed:
+                del self._out_since[ball]
+        take = []
+        for ball in sorted(removed):
+            if ball in self.taken:
+                continue
+            since = self._out_since.setdefault(ball, t)
+            if t - since >= self.delay_s - 1e-9:
+                self.taken.append(ball)
+                take.append(ball)
+        return take
+
+
 def _check_action(c, name):
     a = {"type": name}
     if name == "push_ee":

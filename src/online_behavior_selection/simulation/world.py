@@ -601,6 +601,18 @@ class World:
     def tool_axes_world(self):
         return self.data.xmat[self.tool_body].reshape(3, 3).copy()
 
+    def set_ball_aside(self, index):
+        """The experimenter takes ball `index` (wherever it is, the hand included) and puts it on
+        the floor behind the robot, out of the camera's and the arm's way, at rest."""
+        m, d = self.model, self.data
+        joint = m.body_jntadr[self.ball_bodies[index]]
+        qadr, vadr = m.jnt_qposadr[joint], m.jnt_dofadr[joint]
+        r = self.params.balls.radius
+        d.qpos[qadr : qadr + 3] = [-0.8, -0.5 + 3.0 * r * index, r + 0.001]
+        d.qpos[qadr + 3 : qadr + 7] = [1.0, 0.0, 0.0, 0.0]
+        d.qvel[vadr : vadr + 6] = 0.0
+        mujoco.mj_forward(m, d)
+
     def ball_in_drawer(self, index):
         """Whether ball `index` is inside the drawer's box (drawer frame, up to the wall tops)."""
         d = self.data

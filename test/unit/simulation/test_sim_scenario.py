@@ -8,6 +8,7 @@ import pytest
 from online_behavior_selection.simulation import ground_truth
 from online_behavior_selection.simulation.params import ParamError
 from online_behavior_selection.simulation.scenario import (
+    BallCollector,
     GraspCounter,
     ScenarioRunner,
     load_scenario,
@@ -133,3 +134,40 @@ def test_grasp_counter_counts_held_grasps_not_contact_flicker():
         c.update(t, {1, 2})
         t += dt
     assert c.count == 3
+
+
+def test_ball_collector_takes_a_ball_once_it_has_stayed_out_for_the_delay():
+    dt = 0.002
+    c = BallCollector(delay_s=1.0)
+    t = 0.0
+    taken = []
+    for k in range(400):  # ball 2 out for 0.6 s, then dropped back in: not taken
+        taken += c.update(t, [2] if k < 300 else [])
+        t += dt
+    assert taken == []
+    for _ in range(500):  # out again, seen from 0 to 0.998 s
+        taken += c.update(t, [2])
+        t += dt
+    assert taken == []
+    taken += c.update(t, [2])  # 1.0 s out
+    assert taken == [2]
+    for _ in range(1000):  # out (put aside) for good, and ball 0 out for 2 s: each taken once
+        taken += c.update(t, [0, 2])
+        t += dt
+    assert taken == [2, 0]
+    assert c.taken == [2, 0]
+
+
+def test_a_ball_set_aside_is_out_of_the_drawer_at_rest_and_out_of_the_camera_view(params):
+    world = World(params, "balls", seed=3)
+    camera_x = world.tool_position_world()[0]
+    world.set_ball_aside(1)
+    for _ in range(250):
+        world.step()
+    assert ground_truth.balls_removed(world) == [1]
+    ball = world.ball_positions()[1]
+    assert ball[0] < camera_x - 0.5  # behind the robot; the camera looks toward +x
+    assert abs(ball[2] - params.balls.radius) < 0.005  # on the floor
+    m, d = world.model, world.data
+    vadr = m.jnt_dofadr[m.body_jntadr[world.ball_bodies[1]]]
+    assert np.linalg.norm(d.qvel[vadr : vadr + 6]) < 1e-3
