@@ -53,6 +53,10 @@ ball_servo:
   descend_within: 0.03       # m, the tool descends only once over its target
   approach_height: 0.2       # m, tool origin above the ball while off target (fingertips clear the rim; in reach)
   approach_band: 0.05        # m, below approach_height - this and off target: rise before moving sideways
+  # m, tool origin above the last ball seen while no ball is remembered (lost or given up): the
+  # camera sees more of the drawer floor than from approach_height (ball seed 2, session 8: at
+  # 0.19 m above a ball behind the hand it saw none, and held for the last 34 s)
+  search_height: 0.32
   target_memory: 5.0         # s, a ball that left the view is still servoed on (base frame)
   same_ball: 0.04            # m, detections farther from the remembered ball are other balls
   blocked_after: 2.0         # s guarded (|F| > force_guard) over the target: approach blocked, next ball

@@ -183,10 +183,12 @@ ControlResult BallServoController::compute(const RobotState& state, const Vector
       if (low && out.error_norm > 2.0 * params_.descend_within) twist.head<2>().setZero();
     }
   } else if (seen_a_ball_) {
-    // Lost or given up: back to approach_height above the last ball, where the camera sees the
-    // drawer floor (low by the cabinet, it saw only the blocked ball, and stayed there).
+    // Lost or given up: up to search_height above the last ball, where the camera sees more of
+    // the drawer floor (low by the cabinet it saw only the blocked ball, and stayed there; at
+    // approach_height over a ball just behind the hand it saw none, and stayed there). Rising
+    // only: a ball seen on the way is servoed on again from the branch above.
     const double height = state.tool.translation().z() - last_ball_.z();
-    twist[2] = std::clamp(params_.xy_gain * (params_.approach_height - height), 0.0, cmd_.speed);
+    twist[2] = std::clamp(params_.xy_gain * (params_.search_height - height), 0.0, cmd_.speed);
   }
   if (guarded) {
     // Yield to the contact: move along the environment's force on the tool (base frame).

@@ -102,6 +102,7 @@ std::string validateParams(const CoreParams& p) {
       positive("ball_servo/descend_within", p.ball.descend_within),
       positive("ball_servo/approach_height", p.ball.approach_height),
       positive("ball_servo/approach_band", p.ball.approach_band),
+      positive("ball_servo/search_height", p.ball.search_height),
       non_negative("ball_servo/target_memory", p.ball.target_memory),
       positive("ball_servo/same_ball", p.ball.same_ball),
       positive("ball_servo/blocked_after", p.ball.blocked_after),
@@ -121,6 +122,9 @@ std::string validateParams(const CoreParams& p) {
     if (!std::isfinite(p.impedance.default_stiffness[i]) || p.impedance.default_stiffness[i] < 0)
       return "impedance/default_stiffness[" + std::to_string(i) +
              "] = " + num(p.impedance.default_stiffness[i]) + ": must be >= 0";
+  if (p.ball.search_height < p.ball.approach_height)
+    return "ball_servo/search_height = " + num(p.ball.search_height) +
+           ": must be >= ball_servo/approach_height (" + num(p.ball.approach_height) + ")";
   if (!(p.ibvs.ratio_test > 0.0 && p.ibvs.ratio_test <= 1.0))
     return "ibvs/ratio_test = " + num(p.ibvs.ratio_test) + ": must be in (0, 1]";
   if (p.ibvs.image_scale > 1.0)

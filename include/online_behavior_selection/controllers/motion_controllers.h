@@ -51,7 +51,7 @@ class ImpedanceController {
 // guard, capped at speed). Guarded over the target for blocked_after in all, the ball's approach is
 // blocked (the hand presses on the cabinet, say, and no contact state explains the force): that
 // ball is skipped for blocked_memory and the closest other one is servoed on. With no ball
-// remembered (lost or given up) it rises to approach_height above the last one, without descent.
+// remembered (lost or given up) it rises to search_height above the last one, without descent.
 // Flagged wrench axes are force-servoed as above.
 class BallServoController {
  public:

@@ -213,6 +213,7 @@ NodeConfig readConfig(const ros::NodeHandle& pnh) {
   p.get("ball_servo/descend_within", &k.ball.descend_within);
   p.get("ball_servo/approach_height", &k.ball.approach_height);
   p.get("ball_servo/approach_band", &k.ball.approach_band);
+  p.get("ball_servo/search_height", &k.ball.search_height);
   p.get("ball_servo/target_memory", &k.ball.target_memory);
   p.get("ball_servo/same_ball", &k.ball.same_ball);
   p.get("ball_servo/blocked_after", &k.ball.blocked_after);

@@ -185,9 +185,9 @@ TEST(BallServo, GuardedOverTheTargetForBlockedAfterItServoesOnTheOtherBall) {
   EXPECT_GT(stuck.end.translation().z(), shelf_z - 0.01);
 }
 
-TEST(BallServo, HavingGivenUpTheOnlyBallItRisesToTheApproachHeight) {
+TEST(BallServo, HavingGivenUpTheOnlyBallItRisesToTheSearchHeight) {
   // The only ball in view, a shelf 0.1 m above it (below approach_height): it comes down onto the
-  // shelf, gives the ball up, and rises back to approach_height above it (where the camera sees
+  // shelf, gives the ball up, and rises to search_height above it (where the camera sees more of
   // the drawer), with no descent while no ball is servoed on.
   auto kin = loadKinematics();
   const double ball_z = kin->toolPose(ballStart()).translation().z() - 0.45;  // as in run()
@@ -197,7 +197,25 @@ TEST(BallServo, HavingGivenUpTheOnlyBallItRisesToTheApproachHeight) {
   const BallRun r =
       run(true, -10.0, Eigen::Vector3d::Zero(), INFINITY, shelf, 25.0, oc::CoreParams(), false);
   const oc::BallServoParams defaults;
-  EXPECT_NEAR(r.end.translation().z() - r.near_ball.z(), defaults.approach_height, 0.01);
+  EXPECT_NEAR(r.end.translation().z() - r.near_ball.z(), defaults.search_height, 0.01);
+}
+
+TEST(BallServo, ABallLostFromViewIsServoedOnForTargetMemoryThenItRisesToSearch) {
+  // The near ball leaves the view after 3 s (hidden under the hand, say): for target_memory the
+  // servo stays on where it was seen and keeps descending over it (0.03 m/s); then, with no ball
+  // remembered, the tool rises to search_height above it, and no higher.
+  const oc::BallServoParams defaults;
+  const double lost_at = 3.0;
+  const BallRun at_loss =
+      run(true, -10.0, Eigen::Vector3d::Zero(), INFINITY, {}, lost_at, oc::CoreParams(), false);
+  const BallRun remembered = run(true, -10.0, Eigen::Vector3d::Zero(), lost_at, {},
+                                 lost_at + defaults.target_memory - 0.5, oc::CoreParams(), false);
+  EXPECT_LT(remembered.end.translation().z(), at_loss.end.translation().z() - 0.1);
+  const BallRun searched = run(true, -10.0, Eigen::Vector3d::Zero(), lost_at, {},
+                               lost_at + defaults.target_memory + 12.0, oc::CoreParams(), false);
+  EXPECT_NEAR(searched.end.translation().z() - searched.near_ball.z(), defaults.search_height,
+              0.01);
+  EXPECT_LT(searched.final_offset, remembered.final_offset + 0.01);  // no sideways drift
 }
 
 TEST(BallServo, GuardedItBacksOffAlongTheContactForce) {

@@ -293,6 +293,10 @@ TEST(Params, ValidationNamesTheKeyAndValue) {
   p = oc::CoreParams();
   p.safety.max_linear_speed = -1;
   EXPECT_EQ(oc::validateParams(p), "max_linear_speed = -1: must be > 0");
+  p = oc::CoreParams();
+  p.ball.search_height = 0.1;  // below approach_height 0.2
+  EXPECT_EQ(oc::validateParams(p),
+            "ball_servo/search_height = 0.1: must be >= ball_servo/approach_height (0.2)");
 }
 
 // --- contact force guard ----------------------------------------------------------------------
