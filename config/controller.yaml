@@ -57,6 +57,13 @@ ball_servo:
   # camera sees more of the drawer floor than from approach_height (ball seed 2, session 8: at
   # 0.19 m above a ball behind the hand it saw none, and held for the last 34 s)
   search_height: 0.32
+  # With a target offset (the ball task's tool 0.13 m behind the ball) take the ball foremost
+  # along the slide (-offset: toward the front plate), not the one closest to where the tool
+  # aims: the hand then slides it to the plate with no other ball in its way and, the balls
+  # being nearest the plate, not by the cabinet face. Scripted pick-up (session 8, seeds 1-10):
+  # the ball nearest the plate 9/10, the one farthest from it 4/10 (2 out of reach).
+  # false: the paper's closest ball.
+  foremost_along_offset: true
   target_memory: 5.0         # s, a ball that left the view is still servoed on (base frame)
   same_ball: 0.04            # m, detections farther from the remembered ball are other balls
   blocked_after: 2.0         # s guarded (|F| > force_guard) over the target: approach blocked, next ball

@@ -101,6 +101,11 @@ bool BallServoController::closestBall(const RobotState& state, const BallDetecti
   double best = INFINITY;
   const Eigen::Vector3d ball_goal =
       state.tool.translation() - state.tool.linear() * cmd_.target_offset;
+  // The slide direction: from the offset tool toward the ball, horizontal (base frame).
+  Eigen::Vector3d slide = -(state.tool.linear() * cmd_.target_offset);
+  slide.z() = 0.0;
+  const bool foremost = params_.foremost_along_offset && slide.norm() > 1e-3;
+  if (foremost) slide.normalize();
   for (const auto& ball : balls.balls) {
     Eigen::Vector3d p_cam = ball.p_camera;
     if (!p_cam.allFinite() || p_cam.z() <= 0.0) {
@@ -112,8 +117,9 @@ bool BallServoController::closestBall(const RobotState& state, const BallDetecti
     }
     const Eigen::Vector3d p = state.camera * p_cam;
     if (isBlocked(p, now)) continue;
-    // Nearest to where the ball should be, so a ball under the offset tool does not win.
-    const double d = (p - ball_goal).norm();
+    // Foremost along the slide: no other ball between it and the front plate. Otherwise nearest
+    // to where the ball should be, so a ball under the offset tool does not win.
+    const double d = foremost ? -p.dot(slide) : (p - ball_goal).norm();
     if (d < best) {
       best = d;
       *p_base = p;

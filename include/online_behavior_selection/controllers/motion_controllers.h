@@ -61,7 +61,8 @@ class BallServoController {
   void activate(const CommandSpec& cmd) { cmd_ = cmd; }
   ControlResult compute(const RobotState& state, const Vector6d& wrench,
                         const BallDetectionSet* balls, const CameraIntrinsics* camera, double now);
-  // Ball (base frame) closest to tool origin - R target_offset, not blocked at `now`; false if
+  // Ball (base frame) closest to tool origin - R target_offset (with foremost_along_offset and an
+  // offset: the one foremost along -R target_offset, horizontal), not blocked at `now`; false if
   // none is usable.
   bool closestBall(const RobotState& state, const BallDetectionSet& balls,
                    const CameraIntrinsics* camera, double now, Eigen::Vector3d* p_base) const;

@@ -244,6 +244,38 @@ TEST(BallServo, TargetOffsetPutsTheToolBesideTheBallAlongToolX) {
   EXPECT_GT(tool_to_ball.head<2>().normalized().dot(x_tool.head<2>().normalized()), 0.99);
 }
 
+TEST(BallServo, WithATargetOffsetItTakesTheBallForemostAlongTheSlide) {
+  // Tool 0.3 m up pointing down, palm side (tool x) along base +x, 0.13 m behind its ball. Ball B
+  // lies where the offset tool aims, ball A 12 cm farther along +x (nearer the front plate) and
+  // 5 cm aside: sliding B toward the plate would push it into A. Foremost: A; the paper's
+  // closest ball (foremost_along_offset false): B. Without an offset: the closest, B.
+  oc::RobotState state;
+  state.tool.translation() = Eigen::Vector3d(0.0, 0.0, 0.3);
+  state.tool.linear() << 1, 0, 0, 0, -1, 0, 0, 0, -1;  // columns x, y, z: z down
+  state.camera = state.tool;
+  const Eigen::Vector3d ball_a(0.25, 0.05, 0.0), ball_b(0.13, 0.0, 0.0);
+  oc::BallDetectionSet seen;
+  for (const auto& p : {ball_b, ball_a}) {
+    oc::BallObservation o;
+    o.p_camera = state.camera.inverse() * p;
+    seen.balls.push_back(o);
+  }
+  oc::CommandSpec cmd = ballCommand(0.05);
+  cmd.target_offset = Eigen::Vector3d(-0.13, 0.0, 0.0);
+  const auto choice = [&](bool foremost, const oc::CommandSpec& c) {
+    oc::BallServoParams params;
+    params.foremost_along_offset = foremost;
+    oc::BallServoController servo(params, oc::ImpedanceParams());
+    servo.activate(c);
+    Eigen::Vector3d p = Eigen::Vector3d::Constant(NAN);
+    EXPECT_TRUE(servo.closestBall(state, seen, nullptr, 0.0, &p));
+    return p;
+  };
+  EXPECT_TRUE(choice(true, cmd).isApprox(ball_a, 1e-9));
+  EXPECT_TRUE(choice(false, cmd).isApprox(ball_b, 1e-9));
+  EXPECT_TRUE(choice(true, ballCommand(0.05)).isApprox(ball_b, 1e-9));  // no offset: closest
+}
+
 TEST(BallServo, ServoesOnTheLastBallSeenAndDescendsOnlyOverIt) {
   // Balls seen only for the first 0.2 s: the servo still gets over the remembered one.
   auto kin = loadKinematics();
