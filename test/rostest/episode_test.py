@@ -70,6 +70,8 @@ class EpisodeTest(unittest.TestCase):
             self.removed_balls.update(int(i) for i in msg.data)
 
     def on_disturbance(self, msg):
+        if msg.data.startswith("experimenter:"):
+            return  # the ball task's experimenter taking a removed ball is not a disturbance
         with self.lock:
             self.disturbances.append((rospy.get_time(), msg.data))
 
