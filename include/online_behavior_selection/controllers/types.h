@@ -62,14 +62,14 @@ struct BallServoParams {
   double approach_height = 0.2;    // m, tool origin above the ball centre while off target
   double approach_band = 0.05;     // m, lower than approach_height - this: rise before moving
   double search_height = 0.32;     // m, tool origin above the last ball while none is remembered
-  // With a target offset, take the ball foremost along the slide direction (-offset, horizontal)
-  // rather than the one closest to where the offset tool aims; false: the paper's closest ball.
-  bool foremost_along_offset = true;
   double target_memory = 5.0;      // s, a ball lost from view is servoed on (base frame) this long
   double same_ball = 0.04;         // m, a detection this near the remembered ball is that ball
   double blocked_after = 2.0;      // s guarded over the target: its approach is blocked, next ball
   double blocked_memory = 30.0;    // s a blocked ball is not servoed on
   double ball_radius = 0.0335;     // m, depth from apparent radius when 3-D is missing
+  // With a target offset, take the ball foremost along the slide direction (-offset, horizontal)
+  // rather than the one closest to where the offset tool aims; false: the paper's closest ball.
+  bool foremost_along_offset = true;
 };
 
 struct IbvsParams {
