@@ -7,8 +7,9 @@ Prints every STEP s of simulated time: the true phase (/sim/ground_truth/phase),
 (/supervisor/belief), the hand inflation command (/hand/inflation), the processed force
 (/supervisor/wrench, tool frame), the tool position (/wam/pose, base frame), the number of balls
 detected in the last image (/ball_detector/balls), and each ball's centre in the tool frame
-(/sim/ground_truth/ball_poses; x toward the drawer's front plate when pointing down, z down),
-marked `out` once it is out of the drawer. Ground truth is read for analysis only. Bags from
+(/sim/ground_truth/ball_poses; x toward the drawer's front plate when pointing down, z down;
+a ball the experimenter has put aside shows as metres away). Ground truth is read for analysis
+only. Bags from
 `python -m online_behavior_selection.evaluation.episode --task ball_grasping ... --bag` have all
 these topics. Run with the package's interpreter (`source tools/env.sh`).
 """
@@ -42,7 +43,6 @@ def read(bag):
     store = get_typestore(Stores.ROS1_NOETIC)
     _register(store)
     series = {k: [] for k in ("phase", "map", "inflation", "wrench", "pose", "balls", "seen")}
-    removed = []
     with AnyReader([pathlib.Path(bag)], default_typestore=store) as reader:
         for conn, t, raw in reader.messages():
             topic, t = conn.topic, t * 1e-9
@@ -54,7 +54,6 @@ def read(bag):
                 "/wam/pose",
                 "/sim/ground_truth/ball_poses",
                 "/ball_detector/balls",
-                "/sim/ground_truth/balls_removed",
             ):
                 continue
             m = reader.deserialize(raw, conn.msgtype)
@@ -74,10 +73,8 @@ def read(bag):
             elif topic == "/sim/ground_truth/ball_poses":
                 xyz = np.array([[p.position.x, p.position.y, p.position.z] for p in m.poses])
                 series["balls"].append((_stamp(m), xyz))
-            elif topic == "/ball_detector/balls":
-                series["seen"].append((_stamp(m), len(m.balls)))
             else:
-                removed.append((t, m.data))
+                series["seen"].append((_stamp(m), len(m.balls)))
     for key, rows in series.items():
         if not rows:
             raise SystemExit(f"{bag}: no messages for {key}")
