@@ -57,7 +57,7 @@ cabinet:
   # on a 0.30 m plinth (handle 0.10 m above the shoulder) and the ball task does not. In the
   # ball task the hand's fingertips go down 0.11-0.13 m behind a ball (the pick-up in
   # doc/simulation.md) and the tool pointing down reaches x <= 0.85 m at the drawer floor, so
-  # the cabinet stands 0.82 m out (open plate at 0.57 m, balls at 0.59-0.70 m).
+  # the cabinet stands 0.82 m out (open plate at 0.57 m, balls at 0.59-0.67 m).
   front_xyz_drawer: [1.03, 0.0, 0.30]
   front_xyz_balls: [0.82, 0.0, 0.0]
   yaw: 0.0                 # extra rotation about z (0: front faces -x, toward the robot)
@@ -87,7 +87,11 @@ balls:
   mass: 0.10
   friction: 1.0
   rgba: [0.80, 1.0, 0.10, 1.0]   # fluorescent yellow-green, absent from every texture
-  max_distance_from_plate: 0.11  # balls start within this of the front plate (in reach top-down)
+  # Balls start with their centre within this of the front plate's inner face. The pick-up (tool
+  # 0.13 m behind the ball, slide to the plate) lifts a ball lying 0.04-0.08 m from the plate
+  # 39 of 40 times, at 0.09 m 7/10, at 0.10 m 0/10 (the back of the hand lands on the cabinet
+  # face): benchmarks/ball_pickup_reach.py, session 9. 0.11 left seed 1's three balls out of reach.
+  max_distance_from_plate: 0.08
   # The experimenter takes a ball the hand has lifted out of the drawer's box once it has been
   # out this long, and puts it aside out of view (behind the robot), so that the hand is empty
   # for the next ball: the paper counts balls removed of three, and its four states have no

@@ -11,8 +11,9 @@ description: >
   fingers pre-curled (inflation 0.21, tips ahead of and below the tool origin) with the tool
   origin 0.13 m behind the ball, not centred on it, so the curling fingertips get under the
   ball; it comes down to 0.2 m above the ball before centring over it (in reach pointing down);
-  it slides toward the plate pressing 3 N down (recipe 2 N) by a force servo toward the plate's
-  8 N, and it lifts at inflation 0.7 (fully inflated fingers curl past the ball) pushing 8 N toward the
+  it slides toward the plate pressing 3 N down (recipe 2 N) by a force servo toward 12 N on
+  the plate (beyond the plate model's 8 N, so that the model is reached in finite time), and it
+  lifts at inflation 0.7 (fully inflated fingers curl past the ball) pushing 8 N toward the
   plate (5 N lets the hand back off as the fingers close); the plate-contact model is at
   Fx = -8 N so that fingertip friction on the floor (a few N of -Fx) does not read as the plate.
 frame_convention: >
@@ -62,13 +63,16 @@ states:
     controller:
       name: push_toward_front_plate
       type: impedance
-      # The slide is a force servo on Fx toward the plate's -8 N (0.004 m/s/N: 3 cm/s in free
-      # space, slower against the floor's friction, stopped pressing 8 N on the plate or a ball
-      # pinched against it). A speed along tool x instead stops where speed x damping + deadband
-      # balance (4 N at 3 cm/s): short of the plate model, so the MAP never reached it (session 5).
+      # The slide is a force servo on Fx (0.004 m/s/N: 4.8 cm/s in free space, 3 cm/s against
+      # the floor's 4 N of friction, like the recipe). A speed along tool x instead stops where
+      # speed x damping + deadband balance (4 N at 3 cm/s): short of the plate model, so the MAP
+      # never reached it (session 5). Its target is beyond the plate model's -8 N: servoing to
+      # -8 itself approaches it ever slower (the soft fingers are a soft contact), and the MAP
+      # took 5 s to follow the hand onto the plate (ball seed 2, session 8). The lift takes
+      # over once the MAP reads the plate.
       motion_direction: [1, 0, 0]
       speed: 0.0
-      desired_wrench: [-8, 0, -3, 0, 0, 0]   # paper -5; see description
+      desired_wrench: [-12, 0, -3, 0, 0, 0]   # paper -5; see description
       servo_axes: [fx, fz]
       stiffness: [300, 300, 300, 15, 15, 15]
       hand_inflation: 0.21        # paper: half inflated; the pre-curl of the descent

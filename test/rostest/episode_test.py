@@ -25,6 +25,8 @@ import rostest
 from online_behavior_selection.msg import Belief
 from std_msgs.msg import Float64, Int32MultiArray, String
 
+from online_behavior_selection.simulation.scenario import BallCollector
+
 
 class EpisodeTest(unittest.TestCase):
     def setUp(self):
@@ -70,7 +72,7 @@ class EpisodeTest(unittest.TestCase):
             self.removed_balls.update(int(i) for i in msg.data)
 
     def on_disturbance(self, msg):
-        if msg.data.startswith("experimenter:"):
+        if BallCollector.is_take(msg.data):
             return  # the ball task's experimenter taking a removed ball is not a disturbance
         with self.lock:
             self.disturbances.append((rospy.get_time(), msg.data))

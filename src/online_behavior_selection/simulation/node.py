@@ -499,7 +499,7 @@ class WamSim:
         self.pub_depth.publish(dep)
         self.pub_dinfo.publish(self.camera_info)
 
-    def _publish_ground_truth(self, stamp, contacts):
+    def _publish_ground_truth(self, stamp, contacts, removed):
         w = self.world
         self.pub_open.publish(Float64(w.drawer_opening()))
         arr = PoseArray()
@@ -507,7 +507,6 @@ class WamSim:
         arr.header.frame_id = "world"
         arr.poses = [_pose(p, q) for p, q in zip(w.ball_positions(), w.ball_quats(), strict=True)]
         self.pub_balls.publish(arr)
-        removed = ground_truth.balls_removed(w)
         self.pub_removed.publish(Int32(len(removed)))
         self.pub_removed_ids.publish(Int32MultiArray(data=removed))
         self.pub_phase.publish(String(ground_truth.phase(w, contacts)))
@@ -687,12 +686,6 @@ class WamSim:
             effects = self.scenario.step(t, contacts) if self.scenario else None
             w.step(effects.external if effects else ())
             t = w.time
-            if self.ball_collector:
-                for ball in self.ball_collector.update(t, ground_truth.balls_removed(w)):
-                    w.set_ball_aside(ball)
-                    self._log_disturbance(
-                        f"experimenter: t={t:.3f} s took ball {ball}, lifted out, and put it aside"
-                    )
             stamp = rospy.Time.from_sec(t)
             self.pub_clock.publish(Clock(clock=stamp))
             silenced = effects.silenced if effects else set()
@@ -703,7 +696,13 @@ class WamSim:
             if need_contacts:
                 contacts = ground_truth.ContactSummary(w)
             if t >= next_gt - 1e-9:
-                self._publish_ground_truth(stamp, contacts)
+                # one look at which balls are out feeds the ground truth and the experimenter
+                removed = ground_truth.balls_removed(w)
+                self._publish_ground_truth(stamp, contacts, removed)
+                if self.ball_collector:
+                    for ball in self.ball_collector.update(t, removed):
+                        w.set_ball_aside(ball)
+                        self._log_disturbance(BallCollector.take_text(t, ball))
                 next_gt += GROUND_TRUTH_PERIOD
             if self.camera and t >= next_frame - 1e-9:
                 self.camera.submit(t, w.data.qpos)

@@ -78,7 +78,19 @@ class GraspCounter:
 class BallCollector:
     """The experimenter's part of the ball task: a ball that has stayed out of the drawer's box
     for delay_s is taken (out of the hand, or wherever it lies) and put aside, once. A ball that
-    goes back in before then (dropped into the drawer) starts over when it next comes out."""
+    goes back in before then (dropped into the drawer) starts over when it next comes out.
+    Each take is logged on the disturbance topic as take_text(); is_take() tells those lines
+    from the scenario's disturbances (a take is the experimenter's part, not a disturbance)."""
+
+    TAKE_PREFIX = "experimenter:"
+
+    @classmethod
+    def take_text(cls, t, ball):
+        return f"{cls.TAKE_PREFIX} t={t:.3f} s took ball {ball}, lifted out, and put it aside"
+
+    @classmethod
+    def is_take(cls, text):
+        return text.startswith(cls.TAKE_PREFIX)
 
     def __init__(self, delay_s):
         self.delay_s = delay_s

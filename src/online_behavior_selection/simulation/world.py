@@ -603,12 +603,18 @@ class World:
 
     def set_ball_aside(self, index):
         """The experimenter takes ball `index` (wherever it is, the hand included) and puts it on
-        the floor behind the robot, out of the camera's and the arm's way, at rest."""
+        the floor behind the robot, out of the camera's and the arm's way, at rest: 0.8 m behind
+        the base and 0.5 m to its right, the balls in a row 3 radii apart."""
         m, d = self.model, self.data
         joint = m.body_jntadr[self.ball_bodies[index]]
         qadr, vadr = m.jnt_qposadr[joint], m.jnt_dofadr[joint]
         r = self.params.balls.radius
-        d.qpos[qadr : qadr + 3] = [-0.8, -0.5 + 3.0 * r * index, r + 0.001]
+        robot = self.params.robot
+        yaw = robot.base_yaw
+        behind = np.array([-0.8, -0.5 + 3.0 * r * index])  # in the base's heading frame
+        rotation = np.array([[np.cos(yaw), -np.sin(yaw)], [np.sin(yaw), np.cos(yaw)]])
+        d.qpos[qadr : qadr + 2] = np.asarray(robot.base_xyz[:2]) + rotation @ behind
+        d.qpos[qadr + 2] = r + 0.001
         d.qpos[qadr + 3 : qadr + 7] = [1.0, 0.0, 0.0, 0.0]
         d.qvel[vadr : vadr + 6] = 0.0
         mujoco.mj_forward(m, d)

@@ -110,7 +110,7 @@ def load_world_params(path=DEFAULT_WORLD_FILE):
         mass=s.number("mass", 0.005, 1.0),
         friction=s.number("friction", 0.0, 5.0),
         rgba=s.vector("rgba", 4, 0.0, 1.0),
-        max_distance_from_plate=s.number("max_distance_from_plate", 0.08, 0.4),
+        max_distance_from_plate=s.number("max_distance_from_plate", 0.06, 0.4),
         experimenter_takes_removed=s.flag("experimenter_takes_removed"),
         experimenter_take_delay=s.number("experimenter_take_delay", 0.0, 60.0),
     )

@@ -120,6 +120,7 @@ def write_confusion_png(path: str, report: TrainingReport, title: str) -> None:
     ax.set_title(f"{title}\ncross-validated accuracy {report.cv_accuracy:.3f}")
     fig.tight_layout()
     directory = os.path.dirname(os.path.abspath(path))
+    os.makedirs(directory, exist_ok=True)  # --confusion out/models/x.png on a fresh checkout
     fd, tmp = tempfile.mkstemp(prefix=".confusion.", suffix=".png", dir=directory)
     os.close(fd)
     try:

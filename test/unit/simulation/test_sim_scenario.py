@@ -171,3 +171,18 @@ def test_a_ball_set_aside_is_out_of_the_drawer_at_rest_and_out_of_the_camera_vie
     m, d = world.model, world.data
     vadr = m.jnt_dofadr[m.body_jntadr[world.ball_bodies[1]]]
     assert np.linalg.norm(d.qvel[vadr : vadr + 6]) < 1e-3
+
+
+def test_a_ball_set_aside_goes_behind_the_base_wherever_the_base_stands(params):
+    params.robot.base_xyz = [0.5, 1.0, 0.6]
+    params.robot.base_yaw = np.pi / 2  # facing world +y
+    world = World(params, "balls", seed=3)
+    world.set_ball_aside(0)
+    offset = world.ball_positions()[0][:2] - params.robot.base_xyz[:2]
+    assert offset @ [0.0, 1.0] == pytest.approx(-0.8)  # behind, along the base's heading
+
+
+def test_the_experimenter_takes_are_told_apart_from_the_disturbances():
+    take = BallCollector.take_text(42.34, 2)
+    assert "ball 2" in take and BallCollector.is_take(take)
+    assert not BallCollector.is_take("push_ee: 25 N on the hand for 1.0 s")

@@ -1,0 +1,78 @@
+#!/usr/bin/env python3
+"""How far from the drawer's front plate a ball can lie and still be picked up (no ROS).
+
+  benchmarks/ball_pickup_reach.py [--distances 0.04,0.06,...] [--seeds 10] [--world FILE]
+
+For each distance (ball centre to the plate's inner face, metres) and each seeded ball-task
+world, puts one ball at that distance from the plate (its place across the drawer as the seed
+drew it), sets the other two aside, and runs the scripted pick-up of
+test/unit/simulation/test_sim_ball_pickup.py (tool 0.13 m behind the ball, slide to the plate,
+squeeze, lift). Prints per distance how many pick-ups lifted the ball out and held it, and what
+the others reached ('lifted' without the ball: it stayed behind; 'no IK': the approach pose is
+out of reach). This is what `balls.max_distance_from_plate` in config/sim/world.yaml rests on.
+Run with the package's interpreter (`source tools/env.sh`, MUJOCO_GL=egl).
+"""
+
+import argparse
+import collections
+import pathlib
+import sys
+
+import mujoco
+
+sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[1] / "test/unit/simulation"))
+from test_sim_ball_pickup import scripted_ball_pickup  # noqa: E402
+
+from online_behavior_selection.simulation import ground_truth  # noqa: E402
+from online_behavior_selection.simulation.world import Drawer, World  # noqa: E402
+from online_behavior_selection.simulation.world_params import load_world_params  # noqa: E402
+
+
+def place_ball(world, index, distance):
+    """Move ball `index` along the drawer axis to `distance` (m) from the plate's inner face."""
+    m, d = world.model, world.data
+    position = world.ball_positions()[index]
+    now = -world.drawer_front_distance(position) - Drawer.PLATE_THICKNESS
+    joint = m.body_jntadr[world.ball_bodies[index]]
+    qadr = m.jnt_qposadr[joint]
+    d.qpos[qadr : qadr + 3] = position - world.drawer_axis_world() * (distance - now)
+    mujoco.mj_forward(m, d)
+
+
+def pickup_outcome(params, seed, distance):
+    world = World(params, "balls", seed=seed)
+    for other in range(1, params.balls.count):
+        world.set_ball_aside(other)
+    place_ball(world, 0, distance)
+    try:
+        stage, height = scripted_ball_pickup(world, 0)
+    except AssertionError:  # the scripted pick-up asserts an IK solution for its approach
+        return "no IK"
+    rim = Drawer.WALL_TOP_Z - Drawer.FLOOR_Z
+    out = 0 in ground_truth.balls_removed(world)
+    held = ground_truth.ball_grasped(world, ground_truth.ContactSummary(world), 0)
+    if stage == "lifted" and out and held and height > rim + params.balls.radius:
+        return "picked up"
+    return stage
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--distances", default="0.04,0.06,0.07,0.08,0.09,0.10,0.11")
+    ap.add_argument("--seeds", type=int, default=10, help="worlds 1..N per distance")
+    ap.add_argument("--world", default=None, help="world parameters (default: the shipped ones)")
+    args = ap.parse_args()
+    params = load_world_params(args.world) if args.world else load_world_params()
+    params.robot.start_jitter = 0.0
+    print("distance_m  picked_up  others")
+    for distance in (float(v) for v in args.distances.split(",")):
+        outcomes = collections.Counter(
+            pickup_outcome(params, seed, distance) for seed in range(1, args.seeds + 1)
+        )
+        picked = outcomes.pop("picked up", 0)
+        others = ", ".join(f"{k} {n}" for k, n in sorted(outcomes.items())) or "-"
+        print(f"{distance:10.3f}  {picked:4d}/{args.seeds:<4d}  {others}", flush=True)
+
+
+if __name__ == "__main__":
+    main()
