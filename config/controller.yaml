@@ -57,6 +57,10 @@ ball_servo:
   # camera sees more of the drawer floor than from approach_height (ball seed 2, session 8: at
   # 0.19 m above a ball behind the hand it saw none, and held for the last 34 s)
   search_height: 0.32
+  # m, before any ball has been seen: horizontal travel along where the camera looked (no
+  # descent). The MAP can reach top_down with the camera still short of the drawer (ball seed 1,
+  # session 9: the balls behind the front plate, 0.25 m ahead; it held for 115 s). 0: hold.
+  search_forward: 0.25
   # With a target offset (the ball task's tool 0.13 m behind the ball) take the ball foremost
   # along the slide (-offset: toward the front plate), not the one closest to where the tool
   # aims: the hand then slides it to the plate with no other ball in its way and, the balls

@@ -195,6 +195,24 @@ ControlResult BallServoController::compute(const RobotState& state, const Vector
     // only: a ball seen on the way is servoed on again from the branch above.
     const double height = state.tool.translation().z() - last_ball_.z();
     twist[2] = std::clamp(params_.xy_gain * (params_.search_height - height), 0.0, cmd_.speed);
+  } else if (params_.search_forward > 0.0) {
+    // No ball seen yet. The supervisor can read the view as top-down before the camera looks
+    // into the drawer (ball seed 1, session 9: the approach views ended 0.25 m short of the
+    // balls, which the front plate hid; turned down, the camera saw the floor in front of the
+    // drawer for 115 s). Move horizontally along where the camera looked when this began, at
+    // most search_forward, without descending.
+    if (!search_started_) {
+      search_started_ = true;
+      search_start_ = state.tool.translation();
+      Eigen::Vector3d look = state.camera.linear().col(2);
+      look.z() = 0.0;
+      // a camera within ~15 degrees of looking straight down gives no direction to go
+      search_direction_ = look.norm() > 0.25 ? look.normalized() : Eigen::Vector3d::Zero();
+    }
+    const double travelled =
+        (state.tool.translation() - search_start_).head<2>().dot(search_direction_.head<2>());
+    if (travelled < params_.search_forward)
+      twist.head<2>() = std::min(cmd_.speed, params_.max_xy_speed) * search_direction_.head<2>();
   }
   if (guarded) {
     // Yield to the contact: move along the environment's force on the tool (base frame).

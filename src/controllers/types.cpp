@@ -103,6 +103,7 @@ std::string validateParams(const CoreParams& p) {
       positive("ball_servo/approach_height", p.ball.approach_height),
       positive("ball_servo/approach_band", p.ball.approach_band),
       positive("ball_servo/search_height", p.ball.search_height),
+      non_negative("ball_servo/search_forward", p.ball.search_forward),
       non_negative("ball_servo/target_memory", p.ball.target_memory),
       positive("ball_servo/same_ball", p.ball.same_ball),
       positive("ball_servo/blocked_after", p.ball.blocked_after),

@@ -80,6 +80,12 @@ class BallServoController {
   CommandSpec cmd_;
   bool have_ball_ = false;
   bool seen_a_ball_ = false;  // last_ball_ holds a ball seen (for its height)
+  // Before any ball is seen: where the forward search started and its direction (base frame,
+  // horizontal; zero if the camera already looked down). Kept across re-activations, like the
+  // remembered ball, so a brief switch away does not restart it from a downward look.
+  bool search_started_ = false;
+  Eigen::Vector3d search_start_ = Eigen::Vector3d::Zero();
+  Eigen::Vector3d search_direction_ = Eigen::Vector3d::Zero();
   Eigen::Vector3d last_ball_ = Eigen::Vector3d::Zero();  // base frame
   double last_seen_ = 0.0;
   double guarded_on_target_ = 0.0;  // s, guarded over the current ball (time of ticks)

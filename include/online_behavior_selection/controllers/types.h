@@ -62,6 +62,8 @@ struct BallServoParams {
   double approach_height = 0.2;    // m, tool origin above the ball centre while off target
   double approach_band = 0.05;     // m, lower than approach_height - this: rise before moving
   double search_height = 0.32;     // m, tool origin above the last ball while none is remembered
+  double search_forward = 0.25;    // m, horizontal travel along the camera's look before any
+                                   // ball has been seen (0: none)
   double target_memory = 5.0;      // s, a ball lost from view is servoed on (base frame) this long
   double same_ball = 0.04;         // m, a detection this near the remembered ball is that ball
   double blocked_after = 2.0;      // s guarded over the target: its approach is blocked, next ball

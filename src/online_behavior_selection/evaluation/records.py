@@ -21,6 +21,7 @@ def atomic_write_bytes(path, data: bytes) -> None:
             f.write(data)
             f.flush()
             os.fsync(f.fileno())
+        os.chmod(tmp, 0o644)  # mkstemp makes 0600; records and results are ordinary files
         os.replace(tmp, path)
     except BaseException:
         try:

@@ -348,3 +348,38 @@ TEST(BallServo, NoBallNoDescent) {
   // turning to point down moves the tool origin a little; a blind descent would be 0.1 m
   EXPECT_NEAR(kin->toolPose(in.q).translation().z(), start_z, 0.02);
 }
+
+TEST(BallServo, HavingSeenNoBallItMovesAlongWhereTheCameraLookedBySearchForward) {
+  // The top-down state can come with the camera still looking obliquely at the drawer from in
+  // front of it, the balls out of view: the tool goes where the camera looked, then holds.
+  auto kin = loadKinematics();
+  oc::ControllerCore core(*kin, oc::CoreParams(), {});
+  Inputs in;
+  in.q = ballStart();
+  in.q[5] = 1.0;  // camera tilted well away from straight down
+  in.command = ballCommand(0.05);
+  in.have_command = true;
+  const Eigen::Isometry3d start = kin->toolPose(in.q);
+  Eigen::Vector3d look = kin->cameraPose(in.q).linear().col(2);
+  look.z() = 0.0;
+  ASSERT_GT(look.norm(), 0.3) << "the test's start pose must look obliquely";
+  look.normalize();
+  const oc::CameraIntrinsics camera = testCamera();
+  const oc::BallDetectionSet none;
+  Eigen::Vector3d at_8s = Eigen::Vector3d::Zero();
+  for (int k = 0; k * 0.002 < 10.0; ++k) {
+    oc::TickInputs ti = in.at(k * 0.002);
+    ti.balls = &none;
+    ti.camera = &camera;
+    const oc::TickOutput out = core.tick(ti);
+    ASSERT_FALSE(out.holding) << out.hold_reason;
+    in.q += out.qdot * 0.002;
+    if (k == 4000) at_8s = kin->toolPose(in.q).translation();
+  }
+  const Eigen::Vector3d moved = kin->toolPose(in.q).translation() - start.translation();
+  const double search_forward = oc::BallServoParams().search_forward;
+  EXPECT_NEAR(moved.head<2>().dot(look.head<2>()), search_forward, 0.03);
+  EXPECT_LT((moved.head<2>() - search_forward * look.head<2>()).norm(), 0.04);  // not sideways
+  EXPECT_LT(std::abs(moved.z()), 0.03);                                         // no descent
+  EXPECT_LT((kin->toolPose(in.q).translation() - at_8s).norm(), 0.005);         // and then it holds
+}

@@ -33,6 +33,7 @@ def test_atomic_write_leaves_no_partial_file(tmp_path, monkeypatch):
     path = tmp_path / "a" / "r.json"
     atomic_write_json(path, {"x": 1})
     assert json.loads(path.read_text()) == {"x": 1}
+    assert path.stat().st_mode & 0o777 == 0o644  # readable like any file, not mkstemp's 0600
 
     class InjectedError(RuntimeError):
         pass
