@@ -69,6 +69,17 @@ ball_servo:
   # false: the paper's closest ball.
   foremost_along_offset: true
   target_memory: 5.0         # s, a ball that left the view is still servoed on (base frame)
+  # s, every ball seen while servoing is remembered (base frame) this long. With no ball in view
+  # and none targeted (lifted out, lost, given up) the servo goes to look from search_height over
+  # the nearest remembered one, and forgets it after looked_for s there with nothing in view
+  # (ball seed 2, session 9: after the first ball, two balls 0.09 and 0.28 m aside stayed out of
+  # view for 66 s). 0: off.
+  seen_memory: 60.0
+  looked_for: 1.0
+  # rad: balls are remembered only with the camera this near looking straight down. During the
+  # oblique approach the MAP can flicker to top_down; balls remembered from there sent the hand
+  # where the approach had to undo it (ball seed 2, session 10: first ball out 31 s later).
+  seen_max_tilt: 0.5
   same_ball: 0.04            # m, detections farther from the remembered ball are other balls
   blocked_after: 2.0         # s guarded (|F| > force_guard) over the target: approach blocked, next ball
   blocked_memory: 30.0       # s a blocked ball is skipped

@@ -95,6 +95,46 @@ bool BallServoController::isBlocked(const Eigen::Vector3d& p, double now) const 
   return false;
 }
 
+std::vector<Eigen::Vector3d> BallServoController::ballsInBase(
+    const RobotState& state, const BallDetectionSet& balls, const CameraIntrinsics* camera) const {
+  std::vector<Eigen::Vector3d> out;
+  for (const auto& ball : balls.balls) {
+    Eigen::Vector3d p_cam = ball.p_camera;
+    if (!p_cam.allFinite() || p_cam.z() <= 0.0) {
+      if (!camera || !camera->valid() || !(ball.radius_px > 0.0)) continue;
+      // Apparent radius -> depth of a ball of known size (pinhole).
+      const double z = camera->fx * params_.ball_radius / ball.radius_px;
+      p_cam = Eigen::Vector3d((ball.u - camera->cx) / camera->fx * z,
+                              (ball.v - camera->cy) / camera->fy * z, z);
+    }
+    out.push_back(state.camera * p_cam);
+  }
+  return out;
+}
+
+void BallServoController::rememberSeen(const std::vector<Eigen::Vector3d>& seen, double now) {
+  for (const auto& p : seen) {
+    auto same = std::find_if(seen_.begin(), seen_.end(), [&](const SeenBall& b) {
+      return (b.p_base - p).norm() <= params_.same_ball;
+    });
+    if (same != seen_.end())
+      *same = {p, now, 0.0};
+    else
+      seen_.push_back({p, now, 0.0});
+  }
+  seen_.erase(
+      std::remove_if(seen_.begin(), seen_.end(),
+                     [&](const SeenBall& b) { return now - b.last_seen > params_.seen_memory; }),
+      seen_.end());
+  // a bound against a detector reporting noise all over the image
+  constexpr std::size_t kMaxSeen = 16;
+  while (seen_.size() > kMaxSeen) {
+    seen_.erase(std::min_element(
+        seen_.begin(), seen_.end(),
+        [](const SeenBall& a, const SeenBall& b) { return a.last_seen < b.last_seen; }));
+  }
+}
+
 bool BallServoController::closestBall(const RobotState& state, const BallDetectionSet& balls,
                                       const CameraIntrinsics* camera, double now,
                                       Eigen::Vector3d* p_base) const {
@@ -106,16 +146,7 @@ bool BallServoController::closestBall(const RobotState& state, const BallDetecti
   slide.z() = 0.0;
   const bool foremost = params_.foremost_along_offset && slide.norm() > 1e-3;
   if (foremost) slide.normalize();
-  for (const auto& ball : balls.balls) {
-    Eigen::Vector3d p_cam = ball.p_camera;
-    if (!p_cam.allFinite() || p_cam.z() <= 0.0) {
-      if (!camera || !camera->valid() || !(ball.radius_px > 0.0)) continue;
-      // Apparent radius -> depth of a ball of known size (pinhole).
-      const double z = camera->fx * params_.ball_radius / ball.radius_px;
-      p_cam = Eigen::Vector3d((ball.u - camera->cx) / camera->fx * z,
-                              (ball.v - camera->cy) / camera->fy * z, z);
-    }
-    const Eigen::Vector3d p = state.camera * p_cam;
+  for (const Eigen::Vector3d& p : ballsInBase(state, balls, camera)) {
     if (isBlocked(p, now)) continue;
     // Foremost along the slide: no other ball between it and the front plate. Otherwise nearest
     // to where the ball should be, so a ball under the offset tool does not win.
@@ -139,8 +170,14 @@ ControlResult BallServoController::compute(const RobotState& state, const Vector
   twist.tail<3>() = params_.orientation_gain * z_tool.cross(z_goal);
 
   Eigen::Vector3d ball;
-  if (balls && now - balls->time <= params_.detection_timeout &&
-      closestBall(state, *balls, camera, now, &ball) &&
+  const bool fresh = balls && now - balls->time <= params_.detection_timeout;
+  // Only looking down: during the oblique approach the MAP can flicker to top_down, and balls
+  // remembered from there sent the hand to look from places the approach then had to undo (ball
+  // seed 2, session 10: the first ball out 31 s later than without the memory).
+  const bool looking_down = state.camera.linear().col(2).z() <= -std::cos(params_.seen_max_tilt);
+  if (fresh && params_.seen_memory > 0.0 && looking_down)
+    rememberSeen(ballsInBase(state, *balls, camera), now);
+  if (fresh && closestBall(state, *balls, camera, now, &ball) &&
       (!remembers(now) || (ball - last_ball_).norm() <= params_.same_ball)) {
     if (!remembers(now)) guarded_on_target_ = 0.0;  // a new target
     have_ball_ = seen_a_ball_ = true;
@@ -195,6 +232,37 @@ ControlResult BallServoController::compute(const RobotState& state, const Vector
     // only: a ball seen on the way is servoed on again from the branch above.
     const double height = state.tool.translation().z() - last_ball_.z();
     twist[2] = std::clamp(params_.xy_gain * (params_.search_height - height), 0.0, cmd_.speed);
+    // And with a ball remembered elsewhere (not blocked), go and look there from search_height,
+    // aimed as for the grasp: a detection on the way or there is servoed on from the branch
+    // above; one looked at for looked_for with nothing in view is forgotten. Nearest first.
+    const Eigen::Vector3d aim = state.tool.translation() - R * cmd_.target_offset;
+    SeenBall* look_at = nullptr;
+    std::size_t look_index = 0;
+    for (std::size_t i = 0; i < seen_.size(); ++i) {
+      if (isBlocked(seen_[i].p_base, now)) continue;
+      if (!look_at ||
+          (seen_[i].p_base - aim).head<2>().norm() < (look_at->p_base - aim).head<2>().norm()) {
+        look_at = &seen_[i];
+        look_index = i;
+      }
+    }
+    if (look_at) {
+      const Eigen::Vector2d error_xy = (look_at->p_base - aim).head<2>();
+      const double over = state.tool.translation().z() - look_at->p_base.z();
+      twist[2] =
+          std::clamp(params_.xy_gain * (params_.search_height - over), -cmd_.speed, cmd_.speed);
+      if (guarded) twist[2] = std::max(twist[2], 0.0);
+      // low in the drawer, rise before moving sideways (as off target above)
+      const bool low = over < params_.approach_height - params_.approach_band;
+      if (!low) {
+        Eigen::Vector2d v_xy = params_.xy_gain * error_xy;
+        if (v_xy.norm() > params_.max_xy_speed) v_xy *= params_.max_xy_speed / v_xy.norm();
+        twist.head<2>() = v_xy;
+      }
+      if (error_xy.norm() <= params_.descend_within) look_at->looked += dt;
+      if (look_at->looked >= params_.looked_for)
+        seen_.erase(seen_.begin() + static_cast<std::ptrdiff_t>(look_index));
+    }
   } else if (params_.search_forward > 0.0) {
     // No ball seen yet. The supervisor can read the view as top-down before the camera looks
     // into the drawer (ball seed 1, session 9: the approach views ended 0.25 m short of the

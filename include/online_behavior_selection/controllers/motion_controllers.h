@@ -74,6 +74,12 @@ class BallServoController {
   }
   // p (base frame) is within same_ball of a ball found blocked within blocked_memory.
   bool isBlocked(const Eigen::Vector3d& p, double now) const;
+  // Base-frame centres of the usable detections (3-D from the detector, else from the apparent
+  // radius).
+  std::vector<Eigen::Vector3d> ballsInBase(const RobotState& state, const BallDetectionSet& balls,
+                                           const CameraIntrinsics* camera) const;
+  // Adds or refreshes the seen balls and drops those older than seen_memory.
+  void rememberSeen(const std::vector<Eigen::Vector3d>& seen, double now);
 
   BallServoParams params_;
   ImpedanceParams impedance_;
@@ -95,6 +101,15 @@ class BallServoController {
     double since;
   };
   std::vector<BlockedBall> blocked_;
+  // Every ball seen while this servo ran, so that, the target gone (lifted out, say), it looks
+  // where the others were instead of waiting at the search height for one to come into view
+  // (ball seed 2, session 9: two balls 0.09 and 0.28 m aside, neither in view for 66 s).
+  struct SeenBall {
+    Eigen::Vector3d p_base;
+    double last_seen;
+    double looked;  // s over it, no ball in view
+  };
+  std::vector<SeenBall> seen_;
 };
 
 // Rotation vector (axis * angle) of R.

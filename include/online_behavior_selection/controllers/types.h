@@ -65,10 +65,16 @@ struct BallServoParams {
   double search_forward = 0.25;    // m, horizontal travel along the camera's look before any
                                    // ball has been seen (0: none)
   double target_memory = 5.0;      // s, a ball lost from view is servoed on (base frame) this long
-  double same_ball = 0.04;         // m, a detection this near the remembered ball is that ball
-  double blocked_after = 2.0;      // s guarded over the target: its approach is blocked, next ball
-  double blocked_memory = 30.0;    // s a blocked ball is not servoed on
-  double ball_radius = 0.0335;     // m, depth from apparent radius when 3-D is missing
+  // s, every ball seen while servoing is remembered (base frame) this long; with none in view and
+  // no target, the servo goes to look from search_height over the nearest remembered (0: off)
+  double seen_memory = 60.0;
+  double looked_for = 1.0;       // s over a remembered ball without a detection: forget it
+  double seen_max_tilt = 0.5;    // rad, balls are remembered only with the camera within this of
+                                 // looking straight down
+  double same_ball = 0.04;       // m, a detection this near the remembered ball is that ball
+  double blocked_after = 2.0;    // s guarded over the target: its approach is blocked, next ball
+  double blocked_memory = 30.0;  // s a blocked ball is not servoed on
+  double ball_radius = 0.0335;   // m, depth from apparent radius when 3-D is missing
   // With a target offset, take the ball foremost along the slide direction (-offset, horizontal)
   // rather than the one closest to where the offset tool aims; false: the paper's closest ball.
   bool foremost_along_offset = true;

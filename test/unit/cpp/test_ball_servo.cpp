@@ -383,3 +383,57 @@ TEST(BallServo, HavingSeenNoBallItMovesAlongWhereTheCameraLookedBySearchForward)
   EXPECT_LT(std::abs(moved.z()), 0.03);                                         // no descent
   EXPECT_LT((kin->toolPose(in.q).translation() - at_8s).norm(), 0.005);         // and then it holds
 }
+
+namespace {
+
+// Both balls in view for `seen_for` s; then the near one is gone (lifted out) and the far one is
+// detected only with the tool within 0.05 m of it horizontally (out of view, occluded by the
+// fingers, anywhere else). Returns the tool's final horizontal distance from the far ball.
+double farOffsetAfterTheNearBallIsGone(const oc::CoreParams& params, double seconds,
+                                       double seen_for = 3.0) {
+  auto kin = loadKinematics();
+  oc::ControllerCore core(*kin, params, {});
+  Inputs in;
+  in.q = ballStart();
+  in.command = ballCommand(0.03);
+  in.have_command = true;
+  const Eigen::Vector3d start = kin->toolPose(in.q).translation();
+  const Eigen::Vector3d near_ball = start + Eigen::Vector3d(0.06, -0.04, -0.45);
+  const Eigen::Vector3d far_ball = start + Eigen::Vector3d(-0.10, 0.12, -0.45);
+  const oc::CameraIntrinsics camera = testCamera();
+  for (int k = 0; k * 0.002 < seconds; ++k) {
+    const double now = k * 0.002;
+    const Eigen::Vector3d tool = kin->toolPose(in.q).translation();
+    std::vector<Eigen::Vector3d> visible;
+    if (now < seen_for)
+      visible = {near_ball, far_ball};
+    else if ((tool - far_ball).head<2>().norm() < 0.05)
+      visible = {far_ball};
+    const oc::BallDetectionSet balls = detect(visible, kin->cameraPose(in.q), now, true);
+    oc::TickInputs ti = in.at(now);
+    ti.balls = &balls;
+    ti.camera = &camera;
+    const oc::TickOutput out = core.tick(ti);
+    EXPECT_FALSE(out.holding) << out.hold_reason;
+    if (out.holding) break;
+    in.q += out.qdot * 0.002;
+  }
+  return (kin->toolPose(in.q).translation() - far_ball).head<2>().norm();
+}
+
+}  // namespace
+
+TEST(BallServo, TheTargetGoneItLooksWhereItHadSeenAnotherBall) {
+  // With seen_memory the servo goes over the far ball it saw at the start, sees it there and
+  // servoes on it; without, it waits at the search height over the near ball's place.
+  EXPECT_LT(farOffsetAfterTheNearBallIsGone(oc::CoreParams(), 30.0), 0.01);
+  oc::CoreParams forgetful;
+  forgetful.ball.seen_memory = 0.0;
+  EXPECT_GT(farOffsetAfterTheNearBallIsGone(forgetful, 30.0), 0.1);
+  // Seen only in the first 0.1 s, with the tool still ~17 degrees off pointing down: remembered
+  // within the default seen_max_tilt, not within 0.05 rad.
+  EXPECT_LT(farOffsetAfterTheNearBallIsGone(oc::CoreParams(), 30.0, 0.1), 0.01);
+  oc::CoreParams straight_down_only;
+  straight_down_only.ball.seen_max_tilt = 0.05;
+  EXPECT_GT(farOffsetAfterTheNearBallIsGone(straight_down_only, 30.0, 0.1), 0.1);
+}
