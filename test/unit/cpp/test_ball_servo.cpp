@@ -136,6 +136,22 @@ void servoOnOneBall(const Eigen::Vector3d& ball_offset, double seconds, OnTick o
   }
 }
 
+// Ticks the core with no ball in view for `seconds` (2 ms ticks); on_tick(k) after tick k.
+template <typename OnTick>
+void tickWithNoBall(oc::ControllerCore& core, Inputs& in, double seconds, OnTick on_tick) {
+  const oc::CameraIntrinsics camera = testCamera();
+  const oc::BallDetectionSet none;
+  for (int k = 0; k * 0.002 < seconds; ++k) {
+    oc::TickInputs ti = in.at(k * 0.002);
+    ti.balls = &none;
+    ti.camera = &camera;
+    const oc::TickOutput out = core.tick(ti);
+    ASSERT_FALSE(out.holding) << out.hold_reason;
+    in.q += out.qdot * 0.002;
+    on_tick(k);
+  }
+}
+
 }  // namespace
 
 TEST(BallServo, PointsDownDescendsAndCentresOverTheClosestBall) {
@@ -335,16 +351,7 @@ TEST(BallServo, NoBallNoDescent) {
   in.command = ballCommand(0.05);
   in.have_command = true;
   const double start_z = kin->toolPose(in.q).translation().z();
-  const oc::CameraIntrinsics camera = testCamera();
-  const oc::BallDetectionSet none;
-  for (int k = 0; k < 1000; ++k) {
-    oc::TickInputs ti = in.at(k * 0.002);
-    ti.balls = &none;
-    ti.camera = &camera;
-    const oc::TickOutput out = core.tick(ti);
-    ASSERT_FALSE(out.holding) << out.hold_reason;
-    in.q += out.qdot * 0.002;
-  }
+  tickWithNoBall(core, in, 2.0, [](int) {});
   // turning to point down moves the tool origin a little; a blind descent would be 0.1 m
   EXPECT_NEAR(kin->toolPose(in.q).translation().z(), start_z, 0.02);
 }
@@ -364,18 +371,10 @@ TEST(BallServo, HavingSeenNoBallItMovesAlongWhereTheCameraLookedBySearchForward)
   look.z() = 0.0;
   ASSERT_GT(look.norm(), 0.3) << "the test's start pose must look obliquely";
   look.normalize();
-  const oc::CameraIntrinsics camera = testCamera();
-  const oc::BallDetectionSet none;
   Eigen::Vector3d at_8s = Eigen::Vector3d::Zero();
-  for (int k = 0; k * 0.002 < 10.0; ++k) {
-    oc::TickInputs ti = in.at(k * 0.002);
-    ti.balls = &none;
-    ti.camera = &camera;
-    const oc::TickOutput out = core.tick(ti);
-    ASSERT_FALSE(out.holding) << out.hold_reason;
-    in.q += out.qdot * 0.002;
+  tickWithNoBall(core, in, 10.0, [&](int k) {
     if (k == 4000) at_8s = kin->toolPose(in.q).translation();
-  }
+  });
   const Eigen::Vector3d moved = kin->toolPose(in.q).translation() - start.translation();
   const double search_forward = oc::BallServoParams().search_forward;
   EXPECT_NEAR(moved.head<2>().dot(look.head<2>()), search_forward, 0.03);
