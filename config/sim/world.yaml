@@ -92,6 +92,9 @@ balls:
   # 39 of 40 times, at 0.09 m 7/10, at 0.10 m 0/10 (the back of the hand lands on the cabinet
   # face): benchmarks/ball_pickup_reach.py, session 9. 0.11 left seed 1's three balls out of reach.
   max_distance_from_plate: 0.08
+  # The drawer task's balls (in the closed drawer: they roll and load it as it opens) keep the
+  # layout its committed results were measured on (sessions 4-7).
+  drawer_task_max_distance_from_plate: 0.11
   # The experimenter takes a ball the hand has lifted out of the drawer's box once it has been
   # out this long, and puts it aside out of view (behind the robot), so that the hand is empty
   # for the next ball: the paper counts balls removed of three, and its four states have no

@@ -80,7 +80,10 @@ class WorldLayout:
         # the part of the drawer that is out of the cabinet.
         x_lo = -Drawer.INNER_DEPTH + b.radius + 0.005
         x_hi = -Drawer.PLATE_THICKNESS - b.radius - 0.005
-        x_lo = max(x_lo, -Drawer.PLATE_THICKNESS - b.max_distance_from_plate)
+        reach = (
+            b.max_distance_from_plate if task == "balls" else b.drawer_task_max_distance_from_plate
+        )
+        x_lo = max(x_lo, -Drawer.PLATE_THICKNESS - reach)
         if task == "balls":
             x_lo = max(x_lo, -self.drawer_opening + b.radius + 0.01)
         y_hi = Drawer.INNER_HALF_WIDTH - b.radius - 0.005

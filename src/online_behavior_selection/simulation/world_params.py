@@ -111,6 +111,9 @@ def load_world_params(path=DEFAULT_WORLD_FILE):
         friction=s.number("friction", 0.0, 5.0),
         rgba=s.vector("rgba", 4, 0.0, 1.0),
         max_distance_from_plate=s.number("max_distance_from_plate", 0.06, 0.4),
+        drawer_task_max_distance_from_plate=s.number(
+            "drawer_task_max_distance_from_plate", 0.06, 0.4
+        ),
         experimenter_takes_removed=s.flag("experimenter_takes_removed"),
         experimenter_take_delay=s.number("experimenter_take_delay", 0.0, 60.0),
     )

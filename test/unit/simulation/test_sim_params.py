@@ -72,3 +72,22 @@ def test_seeded_ranges_are_respected():
         front = np.array(params.cabinet.front_xyz_drawer[:2])
         assert np.all(np.abs(layout.cabinet_xy - front) <= params.cabinet.jitter_xy)
         assert abs(layout.cabinet_yaw - params.cabinet.yaw) <= params.cabinet.jitter_yaw
+
+
+def test_each_task_places_its_balls_within_its_own_distance_of_the_plate():
+    # Drawer frame: the plate's inner face at x = -PLATE_THICKNESS, the drawer's inside at x < it.
+    from online_behavior_selection.simulation.world import Drawer
+
+    params = load_world_params()
+    b = params.balls
+    assert b.max_distance_from_plate < b.drawer_task_max_distance_from_plate
+    for task, reach in (
+        ("balls", b.max_distance_from_plate),
+        ("drawer", b.drawer_task_max_distance_from_plate),
+    ):
+        farthest = max(
+            -Drawer.PLATE_THICKNESS - xy[0]
+            for seed in range(30)
+            for xy in WorldLayout(params, task, seed).balls_xy
+        )
+        assert reach - 0.02 < farthest <= reach + 1e-9, (task, farthest)
