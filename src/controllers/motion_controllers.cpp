@@ -138,6 +138,18 @@ void BallServoController::rememberSeen(const std::vector<Eigen::Vector3d>& seen,
 bool BallServoController::closestBall(const RobotState& state, const BallDetectionSet& balls,
                                       const CameraIntrinsics* camera, double now,
                                       Eigen::Vector3d* p_base) const {
+  return closestOf(state, ballsInBase(state, balls, camera), now, p_base);
+}
+
+Eigen::Vector2d BallServoController::cappedXy(const Eigen::Vector2d& error) const {
+  Eigen::Vector2d v = params_.xy_gain * error;
+  if (v.norm() > params_.max_xy_speed) v *= params_.max_xy_speed / v.norm();
+  return v;
+}
+
+bool BallServoController::closestOf(const RobotState& state,
+                                    const std::vector<Eigen::Vector3d>& balls_base, double now,
+                                    Eigen::Vector3d* p_base) const {
   double best = INFINITY;
   const Eigen::Vector3d ball_goal =
       state.tool.translation() - state.tool.linear() * cmd_.target_offset;
@@ -146,7 +158,7 @@ bool BallServoController::closestBall(const RobotState& state, const BallDetecti
   slide.z() = 0.0;
   const bool foremost = params_.foremost_along_offset && slide.norm() > 1e-3;
   if (foremost) slide.normalize();
-  for (const Eigen::Vector3d& p : ballsInBase(state, balls, camera)) {
+  for (const Eigen::Vector3d& p : balls_base) {
     if (isBlocked(p, now)) continue;
     // Foremost along the slide: no other ball between it and the front plate. Otherwise nearest
     // to where the ball should be, so a ball under the offset tool does not win.
@@ -171,13 +183,15 @@ ControlResult BallServoController::compute(const RobotState& state, const Vector
 
   Eigen::Vector3d ball;
   const bool fresh = balls && now - balls->time <= params_.detection_timeout;
+  // once per tick: the memory and the choice of target read the same centres
+  const std::vector<Eigen::Vector3d> seen =
+      fresh ? ballsInBase(state, *balls, camera) : std::vector<Eigen::Vector3d>();
   // Only looking down: during the oblique approach the MAP can flicker to top_down, and balls
   // remembered from there sent the hand to look from places the approach then had to undo (ball
   // seed 2, session 10: the first ball out 31 s later than without the memory).
   const bool looking_down = state.camera.linear().col(2).z() <= -std::cos(params_.seen_max_tilt);
-  if (fresh && params_.seen_memory > 0.0 && looking_down)
-    rememberSeen(ballsInBase(state, *balls, camera), now);
-  if (fresh && closestBall(state, *balls, camera, now, &ball) &&
+  if (params_.seen_memory > 0.0 && looking_down) rememberSeen(seen, now);
+  if (closestOf(state, seen, now, &ball) &&
       (!remembers(now) || (ball - last_ball_).norm() <= params_.same_ball)) {
     if (!remembers(now)) guarded_on_target_ = 0.0;  // a new target
     have_ball_ = seen_a_ball_ = true;
@@ -191,9 +205,7 @@ ControlResult BallServoController::compute(const RobotState& state, const Vector
   if (remembers(now)) {
     const Eigen::Vector2d error_xy =
         (last_ball_ + R * cmd_.target_offset - state.tool.translation()).head<2>();
-    Eigen::Vector2d v_xy = params_.xy_gain * error_xy;
-    if (v_xy.norm() > params_.max_xy_speed) v_xy *= params_.max_xy_speed / v_xy.norm();
-    twist.head<2>() = v_xy;
+    twist.head<2>() = cappedXy(error_xy);
     out.error_norm = error_xy.norm();  // m, horizontal
     if (out.error_norm <= params_.descend_within) {
       if (!guarded) twist[2] = -cmd_.speed;
@@ -236,32 +248,28 @@ ControlResult BallServoController::compute(const RobotState& state, const Vector
     // aimed as for the grasp: a detection on the way or there is servoed on from the branch
     // above; one looked at for looked_for with nothing in view is forgotten. Nearest first.
     const Eigen::Vector3d aim = state.tool.translation() - R * cmd_.target_offset;
-    SeenBall* look_at = nullptr;
-    std::size_t look_index = 0;
+    std::size_t look = seen_.size();  // none
+    double look_distance = INFINITY;
     for (std::size_t i = 0; i < seen_.size(); ++i) {
-      if (isBlocked(seen_[i].p_base, now)) continue;
-      if (!look_at ||
-          (seen_[i].p_base - aim).head<2>().norm() < (look_at->p_base - aim).head<2>().norm()) {
-        look_at = &seen_[i];
-        look_index = i;
+      const double d = (seen_[i].p_base - aim).head<2>().norm();
+      if (d < look_distance && !isBlocked(seen_[i].p_base, now)) {
+        look = i;
+        look_distance = d;
       }
     }
-    if (look_at) {
-      const Eigen::Vector2d error_xy = (look_at->p_base - aim).head<2>();
-      const double over = state.tool.translation().z() - look_at->p_base.z();
+    if (look < seen_.size()) {
+      SeenBall& look_at = seen_[look];
+      const Eigen::Vector2d error_xy = (look_at.p_base - aim).head<2>();
+      const double over = state.tool.translation().z() - look_at.p_base.z();
       twist[2] =
           std::clamp(params_.xy_gain * (params_.search_height - over), -cmd_.speed, cmd_.speed);
       if (guarded) twist[2] = std::max(twist[2], 0.0);
       // low in the drawer, rise before moving sideways (as off target above)
       const bool low = over < params_.approach_height - params_.approach_band;
-      if (!low) {
-        Eigen::Vector2d v_xy = params_.xy_gain * error_xy;
-        if (v_xy.norm() > params_.max_xy_speed) v_xy *= params_.max_xy_speed / v_xy.norm();
-        twist.head<2>() = v_xy;
-      }
-      if (error_xy.norm() <= params_.descend_within) look_at->looked += dt;
-      if (look_at->looked >= params_.looked_for)
-        seen_.erase(seen_.begin() + static_cast<std::ptrdiff_t>(look_index));
+      if (!low) twist.head<2>() = cappedXy(error_xy);
+      if (error_xy.norm() <= params_.descend_within) look_at.looked += dt;
+      if (look_at.looked >= params_.looked_for)
+        seen_.erase(seen_.begin() + static_cast<std::ptrdiff_t>(look));
     }
   } else if (params_.search_forward > 0.0) {
     // No ball seen yet. The supervisor can read the view as top-down before the camera looks

@@ -78,6 +78,11 @@ class BallServoController {
   // radius).
   std::vector<Eigen::Vector3d> ballsInBase(const RobotState& state, const BallDetectionSet& balls,
                                            const CameraIntrinsics* camera) const;
+  // closestBall's choice among base-frame ball centres.
+  bool closestOf(const RobotState& state, const std::vector<Eigen::Vector3d>& balls_base,
+                 double now, Eigen::Vector3d* p_base) const;
+  // xy_gain * error, capped at max_xy_speed (horizontal servo, base frame).
+  Eigen::Vector2d cappedXy(const Eigen::Vector2d& error) const;
   // Adds or refreshes the seen balls and drops those older than seen_memory.
   void rememberSeen(const std::vector<Eigen::Vector3d>& seen, double now);
 
