@@ -57,8 +57,10 @@ cabinet:
   # on a 0.30 m plinth (handle 0.10 m above the shoulder) and the ball task does not. In the
   # ball task the hand's fingertips go down 0.11-0.13 m behind a ball (the pick-up in
   # doc/simulation.md) and the tool pointing down reaches x <= 0.85 m at the drawer floor, so
-  # the cabinet stands 0.82 m out (open plate at 0.57 m, balls at 0.59-0.67 m).
-  front_xyz_drawer: [1.03, 0.0, 0.30]
+  # the cabinet stands 0.82 m out (open plate at 0.57 m, balls at 0.59-0.67 m). The drawer
+  # cabinet stood at 1.03 until session 11: there an IBVS that stopped 20-25 deg off in yaw
+  # left the approach with the elbow straight short of the plate (undisturbed seeds 7, 9).
+  front_xyz_drawer: [0.99, 0.0, 0.30]
   front_xyz_balls: [0.82, 0.0, 0.0]
   yaw: 0.0                 # extra rotation about z (0: front faces -x, toward the robot)
   jitter_xy: 0.02          # uniform ± by seed
