@@ -1,7 +1,7 @@
 """Reliability report: seeded drawer episodes per injected fault, and how the graph coped.
 
   python -m online_behavior_selection.evaluation.reliability --faults all --trials 3 \
-      --out results/reliability_2026-12-13
+      --out results/reliability_2026-12-13 [--workers 2]
 
 Each trial is one episode (evaluation/episode.py) with a fault scenario of
 config/scenarios/faults/; finished trials are not repeated (resume). Per trial the analysis
@@ -23,6 +23,7 @@ ControllerState, the belief's stale inputs and the joint velocity stream from th
 from __future__ import annotations
 
 import argparse
+import concurrent.futures
 import datetime
 import pathlib
 import re
@@ -250,21 +251,37 @@ def table(rows) -> str:
     return "\n".join(lines) + "\n"
 
 
-def run(faults, seeds, out_dir, sim_timeout, method="reactive"):
-    """faults may include BASELINE: the same seeds without a fault, for comparison."""
+def pending_trials(faults, seeds, out_dir, method="reactive"):
+    """(fault name, scenario path, seed) of every trial without a finished record, fault by
+    fault: finished trials are not repeated (resume); errored or interrupted ones are."""
     out_dir = pathlib.Path(out_dir)
+    pending = []
     for name in faults:
         scenario = BASELINE_SCENARIO if name == BASELINE else FAULT_DIR / f"{name}.yaml"
         for seed in seeds:
-            path = trial_path(out_dir, TASK, method, str(scenario), seed)
-            previous = read_record(path)
-            if previous is not None and previous.get("status") == "finished":
-                continue  # finished before: resume without repeating it (errors are retried)
-            cmd = [sys.executable, "-m", "online_behavior_selection.evaluation.episode"]
-            cmd += ["--task", TASK, "--method", method, "--condition", str(scenario)]
-            cmd += ["--seed", str(seed), "--out", str(out_dir), "--sim-timeout", str(sim_timeout)]
-            print(f"reliability: {name} seed {seed}", flush=True)
-            subprocess.run(cmd, check=False)
+            previous = read_record(trial_path(out_dir, TASK, method, str(scenario), seed))
+            if previous is None or previous.get("status") != "finished":
+                pending.append((name, scenario, seed))
+    return pending
+
+
+def run(faults, seeds, out_dir, sim_timeout, method="reactive", workers=1):
+    """faults may include BASELINE: the same seeds without a fault, for comparison. Each
+    episode is its own process with its own ROS master (episode.py), so `workers` of them run
+    side by side; lockstep makes their outcomes independent of the load."""
+    out_dir = pathlib.Path(out_dir)
+
+    def run_one(trial):
+        name, scenario, seed = trial
+        cmd = [sys.executable, "-m", "online_behavior_selection.evaluation.episode"]
+        cmd += ["--task", TASK, "--method", method, "--condition", str(scenario)]
+        cmd += ["--seed", str(seed), "--out", str(out_dir), "--sim-timeout", str(sim_timeout)]
+        print(f"reliability: {name} seed {seed}", flush=True)
+        subprocess.run(cmd, check=False)
+
+    pending = pending_trials(faults, seeds, out_dir, method)
+    with concurrent.futures.ThreadPoolExecutor(max_workers=max(1, workers)) as pool:
+        list(pool.map(run_one, pending))
     return report(out_dir)
 
 
@@ -296,6 +313,7 @@ def main(argv=None):
     ap.add_argument("--sim-timeout", type=float, default=45.0, help="simulated s per episode")
     ap.add_argument("--out", default=f"results/reliability_{datetime.date.today().isoformat()}")
     ap.add_argument("--report-only", action="store_true", help="re-analyse existing records")
+    ap.add_argument("--workers", type=int, default=1, help="episodes run side by side")
     a = ap.parse_args(argv)
     faults = [BASELINE, *FAULTS] if a.faults == "all" else a.faults.split(",")
     unknown = [f for f in faults if f not in FAULTS and f != BASELINE]
@@ -303,7 +321,13 @@ def main(argv=None):
         print(f"reliability: error: --faults {unknown}: not in {list(FAULTS)}", file=sys.stderr)
         return 2
     seeds = range(a.first_seed, a.first_seed + a.trials)
-    rows = report(a.out) if a.report_only else run(faults, seeds, a.out, a.sim_timeout)
+    if a.workers < 1:
+        print(f"reliability: error: --workers {a.workers}: must be at least 1", file=sys.stderr)
+        return 2
+    if a.report_only:
+        rows = report(a.out)
+    else:
+        rows = run(faults, seeds, a.out, a.sim_timeout, workers=a.workers)
     print(table(rows))
     return 0
 

@@ -4,7 +4,22 @@ the scenario's process-fault actions."""
 import pytest
 
 from online_behavior_selection.evaluation.monitor import EpisodeLimits, EpisodeMonitor
-from online_behavior_selection.evaluation.reliability import FAULTS, analyse, table
+from online_behavior_selection.evaluation.records import (
+    RECORD_VERSION,
+    atomic_write_json,
+    trial_path,
+)
+from online_behavior_selection.evaluation.reliability import (
+    BASELINE,
+    BASELINE_SCENARIO,
+    FAULT_DIR,
+    FAULTS,
+    TASK,
+    analyse,
+    main,
+    pending_trials,
+    table,
+)
 from online_behavior_selection.simulation.params import ParamError
 from online_behavior_selection.simulation.scenario import launch_requirements, load_scenario
 
@@ -97,3 +112,24 @@ def test_process_fault_actions_validate_names_and_need_a_restartable_graph(tmp_p
         ParamError, match=r"'events\[0\]\.do\.unload_nodelet\.manager' = 'nodelet_manager'"
     ):
         load_scenario(path)
+
+
+def test_resume_runs_only_trials_without_a_finished_record(tmp_path):
+    def write(scenario, seed, status):
+        rec = {"record_version": RECORD_VERSION, "status": status, "seed": seed}
+        atomic_write_json(trial_path(tmp_path, TASK, "reactive", str(scenario), seed), rec)
+
+    ft = FAULT_DIR / "ft_silent.yaml"
+    write(BASELINE_SCENARIO, 1, "finished")
+    write(ft, 2, "finished")
+    write(ft, 1, "error")  # errors are retried
+    pending = pending_trials([BASELINE, "ft_silent"], range(1, 3), tmp_path)
+    assert [(name, seed) for name, _, seed in pending] == [
+        (BASELINE, 2),
+        ("ft_silent", 1),
+    ]
+
+
+def test_workers_below_one_are_refused_with_the_option_named(capsys, tmp_path):
+    assert main(["--workers", "0", "--out", str(tmp_path)]) == 2
+    assert "--workers 0" in capsys.readouterr().err
