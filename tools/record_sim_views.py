@@ -72,16 +72,17 @@ def record_split(task_views, params, split, bag_path, limit, preview_dir, bar):
 
     session = WorldSession(params, task_views.world_task)
     time_ns = 10**9
-    counts, refused = {}, {}
+    counts, refused = {}, {}  # per class, per view set
     try:
         with LabelledBagWriter(bag_path) as writer:
-            for label, s in task_views.view_sets.items():
+            for name, s in task_views.view_sets.items():
+                label = s.label
                 count = s.count if split == "train" else s.held_out_count
                 seed = s.seed if split == "train" else s.held_out_seed
                 count = min(count, limit) if limit else count
                 poses = sample_poses(s, count * MAX_TRIES_PER_VIEW, seed)
                 inflations = sample_inflations(s, len(poses), seed)
-                done = refused[label] = 0
+                done = refused[name] = 0
                 for T_front_camera, inflation in zip(poses, inflations, strict=True):
                     if done == count:
                         break
@@ -92,21 +93,21 @@ def record_split(task_views, params, split, bag_path, limit, preview_dir, bar):
                             capture.front_frame_in_base() @ T_front_camera, inflation
                         )
                     except UnreachableError:
-                        refused[label] += 1
+                        refused[name] += 1
                         continue
                     writer.write_view(time_ns, label, view.image, view.T_base_camera)
                     if preview_dir and done < 4:
-                        name = f"{task_views.task}_{split}_{label}_{done}.png"
-                        cv2.imwrite(os.path.join(preview_dir, name), view.image)
+                        png = f"{task_views.task}_{split}_{name}_{done}.png"
+                        cv2.imwrite(os.path.join(preview_dir, png), view.image)
                     time_ns += FRAME_PERIOD_NS
                     done += 1
                     bar.update()
                 if done < count:
                     raise SystemExit(
-                        f"record_sim_views: {task_views.task}.{label}: only {done} of {count} "
+                        f"record_sim_views: {task_views.task}.{name}: only {done} of {count} "
                         f"{split} views reachable in {len(poses)} poses (seed {seed})"
                     )
-                counts[label] = done
+                counts[label] = counts.get(label, 0) + done
     finally:
         session.close()
     return counts, refused
@@ -120,8 +121,8 @@ def record_goal_views(task_views, params, views_dir):
     written = []
     try:
         capture = session.get(GOAL_WORLD_SEED)
-        for view_id, label in task_views.goal_views.items():
-            s = task_views.view_sets[label]
+        for view_id, name in task_views.goal_views.items():
+            s = task_views.view_sets[name]
             T_target = capture.front_frame_in_base() @ s.centre_pose()
             # the goal view with the inflation its IBVS controller runs with (the low end)
             view = capture.capture(T_target, s.hand_inflation[0])

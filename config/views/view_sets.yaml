@@ -54,6 +54,26 @@ tasks:
         seed: 12
         held_out_count: 40
         held_out_seed: 112
+      # free space too: near the pre-grasp view but 15-40 deg off its axis. An IBVS still
+      # turning toward the goal passes there, and without these views they read as pre-grasp
+      # views (session 11: undisturbed seeds 3, 7, 9 began the approach 20-30 deg off in yaw
+      # and met the plate askew, or not at all); the approach then starts only once aligned.
+      drawer_near_off_axis:
+        class: drawer_far
+        kind: range
+        eye: [0.2, 0.085, 0.46]
+        target: [0, 0.085, 0.46]
+        distance: [0.16, 0.30]
+        azimuth_deg: 35
+        elevation_deg: 25
+        min_off_axis_deg: 15
+        target_jitter: 0.04
+        angle_deg: 3
+        hand_inflation: 0.35
+        count: 100
+        seed: 14
+        held_out_count: 40
+        held_out_seed: 114
       # front-plate contact (and handle grasped, drawer open): the pre-curled finger tips on
       # the plate (tool at x 0.065), anywhere on a disk above the handle
       front_plate_view:

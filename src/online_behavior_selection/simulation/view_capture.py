@@ -105,7 +105,7 @@ def pose_error(T_a, T_b):
 # --- view sets -------------------------------------------------------------------------------
 @dataclass
 class ViewSet:
-    label: str
+    label: str  # the vision class its views are labelled with
     kind: str
     eye: np.ndarray  # centre view, drawer front frame
     target: np.ndarray
@@ -116,6 +116,7 @@ class ViewSet:
     distance: tuple = (1.0, 1.0)
     azimuth_deg: float = 0.0
     elevation_deg: float = 0.0
+    min_off_axis_deg: float = 0.0  # range: no view nearer the centre direction than this
     target_jitter: float = 0.0
     translate: tuple = (0.0, 0.0, 0.0)
     hand_inflation: tuple = (0.0, 0.0)  # [lo, hi]: the soft hand's inflation, uniform
@@ -123,6 +124,7 @@ class ViewSet:
     seed: int = 0
     held_out_count: int = 0
     held_out_seed: int = 1
+    name: str = ""  # the set's key in the file; the label unless `class` names another
 
     def centre_pose(self):
         """T_front_camera of the centre view."""
@@ -155,8 +157,7 @@ def sample_poses(view_set, count, seed):
         else:
             direction = s.eye - s.target
             direction /= np.linalg.norm(direction)
-            azimuth = math.radians(rng.uniform(-s.azimuth_deg, s.azimuth_deg))
-            elevation = math.radians(rng.uniform(-s.elevation_deg, s.elevation_deg))
+            azimuth, elevation = _off_axis_angles(s, rng)
             side = np.cross([0.0, 0.0, 1.0], direction)
             if np.linalg.norm(side) > 1e-9:  # tilt up/down about the horizontal side axis
                 direction = rotation_about(side, -elevation) @ direction
@@ -167,6 +168,17 @@ def sample_poses(view_set, count, seed):
             T = look_at(eye, aim, s.up)
         poses.append(_jitter(T, rng, s.angle_deg) if s.angle_deg > 0 else T)
     return poses
+
+
+def _off_axis_angles(s, rng):
+    """(azimuth, elevation) in rad, uniform over the set's box outside its min_off_axis_deg
+    (rejection sampling: deterministic in the rng, and the loader keeps the box's corner
+    beyond the minimum, so it ends)."""
+    while True:
+        azimuth = rng.uniform(-s.azimuth_deg, s.azimuth_deg)
+        elevation = rng.uniform(-s.elevation_deg, s.elevation_deg)
+        if math.hypot(azimuth, elevation) >= s.min_off_axis_deg:
+            return math.radians(azimuth), math.radians(elevation)
 
 
 def sample_inflations(view_set, count, seed):
@@ -181,9 +193,12 @@ def _vector3(checker, key, default=None):
     return np.asarray(checker.vector(key, 3, -5.0, 5.0))
 
 
-def _view_set(label, checker):
+def _view_set(name, checker, classes):
     kind = checker.choice("kind", KINDS)
+    # several sets may label their views with one class (e.g. hard negatives of a class)
+    label = checker.choice("class", classes) if "class" in checker.data else name
     s = ViewSet(
+        name=name,
         label=label,
         kind=kind,
         eye=_vector3(checker, "eye"),
@@ -222,6 +237,15 @@ def _view_set(label, checker):
         s.distance = (lo, hi)
         s.azimuth_deg = checker.number("azimuth_deg", 0.0, 90.0)
         s.elevation_deg = checker.number("elevation_deg", 0.0, 80.0)
+        if "min_off_axis_deg" in checker.data:
+            s.min_off_axis_deg = checker.number("min_off_axis_deg", 0.0, 90.0)
+            if s.min_off_axis_deg >= 0.95 * math.hypot(s.azimuth_deg, s.elevation_deg):
+                checker.fail(
+                    "min_off_axis_deg",
+                    s.min_off_axis_deg,
+                    "leaves almost none of the azimuth x elevation box (must be below 95 % of "
+                    "its half-diagonal)",
+                )
         if "target_jitter" in checker.data:
             s.target_jitter = checker.number("target_jitter", 0.0, 0.5)
         if "translate" in checker.data:
@@ -240,9 +264,9 @@ def _view_set(label, checker):
 class TaskViews:
     task: str  # task file name, e.g. drawer_opening
     world_task: str  # simulator layout: drawer | balls
-    classes: list  # vision classes, in file order
-    view_sets: dict  # label -> ViewSet
-    goal_views: dict  # view_id -> label of the view set whose centre is the goal view
+    classes: list  # vision classes, in file order (a set's `class`, or its name)
+    view_sets: dict  # set name -> ViewSet
+    goal_views: dict  # view_id -> name of the view set whose centre is the goal view
     views_per_world: int  # consecutive samples sharing one seeded world (cabinet, balls)
 
 
@@ -256,9 +280,15 @@ def load_view_sets(path):
             tasks_checker.fail(task, "...", f"unknown task (known: {sorted(WORLD_TASKS)})")
         t = tasks_checker.section(task)
         classes_checker = t.section("classes")
+        # a set with a `class` key labels its views with another set's class (its name)
+        own = [
+            name
+            for name, entry in classes_checker.data.items()
+            if not (isinstance(entry, dict) and "class" in entry)
+        ]
         sets = {
-            label: _view_set(label, classes_checker.section(label))
-            for label in classes_checker.data
+            name: _view_set(name, classes_checker.section(name), own)
+            for name in classes_checker.data
         }
         if not sets:
             t.fail("classes", {}, "needs at least one vision class")
@@ -270,7 +300,8 @@ def load_view_sets(path):
         classes_checker.finish()
         goals_checker.finish()
         t.finish()
-        tasks[task] = TaskViews(task, WORLD_TASKS[task], list(sets), sets, goals, per_world)
+        classes = list(dict.fromkeys(s.label for s in sets.values()))
+        tasks[task] = TaskViews(task, WORLD_TASKS[task], classes, sets, goals, per_world)
     tasks_checker.finish()
     root.finish()
     return tasks

@@ -194,6 +194,52 @@ def test_bad_view_set_file_names_file_and_key(tmp_path):
         load_view_sets(bad)
 
 
+def test_a_set_may_label_its_views_with_another_sets_class(view_sets):
+    drawer = view_sets["drawer_opening"]
+    near = drawer.view_sets["drawer_near_off_axis"]
+    assert near.label == "drawer_far" and near.name == "drawer_near_off_axis"
+    assert drawer.classes == ["drawer_far", "pregrasp_view", "front_plate_view"]
+    assert drawer.view_sets["drawer_far"].label == "drawer_far"
+
+
+def test_off_axis_sets_keep_every_view_beyond_their_minimum_angle(view_sets):
+    near = view_sets["drawer_opening"].view_sets["drawer_near_off_axis"]
+    centre = near.eye - near.target
+    centre /= np.linalg.norm(centre)
+    angles = []
+    for T in sample_poses(near, 200, seed=5):
+        # the eye lies on the sampled direction from the (jittered) target: measure the
+        # direction from the nominal target, which the target jitter blurs by a few degrees
+        d = T[:3, 3] - near.target
+        angles.append(math.degrees(math.acos(np.clip(d @ centre / np.linalg.norm(d), -1, 1))))
+    assert min(angles) > near.min_off_axis_deg - 12  # 0.04 m jitter at >= 0.16 m: < 14 deg
+    assert np.median(angles) > near.min_off_axis_deg
+    assert max(angles) < math.hypot(near.azimuth_deg, near.elevation_deg) + 15
+
+
+def test_bad_class_reference_and_off_axis_minimum_are_refused(tmp_path):
+    def refused(edit, match):
+        data = yaml.safe_load(VIEW_SETS.read_text())
+        edit(data["tasks"]["drawer_opening"]["classes"])
+        bad = tmp_path / "bad.yaml"
+        bad.write_text(yaml.safe_dump(data))
+        with pytest.raises(ParamError, match=match):
+            load_view_sets(bad)
+
+    def unknown_class(classes):
+        classes["drawer_near_off_axis"]["class"] = "drawer_near"
+
+    def class_of_a_borrowing_set(classes):
+        classes["pregrasp_view"]["class"] = "drawer_near_off_axis"
+
+    def minimum_beyond_the_box(classes):
+        classes["drawer_near_off_axis"]["min_off_axis_deg"] = 43.0
+
+    refused(unknown_class, r"drawer_near_off_axis.class' = 'drawer_near'")
+    refused(class_of_a_borrowing_set, r"pregrasp_view.class' = 'drawer_near_off_axis'")
+    refused(minimum_beyond_the_box, r"drawer_near_off_axis.min_off_axis_deg' = 43.0")
+
+
 def test_recorded_bags_are_read_by_the_vision_reader(tmp_path, params, view_sets):
     from tqdm import tqdm
 
