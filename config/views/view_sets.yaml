@@ -45,8 +45,8 @@ tasks:
         eye: [0.2, 0.085, 0.46]
         target: [0, 0.085, 0.46]
         distance: [0.145, 0.225]
-        azimuth_deg: 4
-        elevation_deg: 4
+        azimuth_deg: 8
+        elevation_deg: 8
         target_jitter: 0.02
         angle_deg: 3
         hand_inflation: 0.35
@@ -64,10 +64,10 @@ tasks:
         eye: [0.2, 0.085, 0.46]
         target: [0, 0.085, 0.46]
         distance: [0.16, 0.30]
-        azimuth_deg: 35
-        elevation_deg: 25
-        min_off_axis_deg: 15
-        target_jitter: 0.04
+        azimuth_deg: 40
+        elevation_deg: 28
+        min_off_axis_deg: 20
+        target_jitter: 0.01
         angle_deg: 3
         hand_inflation: 0.35
         count: 100

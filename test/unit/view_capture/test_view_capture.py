@@ -233,11 +233,11 @@ def test_bad_class_reference_and_off_axis_minimum_are_refused(tmp_path):
         classes["pregrasp_view"]["class"] = "drawer_near_off_axis"
 
     def minimum_beyond_the_box(classes):
-        classes["drawer_near_off_axis"]["min_off_axis_deg"] = 43.0
+        classes["drawer_near_off_axis"]["min_off_axis_deg"] = 47.0
 
     refused(unknown_class, r"drawer_near_off_axis.class' = 'drawer_near'")
     refused(class_of_a_borrowing_set, r"pregrasp_view.class' = 'drawer_near_off_axis'")
-    refused(minimum_beyond_the_box, r"drawer_near_off_axis.min_off_axis_deg' = 43.0")
+    refused(minimum_beyond_the_box, r"drawer_near_off_axis.min_off_axis_deg' = 47.0")
 
 
 def test_recorded_bags_are_read_by_the_vision_reader(tmp_path, params, view_sets):
