@@ -124,7 +124,6 @@ class ViewSet:
     seed: int = 0
     held_out_count: int = 0
     held_out_seed: int = 1
-    name: str = ""  # the set's key in the file; the label unless `class` names another
 
     def centre_pose(self):
         """T_front_camera of the centre view."""
@@ -198,7 +197,6 @@ def _view_set(name, checker, classes):
     # several sets may label their views with one class (e.g. hard negatives of a class)
     label = checker.choice("class", classes) if "class" in checker.data else name
     s = ViewSet(
-        name=name,
         label=label,
         kind=kind,
         eye=_vector3(checker, "eye"),

@@ -197,7 +197,7 @@ def test_bad_view_set_file_names_file_and_key(tmp_path):
 def test_a_set_may_label_its_views_with_another_sets_class(view_sets):
     drawer = view_sets["drawer_opening"]
     near = drawer.view_sets["drawer_near_off_axis"]
-    assert near.label == "drawer_far" and near.name == "drawer_near_off_axis"
+    assert near.label == "drawer_far"  # the set keeps its own key in view_sets
     assert drawer.classes == ["drawer_far", "pregrasp_view", "front_plate_view"]
     assert drawer.view_sets["drawer_far"].label == "drawer_far"
 
