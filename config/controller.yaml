@@ -28,6 +28,16 @@ joint_limit_margin: 0.05     # rad kept free before every URDF joint limit
 joint_limit_recovery_gain: 2.0  # 1/s: a joint a load pushed inside the margin moves back out
                              # at this times its depth (0 = off)
 dls_damping: 0.02            # damped least squares lambda
+# Null-space joint-limit avoidance: a joint within the band (rad) of a URDF limit is moved away
+# at gain x its depth in the band (1/s), projected so the tool twist is kept (0 = off). Without
+# it J1 and J3 wound up against their limits as the IBVS turned the camera down onto the drawer,
+# and the clamped arm turned the hand about its axis (doc/controllers.md).
+limit_avoidance_band: 0.4
+limit_avoidance_gain: 1.0
+# true: a joint over its velocity cap or the margin ramp is fixed there and the twist is solved
+# again with the other joints, instead of one uniform scale for all joints (the ball task's
+# config/tasks/ball_grasping_controller.yaml turns it on; doc/controllers.md)
+resolve_clamped_joints: false
 max_contact_force: 60.0      # N, above it: stop pushing, back off (0 = off; on: every controller
                              # needs a fresh wrench, so a silent FT sensor holds the arm)
 force_backoff_speed: 0.02    # m/s, back-off speed along the contact force
@@ -68,6 +78,11 @@ ball_servo:
   # the ball nearest the plate 9/10, the one farthest from it 4/10 (2 out of reach).
   # false: the paper's closest ball.
   foremost_along_offset: true
+  # Hold tool x (the palm side: the slide and the lift act along it) at the horizontal heading
+  # it had when the servo first ran after an IBVS controller (which faces it to the drawer);
+  # false: only tool z is servoed down and the yaw is free (it drifted 90-180 degrees, ball
+  # seeds 1 and 3, session 12).
+  hold_heading: true
   target_memory: 5.0         # s, a ball that left the view is still servoed on (base frame)
   # s, every ball seen while servoing is remembered (base frame) this long. With no ball in view
   # and none targeted (lifted out, lost, given up) the servo goes to look from search_height over

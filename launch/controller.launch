@@ -8,6 +8,7 @@
   <arg name="load_robot_description" default="true"/>
   <arg name="respawn" default="false" doc="nodelet only: the loader respawns (reloads it) when it exits"/>
   <arg name="config" default="$(find online_behavior_selection)/config/controller.yaml"/>
+  <arg name="overrides" default="" doc="optional parameter file loaded over config, e.g. config/tasks/ball_grasping_controller.yaml"/>
 
   <param if="$(arg load_robot_description)" name="robot_description"
          textfile="$(find online_behavior_selection)/urdf/wam7_softhand.urdf"/>
@@ -27,6 +28,7 @@
   <node if="$(eval manager == '')" pkg="online_behavior_selection" type="controller_node"
         name="controller" output="screen" required="true">
     <rosparam command="load" file="$(arg config)"/>
+    <rosparam if="$(eval overrides != '')" command="load" file="$(arg overrides)"/>
     <param name="views_dir" value="$(arg views_dir)"/>
     <param name="rate" value="$(arg rate)"/>
     <param name="lockstep" value="$(arg lockstep)"/>
@@ -36,6 +38,7 @@
         args="load online_behavior_selection/ControllerNodelet $(arg manager)" output="screen"
         respawn="$(arg respawn)">
     <rosparam command="load" file="$(arg config)"/>
+    <rosparam if="$(eval overrides != '')" command="load" file="$(arg overrides)"/>
     <param name="views_dir" value="$(arg views_dir)"/>
     <param name="rate" value="$(arg rate)"/>
     <param name="lockstep" value="$(arg lockstep)"/>

@@ -48,6 +48,7 @@
 
   <include file="$(find online_behavior_selection)/launch/controller.launch">
     <arg name="views_dir" value="$(find online_behavior_selection)/config/views/$(arg task)"/>
+    <arg name="overrides" value="$(find online_behavior_selection)/config/tasks/$(arg task)_controller.yaml"/>
     <arg name="lockstep" value="$(arg lockstep)"/>
     <arg name="load_robot_description" value="false"/>  <!-- world.launch loads it -->
     <arg name="manager" value="$(eval 'nodelet_manager' if restartable else '')"/>

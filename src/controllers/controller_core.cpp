@@ -125,6 +125,7 @@ TickOutput ControllerCore::tick(const TickInputs& in) {
       if (selected_type_ == kImpedance) impedance_.activate(command_, state_, in.now);
       if (selected_type_ == kBallServo) ball_.activate(command_);
       if (selected_type_ == kIbvs) {
+        ball_.forgetHeading();
         const int index = viewIndex(command_.target_view);
         ibvs_.activate(command_, index, views_[index]);
         auto activation = std::make_shared<IbvsActivation>();

@@ -180,6 +180,25 @@ ControlResult BallServoController::compute(const RobotState& state, const Vector
   const Eigen::Vector3d z_goal(0.0, 0.0, -1.0);
   Vector6d twist = Vector6d::Zero();
   twist.tail<3>() = params_.orientation_gain * z_tool.cross(z_goal);
+  if (params_.hold_heading && !heading_set_) {
+    // tool x nearly vertical (tool still pointing sideways) gives no heading yet
+    Eigen::Vector3d x_flat = R.col(0);
+    x_flat.z() = 0.0;
+    if (x_flat.norm() > 0.5) {
+      heading_ = x_flat.normalized();
+      heading_set_ = true;
+    }
+  }
+  if (params_.hold_heading && heading_set_) {
+    // The whole orientation: z down and x along the heading. Pointing down alone left the yaw
+    // to drift with every joint the limits clamped (ball seeds 1 and 3, session 12: the palm
+    // turned 90-180 degrees away from the front plate, so the slide went sideways or backward).
+    Eigen::Matrix3d goal;
+    goal.col(0) = heading_;
+    goal.col(2) = z_goal;
+    goal.col(1) = z_goal.cross(heading_);
+    twist.tail<3>() = params_.orientation_gain * rotationVector(goal * R.transpose());
+  }
 
   Eigen::Vector3d ball;
   const bool fresh = balls && now - balls->time <= params_.detection_timeout;

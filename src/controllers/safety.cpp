@@ -1,8 +1,10 @@
 #include "online_behavior_selection/controllers/safety.h"
 
 #include <Eigen/Cholesky>
+#include <Eigen/SVD>
 #include <algorithm>
 #include <cmath>
+#include <vector>
 
 namespace obs_controllers {
 
@@ -42,6 +44,59 @@ Eigen::VectorXd SafetyLimiter::dampedLeastSquares(const Matrix6Xd& jacobian,
   return jacobian.transpose() * jjt.ldlt().solve(twist);
 }
 
+Eigen::VectorXd SafetyLimiter::limitAvoidance(const Eigen::VectorXd& q,
+                                              const Matrix6Xd& jacobian) const {
+  const int n = static_cast<int>(q.size());
+  Eigen::VectorXd away = Eigen::VectorXd::Zero(n);
+  const double band = params_.limit_avoidance_band;
+  if (band <= 0.0 || params_.limit_avoidance_gain <= 0.0) return away;
+  bool any = false;
+  for (int i = 0; i < n; ++i) {
+    const double to_upper = limits_.upper[i] - q[i];
+    const double to_lower = q[i] - limits_.lower[i];
+    // the nearer limit; a joint whose band covers its whole range is left alone
+    if (to_upper < band && to_upper < to_lower) away[i] = -(band - to_upper);
+    if (to_lower < band && to_lower <= to_upper) away[i] = band - to_lower;
+    away[i] = std::clamp(params_.limit_avoidance_gain * away[i], -velocity_limits_[i],
+                         velocity_limits_[i]);
+    any = any || away[i] != 0.0;
+  }
+  if (!any) return away;
+  // Remove what the tool would see: the components along the right singular vectors of J whose
+  // singular values are not negligible. The damped inverse's projector (I - J# J) is not
+  // idempotent and let the tool creep ~1 mm/s.
+  const Eigen::JacobiSVD<Matrix6Xd> svd(jacobian, Eigen::ComputeThinV);
+  const Eigen::VectorXd& sigma = svd.singularValues();
+  Eigen::VectorXd out = away;
+  for (int k = 0; k < sigma.size(); ++k) {
+    if (sigma[k] < kNullSpaceSingularValue) break;  // sorted, largest first
+    const Eigen::VectorXd v = svd.matrixV().col(k);
+    out -= v.dot(away) * v;
+  }
+  return out;
+}
+
+double SafetyLimiter::clampToLimit(const Eigen::VectorXd& q, int i, double v) const {
+  const double margin = params_.joint_limit_margin;
+  double out = v;
+  const double room = out > 0.0 ? limits_.upper[i] - q[i] : q[i] - limits_.lower[i];
+  // allowed speed toward the limit: full beyond 2*margin, zero at (and inside) margin
+  const double ramp =
+      margin > 0.0 ? std::clamp((room - margin) / margin, 0.0, 1.0) : (room > 0.0 ? 1.0 : 0.0);
+  const double allowed = ramp * velocity_limits_[i];
+  if (std::abs(out) > allowed) out = std::copysign(allowed, out);
+  // Inside the margin on either side: at least the recovery speed away from that limit.
+  const double depth_upper = margin - (limits_.upper[i] - q[i]);
+  const double depth_lower = margin - (q[i] - limits_.lower[i]);
+  const double recover = params_.joint_limit_recovery_gain;
+  if (recover > 0.0 && depth_upper > 0.0) {
+    out = std::min(out, -std::min(recover * depth_upper, velocity_limits_[i]));
+  } else if (recover > 0.0 && depth_lower > 0.0) {
+    out = std::max(out, std::min(recover * depth_lower, velocity_limits_[i]));
+  }
+  return out;
+}
+
 Eigen::VectorXd SafetyLimiter::limitJoints(const Eigen::VectorXd& q, const Eigen::VectorXd& qdot,
                                            SaturationFlags* flags) const {
   // One factor for all joints keeps the direction of motion.
@@ -52,30 +107,47 @@ Eigen::VectorXd SafetyLimiter::limitJoints(const Eigen::VectorXd& q, const Eigen
   }
   Eigen::VectorXd out = qdot * scale;
   if (scale < 1.0) flags->joint_velocity = true;
-  const double margin = params_.joint_limit_margin;
   for (int i = 0; i < out.size(); ++i) {
-    const double room = out[i] > 0.0 ? limits_.upper[i] - q[i] : q[i] - limits_.lower[i];
-    // allowed speed toward the limit: full beyond 2*margin, zero at (and inside) margin
-    const double ramp =
-        margin > 0.0 ? std::clamp((room - margin) / margin, 0.0, 1.0) : (room > 0.0 ? 1.0 : 0.0);
-    const double allowed = ramp * velocity_limits_[i];
-    if (std::abs(out[i]) > allowed) {
-      out[i] = std::copysign(allowed, out[i]);
-      flags->joint_limit = true;
-    }
-    // Inside the margin on either side: at least the recovery speed away from that limit.
-    const double depth_upper = margin - (limits_.upper[i] - q[i]);
-    const double depth_lower = margin - (q[i] - limits_.lower[i]);
-    const double recover = params_.joint_limit_recovery_gain;
-    if (recover > 0.0 && depth_upper > 0.0) {
-      const double away = -std::min(recover * depth_upper, velocity_limits_[i]);
-      if (out[i] > away) out[i] = away, flags->joint_limit = true;
-    } else if (recover > 0.0 && depth_lower > 0.0) {
-      const double away = std::min(recover * depth_lower, velocity_limits_[i]);
-      if (out[i] < away) out[i] = away, flags->joint_limit = true;
-    }
+    const double clamped = clampToLimit(q, i, out[i]);
+    if (clamped != out[i]) out[i] = clamped, flags->joint_limit = true;
   }
   return out;
+}
+
+Eigen::VectorXd SafetyLimiter::resolveWithLimits(const Eigen::VectorXd& q,
+                                                 const Matrix6Xd& jacobian,
+                                                 const Vector6d& twist) const {
+  // With resolve_clamped_joints, a joint over its velocity cap or the margin ramp is fixed at its
+  // clamped velocity and taken out of the Jacobian, and the rest of the twist is solved again
+  // with the other joints. Why (ball task, session 12): near J2 = 0 (J1 and J3 nearly aligned)
+  // the DLS asked J1 and J3 for large opposite velocities; scaled down uniformly to the cap, the
+  // whole motion became that spin, so the arm stayed near the alignment and wound J1 and J3 up
+  // to their limits, where J1's share of every later twist was dropped and the pointing-down
+  // hand turned about its axis. Fixed at the cap instead, the other joints make up the twist
+  // and J2 leaves the alignment.
+  const int n = static_cast<int>(q.size());
+  const Eigen::VectorXd avoid = limitAvoidance(q, jacobian);
+  Matrix6Xd free_jacobian = jacobian;
+  Eigen::VectorXd fixed = Eigen::VectorXd::Zero(n);
+  std::vector<bool> clamped(n, false);
+  Eigen::VectorXd qdot = Eigen::VectorXd::Zero(n);
+  for (int pass = 0; pass <= n; ++pass) {
+    Eigen::VectorXd preset = fixed;
+    for (int i = 0; i < n; ++i)
+      if (!clamped[i]) preset[i] = avoid[i];
+    qdot = preset + dampedLeastSquares(free_jacobian, twist - jacobian * preset);
+    bool more = false;
+    for (int i = 0; i < n; ++i) {
+      if (clamped[i]) continue;
+      const double limited = clampToLimit(q, i, qdot[i]);
+      if (std::abs(limited - qdot[i]) <= 1e-12) continue;
+      clamped[i] = more = true;
+      fixed[i] = limited;
+      free_jacobian.col(i).setZero();
+    }
+    if (!more || !params_.resolve_clamped_joints) break;
+  }
+  return qdot;
 }
 
 Eigen::VectorXd SafetyLimiter::limitAcceleration(const Eigen::VectorXd& previous,
@@ -99,7 +171,7 @@ Eigen::VectorXd SafetyLimiter::toJointVelocities(const Eigen::VectorXd& q,
   if (contact_force && !contact_force->allFinite()) return Eigen::VectorXd::Zero(q.size());
   const Vector6d guarded = contact_force ? guardContactForce(twist, *contact_force, flags) : twist;
   const Vector6d capped = capTwist(guarded, flags);
-  const Eigen::VectorXd qdot = limitJoints(q, dampedLeastSquares(jacobian, capped), flags);
+  const Eigen::VectorXd qdot = limitJoints(q, resolveWithLimits(q, jacobian, capped), flags);
   if (!qdot.allFinite()) return Eigen::VectorXd::Zero(q.size());
   return qdot;
 }

@@ -59,6 +59,9 @@ class BallServoController {
       : params_(ball), impedance_(impedance) {}
   // The remembered ball survives re-activation (a brief switch away and back), time-bounded.
   void activate(const CommandSpec& cmd) { cmd_ = cmd; }
+  // The next compute takes the tool's heading anew (hold_heading). Called when an IBVS
+  // controller starts: the heading it leaves faces the drawer.
+  void forgetHeading() { heading_set_ = false; }
   ControlResult compute(const RobotState& state, const Vector6d& wrench,
                         const BallDetectionSet* balls, const CameraIntrinsics* camera, double now);
   // Ball (base frame) closest to tool origin - R target_offset (with foremost_along_offset and an
@@ -98,6 +101,9 @@ class BallServoController {
   Eigen::Vector3d search_start_ = Eigen::Vector3d::Zero();
   Eigen::Vector3d search_direction_ = Eigen::Vector3d::Zero();
   Eigen::Vector3d last_ball_ = Eigen::Vector3d::Zero();  // base frame
+  // hold_heading: unit horizontal direction (base frame) tool x is held along, once set
+  bool heading_set_ = false;
+  Eigen::Vector3d heading_ = Eigen::Vector3d::UnitX();
   double last_seen_ = 0.0;
   double guarded_on_target_ = 0.0;  // s, guarded over the current ball (time of ticks)
   double last_tick_ = NAN;

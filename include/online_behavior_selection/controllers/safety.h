@@ -18,6 +18,19 @@ struct SafetyParams {
   // moved back out at this rate times its depth in the margin (1/s). 0 = off.
   double joint_limit_recovery_gain = 2.0;
   double dls_damping = 0.02;  // lambda of damped least squares (m, rad)
+  // Joint-limit avoidance in the null space: a joint within this of a URDF limit (rad) is moved
+  // away at limit_avoidance_gain times its depth in the band (1/s), through the DLS null-space
+  // projector, so the tool twist is kept. Without it the resolved rates wound J1 and J3 up
+  // against their limits in opposite directions while the IBVS turned the camera down (J2 near
+  // 0, the two axes nearly aligned); clamped there, the tool then turned about its axis
+  // (ball seeds 1 and 3, session 12). 0 = off.
+  double limit_avoidance_band = 0.4;
+  double limit_avoidance_gain = 1.0;
+  // A joint over its velocity cap or the margin ramp is fixed there and the twist solved again
+  // with the others (up to dof passes), instead of one uniform scale for all joints. Off as
+  // shipped; the ball task turns it on (config/tasks/ball_grasping_controller.yaml): on, the
+  // drawer's IBVS paths changed and pushed drawer episodes were lost (session 12).
+  bool resolve_clamped_joints = false;
   // Contact force guard: above this |F| (N) the tool stops pushing into the contact and backs
   // off along the force. 0 = off. When on, every controller needs a fresh wrench to move.
   double max_contact_force = 0.0;
@@ -60,8 +73,16 @@ class SafetyLimiter {
   // joint_limit_recovery_gain * depth (faster motion away stays allowed).
   Eigen::VectorXd limitJoints(const Eigen::VectorXd& q, const Eigen::VectorXd& qdot,
                               SaturationFlags* flags) const;
-  // The whole chain: force guard (if contact_force is given), cap, DLS, limits. Non-finite
-  // input gives zeros.
+  // Joint velocities moving the joints within limit_avoidance_band of a limit away from it,
+  // projected onto the null space of J (the tool does not move); zero when off or all clear.
+  Eigen::VectorXd limitAvoidance(const Eigen::VectorXd& q, const Matrix6Xd& jacobian) const;
+  // DLS of the twist plus limitAvoidance; with resolve_clamped_joints, a joint that the
+  // per-joint rules would clamp is fixed at its clamped velocity and the twist is solved again
+  // without it (up to dof passes), so the other joints keep the twist where they can.
+  Eigen::VectorXd resolveWithLimits(const Eigen::VectorXd& q, const Matrix6Xd& jacobian,
+                                    const Vector6d& twist) const;
+  // The whole chain: force guard (if contact_force is given), cap, resolveWithLimits,
+  // limitJoints. Non-finite input gives zeros.
   Eigen::VectorXd toJointVelocities(const Eigen::VectorXd& q, const Matrix6Xd& jacobian,
                                     const Vector6d& twist, SaturationFlags* flags,
                                     const Eigen::Vector3d* contact_force = nullptr) const;
@@ -72,10 +93,16 @@ class SafetyLimiter {
   Eigen::VectorXd limitAcceleration(const Eigen::VectorXd& previous, const Eigen::VectorXd& qdot,
                                     double dt, SaturationFlags* flags) const;
   static constexpr double kMaxAccelerationStep = 0.01;  // s, five 500 Hz periods
+  // Singular values of J below this (m or rad per rad) count as null space for limit avoidance.
+  static constexpr double kNullSpaceSingularValue = 1e-3;
 
   const Eigen::VectorXd& velocityLimits() const { return velocity_limits_; }
 
  private:
+  // qdot_i after the per-joint rules of limitJoints (velocity cap, ramp toward the limit,
+  // recovery inside the margin).
+  double clampToLimit(const Eigen::VectorXd& q, int i, double v) const;
+
   JointLimits limits_;
   SafetyParams params_;
   Eigen::VectorXd velocity_limits_;

@@ -78,6 +78,10 @@ struct BallServoParams {
   // With a target offset, take the ball foremost along the slide direction (-offset, horizontal)
   // rather than the one closest to where the offset tool aims; false: the paper's closest ball.
   bool foremost_along_offset = true;
+  // Hold the horizontal heading of tool x (the palm side, along which the slide and the lift
+  // act) that the tool had when the servo first ran after an IBVS controller, with
+  // orientation_gain; false: only tool z is servoed (down), the yaw is left free.
+  bool hold_heading = true;
 };
 
 struct IbvsParams {

@@ -195,6 +195,9 @@ NodeConfig readConfig(const ros::NodeHandle& pnh) {
   p.get("joint_limit_margin", &k.safety.joint_limit_margin);
   p.get("joint_limit_recovery_gain", &k.safety.joint_limit_recovery_gain);
   p.get("dls_damping", &k.safety.dls_damping);
+  p.get("limit_avoidance_band", &k.safety.limit_avoidance_band);
+  p.get("limit_avoidance_gain", &k.safety.limit_avoidance_gain);
+  p.get("resolve_clamped_joints", &k.safety.resolve_clamped_joints);
   p.get("max_contact_force", &k.safety.max_contact_force);
   p.get("force_backoff_speed", &k.safety.force_backoff_speed);
   p.get("max_joint_acceleration", &k.safety.max_joint_acceleration);
@@ -219,6 +222,7 @@ NodeConfig readConfig(const ros::NodeHandle& pnh) {
   p.get("ball_servo/looked_for", &k.ball.looked_for);
   p.get("ball_servo/seen_max_tilt", &k.ball.seen_max_tilt);
   p.get("ball_servo/foremost_along_offset", &k.ball.foremost_along_offset);
+  p.get("ball_servo/hold_heading", &k.ball.hold_heading);
   p.get("ball_servo/target_memory", &k.ball.target_memory);
   p.get("ball_servo/same_ball", &k.ball.same_ball);
   p.get("ball_servo/blocked_after", &k.ball.blocked_after);

@@ -111,9 +111,10 @@ BallRun run(bool with_depth, double floor_z,
 // Servoes on one ball at `ball_offset` from the start tool position (base frame), detected in
 // 3-D every tick, for `seconds`; calls on_tick(tool position, ball) after each tick.
 template <typename OnTick>
-void servoOnOneBall(const Eigen::Vector3d& ball_offset, double seconds, OnTick on_tick) {
+void servoOnOneBall(const Eigen::Vector3d& ball_offset, double seconds, OnTick on_tick,
+                    const oc::CoreParams& params = oc::CoreParams()) {
   auto kin = loadKinematics();
-  oc::ControllerCore core(*kin, oc::CoreParams(), {});
+  oc::ControllerCore core(*kin, params, {});
   Inputs in;
   in.q = ballStart();
   in.command = ballCommand(0.05);
@@ -435,4 +436,86 @@ TEST(BallServo, TheTargetGoneItLooksWhereItHadSeenAnotherBall) {
   oc::CoreParams straight_down_only;
   straight_down_only.ball.seen_max_tilt = 0.05;
   EXPECT_GT(farOffsetAfterTheNearBallIsGone(straight_down_only, 30.0, 0.1), 0.1);
+}
+
+namespace {
+
+// Horizontal heading of the tool's x axis (rad, base frame).
+double heading(const Eigen::Isometry3d& tool) {
+  return std::atan2(tool.linear()(1, 0), tool.linear()(0, 0));
+}
+
+}  // namespace
+
+namespace {
+
+// Worst heading change (rad) while servoing 8 s over a ball at `offset` from the start tool
+// position, 0.13 m behind it as in the ball task; *aim_error: the aimed point's final horizontal
+// distance from the ball.
+double worstTurn(const Eigen::VectorXd& start_q, const Eigen::Vector3d& offset,
+                 const oc::CoreParams& params, double* aim_error) {
+  auto kin = loadKinematics();
+  oc::ControllerCore core(*kin, params, {});
+  Inputs in;
+  in.q = start_q;
+  in.command = ballCommand(0.05);
+  in.command.target_offset = Eigen::Vector3d(-0.13, 0.0, 0.0);
+  in.have_command = true;
+  const double start = heading(kin->toolPose(in.q));
+  const Eigen::Vector3d ball = kin->toolPose(in.q).translation() + offset;
+  const oc::CameraIntrinsics camera = testCamera();
+  oc::BallDetectionSet seen;
+  seen.balls.resize(1);
+  double worst = 0.0;
+  for (int k = 0; k * 0.002 < 8.0; ++k) {
+    oc::TickInputs ti = in.at(k * 0.002);
+    seen.time = k * 0.002;
+    seen.balls[0].p_camera = kin->cameraPose(in.q).inverse() * ball;
+    ti.balls = &seen;
+    ti.camera = &camera;
+    const oc::TickOutput out = core.tick(ti);
+    EXPECT_FALSE(out.holding) << out.hold_reason;
+    if (out.holding) break;
+    in.q += out.qdot * 0.002;
+    const double turned = std::remainder(heading(kin->toolPose(in.q)) - start, 2.0 * M_PI);
+    worst = std::max(worst, std::abs(turned));
+  }
+  const Eigen::Isometry3d end = kin->toolPose(in.q);
+  *aim_error =
+      (end.translation() - end.linear() * in.command.target_offset - ball).head<2>().norm();
+  return worst;
+}
+
+}  // namespace
+
+TEST(BallServo, HoldsTheHeadingTheToolHadWhenItStarted) {
+  // The palm side (tool x) must keep facing where the IBVS left it (the drawer's front plate):
+  // the slide and the lift act along it. Pointing down only, with the yaw free, the servo
+  // turned the hand 90-180 degrees within 40 s (ball seeds 1 and 3, session 12 bags). With the
+  // ball task's re-solve of clamped joints, from the test's pose and from seed 3's at 35 s (J1 at
+  // its limit, J3 near it).
+  Eigen::VectorXd seed3(7);
+  seed3 << -2.55, -0.55, 2.75, 2.0, -0.05, 0.38, 0.12;
+  const Eigen::Vector3d beside(0.05, -0.15, -0.35), across(-0.10, 0.20, -0.35);
+  oc::CoreParams ball_task;
+  ball_task.safety.resolve_clamped_joints = true;
+  for (const Eigen::VectorXd& start_q : {ballStart(), seed3}) {
+    for (const Eigen::Vector3d& offset : {beside, across}) {
+      double aim_error = INFINITY;
+      EXPECT_LT(worstTurn(start_q, offset, ball_task, &aim_error), 0.05)
+          << "start " << start_q.transpose() << ", ball at " << offset.transpose();
+      // (from seed 3's pose, in limits, the hand is not yet over the ball after 8 s)
+      if (start_q == ballStart()) EXPECT_LT(aim_error, 5e-3) << offset.transpose();
+    }
+  }
+  double aim_error = INFINITY;
+  oc::CoreParams free_yaw = ball_task;
+  free_yaw.ball.hold_heading = false;
+  EXPECT_GT(worstTurn(seed3, beside, free_yaw, &aim_error), 0.1);  // 0.16
+  // With the defaults (uniform scaling, as the drawer runs) the hold still helps: 0.12 rad
+  // against 0.81 free.
+  oc::CoreParams defaults_free;
+  defaults_free.ball.hold_heading = false;
+  const double held = worstTurn(seed3, beside, oc::CoreParams(), &aim_error);
+  EXPECT_LT(held, 0.5 * worstTurn(seed3, beside, defaults_free, &aim_error));
 }

@@ -118,6 +118,80 @@ TEST(Safety, AJointALoadDeflectsIntoTheMarginIsBroughtBackOut) {
   }
 }
 
+TEST(Safety, LimitAvoidanceTakesJointsOutOfTheBandWithoutMovingTheTool) {
+  // Seed 3 of the ball task (session 12) 8 s in: J1 and J3 wound up to 0.05 and 0.09 rad from
+  // their limits in opposite directions. Asked for no tool motion, the null-space term turns them
+  // back out of the band while the tool stays put; switched off, nothing moves.
+  auto kin = loadKinematics();
+  Eigen::VectorXd start(7);
+  start << -2.55, -0.17, 2.71, 2.44, 0.33, -0.11, -0.14;
+  for (const double band : {0.0, 0.4}) {
+    oc::SafetyParams p = safetyParams();
+    p.limit_avoidance_band = band;
+    const oc::SafetyLimiter safety(kin->limits(), p);
+    Eigen::VectorXd q = start;
+    for (int k = 0; k < 5000; ++k) {  // 10 s
+      oc::SaturationFlags flags;
+      q += safety.toJointVelocities(q, kin->toolJacobian(q), oc::Vector6d::Zero(), &flags) * 0.002;
+    }
+    const Eigen::Isometry3d before = kin->toolPose(start), after = kin->toolPose(q);
+    EXPECT_LT((after.translation() - before.translation()).norm(), 0.01) << band;
+    EXPECT_LT(Eigen::AngleAxisd(after.linear().transpose() * before.linear()).angle(), 0.02)
+        << band;
+    if (band == 0.0) {
+      EXPECT_LT((q - start).norm(), 1e-9);
+    } else {
+      EXPECT_GT(q[0] - kin->limits().lower[0], 0.2);  // J1 well out of its margin
+      EXPECT_GT(kin->limits().upper[2] - q[2], 0.2);  // J3 too
+    }
+  }
+}
+
+TEST(Safety, LimitAvoidanceKeepsTheTwist) {
+  // J1 near its lower limit: with the avoidance the same twist comes with J1 moving less toward
+  // the limit (or away from it).
+  auto kin = loadKinematics();
+  Eigen::VectorXd q(7);
+  q << -2.35, -0.17, 2.55, 2.44, 0.33, -0.11, -0.14;  // J1, J3 0.25 rad inside the band
+  oc::Vector6d twist;
+  twist << 0.03, -0.02, 0.01, 0.0, 0.05, 0.0;
+  oc::SafetyParams off = safetyParams();
+  off.limit_avoidance_band = 0.0;
+  double j1[2];
+  int i = 0;
+  for (const oc::SafetyParams& p : {off, safetyParams()}) {
+    const oc::SafetyLimiter safety(kin->limits(), p);
+    oc::SaturationFlags flags;
+    const Eigen::VectorXd qdot = safety.toJointVelocities(q, kin->toolJacobian(q), twist, &flags);
+    EXPECT_LT((kin->toolJacobian(q) * qdot - twist).norm(), 2e-3);  // the DLS's own error
+    j1[i++] = qdot[0];
+  }
+  EXPECT_GT(j1[1], j1[0] + 0.01);
+}
+
+TEST(Safety, WithResolveAJointAtItsLimitIsTakenOutAndTheOthersKeepTheTwist) {
+  // J1 at its lower margin, J3 near its upper limit (ball seed 3, session 12, 8 s in). The twist
+  // wants J1 further down; clamped alone, the tool missed the twist by 0.10 (m/s, rad/s).
+  auto kin = loadKinematics();
+  Eigen::VectorXd q(7);
+  q << -2.55, -0.17, 2.71, 2.44, 0.33, -0.11, -0.14;
+  oc::Vector6d twist;
+  twist << 0.03, -0.02, 0.01, 0.0, 0.05, 0.0;
+  oc::SafetyParams p = safetyParams();
+  p.resolve_clamped_joints = true;
+  const oc::SafetyLimiter safety(kin->limits(), p);
+  oc::SaturationFlags flags;
+  const Eigen::VectorXd qdot = safety.toJointVelocities(q, kin->toolJacobian(q), twist, &flags);
+  EXPECT_GE(qdot[0], -1e-9);  // not toward the limit
+  EXPECT_LT((kin->toolJacobian(q) * qdot - twist).norm(), 5e-3);
+  // off (as shipped): J1 is clamped and the twist missed
+  p.resolve_clamped_joints = false;
+  const oc::SafetyLimiter clamping(kin->limits(), p);
+  const Eigen::VectorXd clamped =
+      clamping.toJointVelocities(q, kin->toolJacobian(q), twist, &flags);
+  EXPECT_GT((kin->toolJacobian(q) * clamped - twist).norm(), 0.05);
+}
+
 TEST(Safety, NonFiniteTwistGivesZeros) {
   auto kin = loadKinematics();
   const oc::SafetyLimiter safety(kin->limits(), safetyParams());
@@ -297,6 +371,9 @@ TEST(Params, ValidationNamesTheKeyAndValue) {
   p.ball.search_height = 0.1;  // below approach_height 0.2
   EXPECT_EQ(oc::validateParams(p),
             "ball_servo/search_height = 0.1: must be >= ball_servo/approach_height (0.2)");
+  p = oc::CoreParams();
+  p.safety.limit_avoidance_band = -0.1;
+  EXPECT_EQ(oc::validateParams(p), "limit_avoidance_band = -0.1: must be >= 0");
 }
 
 // --- contact force guard ----------------------------------------------------------------------
