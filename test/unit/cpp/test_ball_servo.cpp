@@ -110,14 +110,20 @@ BallRun run(bool with_depth, double floor_z,
 
 // Servoes on one ball at `ball_offset` from the start tool position (base frame), detected in
 // 3-D every tick, for `seconds`; calls on_tick(tool position, ball) after each tick.
+// Servoes from joint pose `start_q` on one ball at `ball_offset` from the start tool position
+// (base frame), detected in 3-D every tick, for `seconds`, with the command's target_offset;
+// calls on_tick(tool pose, ball) after each tick; returns the final tool pose.
 template <typename OnTick>
-void servoOnOneBall(const Eigen::Vector3d& ball_offset, double seconds, OnTick on_tick,
-                    const oc::CoreParams& params = oc::CoreParams()) {
+Eigen::Isometry3d servoOnOneBallFrom(const Eigen::VectorXd& start_q,
+                                     const Eigen::Vector3d& target_offset,
+                                     const Eigen::Vector3d& ball_offset, double seconds,
+                                     const oc::CoreParams& params, OnTick on_tick) {
   auto kin = loadKinematics();
   oc::ControllerCore core(*kin, params, {});
   Inputs in;
-  in.q = ballStart();
+  in.q = start_q;
   in.command = ballCommand(0.05);
+  in.command.target_offset = target_offset;
   in.have_command = true;
   const Eigen::Vector3d ball = kin->toolPose(in.q).translation() + ball_offset;
   const oc::CameraIntrinsics camera = testCamera();
@@ -131,10 +137,20 @@ void servoOnOneBall(const Eigen::Vector3d& ball_offset, double seconds, OnTick o
     ti.camera = &camera;
     const oc::TickOutput out = core.tick(ti);
     EXPECT_FALSE(out.holding) << out.hold_reason;
-    if (out.holding) return;
+    if (out.holding) break;
     in.q += out.qdot * 0.002;
-    on_tick(kin->toolPose(in.q).translation(), ball);
+    on_tick(kin->toolPose(in.q), ball);
   }
+  return kin->toolPose(in.q);
+}
+
+// The same from ballStart(), centred over the ball; on_tick(tool position, ball).
+template <typename OnTick>
+void servoOnOneBall(const Eigen::Vector3d& ball_offset, double seconds, OnTick on_tick) {
+  servoOnOneBallFrom(ballStart(), Eigen::Vector3d::Zero(), ball_offset, seconds, oc::CoreParams(),
+                     [&](const Eigen::Isometry3d& tool, const Eigen::Vector3d& ball) {
+                       on_tick(tool.translation(), ball);
+                     });
 }
 
 // Ticks the core with no ball in view for `seconds` (2 ms ticks); on_tick(k) after tick k.
@@ -454,35 +470,17 @@ namespace {
 // distance from the ball.
 double worstTurn(const Eigen::VectorXd& start_q, const Eigen::Vector3d& offset,
                  const oc::CoreParams& params, double* aim_error) {
-  auto kin = loadKinematics();
-  oc::ControllerCore core(*kin, params, {});
-  Inputs in;
-  in.q = start_q;
-  in.command = ballCommand(0.05);
-  in.command.target_offset = Eigen::Vector3d(-0.13, 0.0, 0.0);
-  in.have_command = true;
-  const double start = heading(kin->toolPose(in.q));
-  const Eigen::Vector3d ball = kin->toolPose(in.q).translation() + offset;
-  const oc::CameraIntrinsics camera = testCamera();
-  oc::BallDetectionSet seen;
-  seen.balls.resize(1);
+  const Eigen::Vector3d behind(-0.13, 0.0, 0.0);
+  const double start = heading(loadKinematics()->toolPose(start_q));
   double worst = 0.0;
-  for (int k = 0; k * 0.002 < 8.0; ++k) {
-    oc::TickInputs ti = in.at(k * 0.002);
-    seen.time = k * 0.002;
-    seen.balls[0].p_camera = kin->cameraPose(in.q).inverse() * ball;
-    ti.balls = &seen;
-    ti.camera = &camera;
-    const oc::TickOutput out = core.tick(ti);
-    EXPECT_FALSE(out.holding) << out.hold_reason;
-    if (out.holding) break;
-    in.q += out.qdot * 0.002;
-    const double turned = std::remainder(heading(kin->toolPose(in.q)) - start, 2.0 * M_PI);
-    worst = std::max(worst, std::abs(turned));
-  }
-  const Eigen::Isometry3d end = kin->toolPose(in.q);
-  *aim_error =
-      (end.translation() - end.linear() * in.command.target_offset - ball).head<2>().norm();
+  Eigen::Vector3d ball = Eigen::Vector3d::Zero();
+  const Eigen::Isometry3d end = servoOnOneBallFrom(
+      start_q, behind, offset, 8.0, params,
+      [&](const Eigen::Isometry3d& tool, const Eigen::Vector3d& b) {
+        worst = std::max(worst, std::abs(std::remainder(heading(tool) - start, 2.0 * M_PI)));
+        ball = b;
+      });
+  *aim_error = (end.translation() - end.linear() * behind - ball).head<2>().norm();
   return worst;
 }
 
