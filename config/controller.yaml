@@ -29,9 +29,8 @@ joint_limit_recovery_gain: 2.0  # 1/s: a joint a load pushed inside the margin m
                              # at this times its depth (0 = off)
 dls_damping: 0.02            # damped least squares lambda
 # Null-space joint-limit avoidance: a joint within the band (rad) of a URDF limit is moved away
-# at gain x its depth in the band (1/s), projected so the tool twist is kept (0 = off). Without
-# it J1 and J3 wound up against their limits as the IBVS turned the camera down onto the drawer,
-# and the clamped arm turned the hand about its axis (doc/controllers.md).
+# at gain x its depth in the band (1/s), projected so the tool twist is kept (0 = off): a joint
+# clamped at its limit loses its share of every twist (doc/controllers.md).
 limit_avoidance_band: 0.4
 limit_avoidance_gain: 1.0
 # true: a joint over its velocity cap or the margin ramp is fixed there and the twist is solved

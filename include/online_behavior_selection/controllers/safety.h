@@ -19,11 +19,11 @@ struct SafetyParams {
   double joint_limit_recovery_gain = 2.0;
   double dls_damping = 0.02;  // lambda of damped least squares (m, rad)
   // Joint-limit avoidance in the null space: a joint within this of a URDF limit (rad) is moved
-  // away at limit_avoidance_gain times its depth in the band (1/s), through the DLS null-space
-  // projector, so the tool twist is kept. Without it the resolved rates wound J1 and J3 up
-  // against their limits in opposite directions while the IBVS turned the camera down (J2 near
-  // 0, the two axes nearly aligned); clamped there, the tool then turned about its axis
-  // (ball seeds 1 and 3, session 12). 0 = off.
+  // away at limit_avoidance_gain times its depth in the band (1/s), projected onto the
+  // Jacobian's null space, so the tool twist is kept. Clamped at a limit, a joint's share of the
+  // twist is lost (ball seeds 1 and 3, session 12: J1 and J3 wound up during the IBVS, and the
+  // pointing-down hand turned about its axis). Alone it did not stop that wind-up, where the
+  // null space was mostly the wrist; resolve_clamped_joints did. 0 = off.
   double limit_avoidance_band = 0.4;
   double limit_avoidance_gain = 1.0;
   // A joint over its velocity cap or the margin ramp is fixed there and the twist solved again
