@@ -179,7 +179,6 @@ ControlResult BallServoController::compute(const RobotState& state, const Vector
   const Eigen::Vector3d z_tool = R.col(2);
   const Eigen::Vector3d z_goal(0.0, 0.0, -1.0);
   Vector6d twist = Vector6d::Zero();
-  twist.tail<3>() = params_.orientation_gain * z_tool.cross(z_goal);
   if (params_.hold_heading && !heading_set_) {
     // tool x nearly vertical (tool still pointing sideways) gives no heading yet
     Eigen::Vector3d x_flat = R.col(0);
@@ -198,6 +197,8 @@ ControlResult BallServoController::compute(const RobotState& state, const Vector
     goal.col(2) = z_goal;
     goal.col(1) = z_goal.cross(heading_);
     twist.tail<3>() = params_.orientation_gain * rotationVector(goal * R.transpose());
+  } else {
+    twist.tail<3>() = params_.orientation_gain * z_tool.cross(z_goal);
   }
 
   Eigen::Vector3d ball;

@@ -125,8 +125,11 @@ Eigen::VectorXd SafetyLimiter::resolveWithLimits(const Eigen::VectorXd& q,
   // to their limits, where J1's share of every later twist was dropped and the pointing-down
   // hand turned about its axis. Fixed at the cap instead, the other joints make up the twist
   // and J2 leaves the alignment.
-  const int n = static_cast<int>(q.size());
   const Eigen::VectorXd avoid = limitAvoidance(q, jacobian);
+  // Off: one pass; limitJoints then scales and clamps.
+  if (!params_.resolve_clamped_joints)
+    return avoid + dampedLeastSquares(jacobian, twist - jacobian * avoid);
+  const int n = static_cast<int>(q.size());
   Matrix6Xd free_jacobian = jacobian;
   Eigen::VectorXd fixed = Eigen::VectorXd::Zero(n);
   std::vector<bool> clamped(n, false);
@@ -145,7 +148,7 @@ Eigen::VectorXd SafetyLimiter::resolveWithLimits(const Eigen::VectorXd& q,
       fixed[i] = limited;
       free_jacobian.col(i).setZero();
     }
-    if (!more || !params_.resolve_clamped_joints) break;
+    if (!more) break;
   }
   return qdot;
 }
