@@ -28,14 +28,20 @@ joint_limit_margin: 0.05     # rad kept free before every URDF joint limit
 joint_limit_recovery_gain: 2.0  # 1/s: a joint a load pushed inside the margin moves back out
                              # at this times its depth (0 = off)
 dls_damping: 0.02            # damped least squares lambda
+# Singularity-adaptive damping: where the smallest singular value of the Jacobian is below
+# dls_singular_region, lambda^2 grows by (1 - (sigma_min/region)^2) * dls_damping_max^2 (0 = off).
+# Near J2 = 0 (J1 and J3 nearly aligned: the ball task's start, sigma_min 0.03-0.1) the constant
+# lambda let J1 and J3 spin against each other up to their limits (doc/controllers.md).
+dls_singular_region: 0.08
+dls_damping_max: 0.1
 # Null-space joint-limit avoidance: a joint within the band (rad) of a URDF limit is moved away
 # at gain x its depth in the band (1/s), projected so the tool twist is kept (0 = off): a joint
 # clamped at its limit loses its share of every twist (doc/controllers.md).
 limit_avoidance_band: 0.4
 limit_avoidance_gain: 1.0
 # true: a joint over its velocity cap or the margin ramp is fixed there and the twist is solved
-# again with the other joints, instead of one uniform scale for all joints (the ball task's
-# config/tasks/ball_grasping_controller.yaml turns it on; doc/controllers.md)
+# again with the other joints, instead of one uniform scale for all joints (doc/controllers.md;
+# off for both tasks since the adaptive damping)
 resolve_clamped_joints: false
 max_contact_force: 60.0      # N, above it: stop pushing, back off (0 = off; on: every controller
                              # needs a fresh wrench, so a silent FT sensor holds the arm)

@@ -2,8 +2,10 @@
 # on the WAM: controller.launch overrides:=<this file>). doc/controllers.md explains each.
 #
 # The ball task's start pose has J2 near 0 (J1 and J3 nearly aligned). There the damped least
-# squares asked J1 and J3 for large opposite velocities, and scaled down uniformly to the joint
-# velocity cap the IBVS's whole motion became that spin: J1 and J3 wound up to their limits
-# within 8 s, and the pointing-down hand then turned 90-180 degrees about its axis (ball seeds 1
-# and 3, session 12). Re-solved with the capped joints fixed, J2 leaves the alignment.
-resolve_clamped_joints: true
+# squares with a constant lambda asked J1 and J3 for large opposite velocities; J1 and J3 wound
+# up to their limits within 8 s and the pointing-down hand turned 90-180 degrees about its axis
+# (ball seeds 1 and 3, session 12). Session 12 re-solved with the capped joints fixed
+# (resolve_clamped_joints: true here); session 13's singularity-adaptive damping
+# (dls_singular_region, config/controller.yaml, every task) removes the cause, and with it the
+# re-solve is off again: undisturbed seeds 1-3 removed 2, 2, 3 balls (with the re-solve: 1, 0, 3).
+resolve_clamped_joints: false

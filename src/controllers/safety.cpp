@@ -1,6 +1,7 @@
 #include "online_behavior_selection/controllers/safety.h"
 
 #include <Eigen/Cholesky>
+#include <Eigen/Eigenvalues>
 #include <Eigen/SVD>
 #include <algorithm>
 #include <cmath>
@@ -40,8 +41,25 @@ Vector6d SafetyLimiter::capTwist(const Vector6d& twist, SaturationFlags* flags) 
 Eigen::VectorXd SafetyLimiter::dampedLeastSquares(const Matrix6Xd& jacobian,
                                                   const Vector6d& twist) const {
   Eigen::Matrix<double, 6, 6> jjt = jacobian * jacobian.transpose();
-  jjt.diagonal().array() += params_.dls_damping * params_.dls_damping;
+  double sigma_min_squared = 0.0;
+  if (params_.dls_singular_region > 0.0 && params_.dls_damping_max > 0.0) {
+    // J J^T is symmetric 6x6: its smallest eigenvalue is sigma_min^2, cheaper than an SVD of J.
+    const Eigen::SelfAdjointEigenSolver<Eigen::Matrix<double, 6, 6>> eig(jjt,
+                                                                         Eigen::EigenvaluesOnly);
+    sigma_min_squared = std::max(0.0, eig.eigenvalues()[0]);  // ascending
+  }
+  jjt.diagonal().array() += dampingSquared(sigma_min_squared);
   return jacobian.transpose() * jjt.ldlt().solve(twist);
+}
+
+double SafetyLimiter::dampingSquared(double sigma_min_squared) const {
+  double lambda_squared = params_.dls_damping * params_.dls_damping;
+  const double region = params_.dls_singular_region;
+  if (region <= 0.0 || params_.dls_damping_max <= 0.0) return lambda_squared;
+  const double closeness = 1.0 - sigma_min_squared / (region * region);
+  if (closeness > 0.0)
+    lambda_squared += closeness * params_.dls_damping_max * params_.dls_damping_max;
+  return lambda_squared;
 }
 
 Eigen::VectorXd SafetyLimiter::limitAvoidance(const Eigen::VectorXd& q,

@@ -81,6 +81,8 @@ std::string validateParams(const CoreParams& p) {
       non_negative("joint_limit_margin", p.safety.joint_limit_margin),
       non_negative("joint_limit_recovery_gain", p.safety.joint_limit_recovery_gain),
       non_negative("dls_damping", p.safety.dls_damping),
+      non_negative("dls_singular_region", p.safety.dls_singular_region),
+      non_negative("dls_damping_max", p.safety.dls_damping_max),
       non_negative("limit_avoidance_band", p.safety.limit_avoidance_band),
       non_negative("limit_avoidance_gain", p.safety.limit_avoidance_gain),
       non_negative("max_contact_force", p.safety.max_contact_force),

@@ -18,18 +18,25 @@ struct SafetyParams {
   // moved back out at this rate times its depth in the margin (1/s). 0 = off.
   double joint_limit_recovery_gain = 2.0;
   double dls_damping = 0.02;  // lambda of damped least squares (m, rad)
+  // Singularity-adaptive damping: where the smallest singular value of J is below
+  // dls_singular_region, lambda^2 grows by (1 - (sigma_min / region)^2) * dls_damping_max^2
+  // (Nakamura & Hanafusa; Chiaverini). Near J2 = 0 (J1 and J3 nearly aligned) the constant
+  // lambda let the DLS ask J1 and J3 for large opposite velocities that barely move the tool.
+  // 0 = off. Shipped on for every task (session 13: ball seeds 1-3 and pushed drawer episodes).
+  double dls_singular_region = 0.08;
+  double dls_damping_max = 0.1;
   // Joint-limit avoidance in the null space: a joint within this of a URDF limit (rad) is moved
   // away at limit_avoidance_gain times its depth in the band (1/s), projected onto the
   // Jacobian's null space, so the tool twist is kept. Clamped at a limit, a joint's share of the
   // twist is lost (ball seeds 1 and 3, session 12: J1 and J3 wound up during the IBVS, and the
   // pointing-down hand turned about its axis). Alone it did not stop that wind-up, where the
-  // null space was mostly the wrist; resolve_clamped_joints did. 0 = off.
+  // null space was mostly the wrist; the adaptive damping does. 0 = off.
   double limit_avoidance_band = 0.4;
   double limit_avoidance_gain = 1.0;
   // A joint over its velocity cap or the margin ramp is fixed there and the twist solved again
-  // with the others (up to dof passes), instead of one uniform scale for all joints. Off as
-  // shipped; the ball task turns it on (config/tasks/ball_grasping_controller.yaml): on, the
-  // drawer's IBVS paths changed and pushed drawer episodes were lost (session 12).
+  // with the others (up to dof passes), instead of one uniform scale for all joints. Off: on,
+  // the drawer's IBVS paths changed and pushed drawer episodes were lost (session 12); the ball
+  // task used it until the adaptive damping above removed the J1/J3 wind-up (session 13).
   bool resolve_clamped_joints = false;
   // Contact force guard: above this |F| (N) the tool stops pushing into the contact and backs
   // off along the force. 0 = off. When on, every controller needs a fresh wrench to move.
@@ -65,7 +72,7 @@ class SafetyLimiter {
   bool forceGuardEnabled() const { return params_.max_contact_force > 0.0; }
   // Scales a [v; w] twist (base axes) down uniformly to the linear and angular caps.
   Vector6d capTwist(const Vector6d& twist, SaturationFlags* flags) const;
-  // qdot = J^T (J J^T + lambda^2 I)^-1 twist.
+  // qdot = J^T (J J^T + lambda^2 I)^-1 twist, lambda from dampingSquared.
   Eigen::VectorXd dampedLeastSquares(const Matrix6Xd& jacobian, const Vector6d& twist) const;
   // All joints are scaled by one factor so that none exceeds its velocity limit (keeps the
   // direction of motion). Then, within 2*margin of a limit the speed toward it ramps down to zero
@@ -95,6 +102,9 @@ class SafetyLimiter {
   static constexpr double kMaxAccelerationStep = 0.01;  // s, five 500 Hz periods
   // Singular values of J below this (m or rad per rad) count as null space for limit avoidance.
   static constexpr double kNullSpaceSingularValue = 1e-3;
+
+  // lambda^2 for a Jacobian whose J J^T has smallest eigenvalue sigma_min^2.
+  double dampingSquared(double sigma_min_squared) const;
 
   const Eigen::VectorXd& velocityLimits() const { return velocity_limits_; }
 

@@ -195,6 +195,8 @@ NodeConfig readConfig(const ros::NodeHandle& pnh) {
   p.get("joint_limit_margin", &k.safety.joint_limit_margin);
   p.get("joint_limit_recovery_gain", &k.safety.joint_limit_recovery_gain);
   p.get("dls_damping", &k.safety.dls_damping);
+  p.get("dls_singular_region", &k.safety.dls_singular_region);
+  p.get("dls_damping_max", &k.safety.dls_damping_max);
   p.get("limit_avoidance_band", &k.safety.limit_avoidance_band);
   p.get("limit_avoidance_gain", &k.safety.limit_avoidance_gain);
   p.get("resolve_clamped_joints", &k.safety.resolve_clamped_joints);

@@ -489,31 +489,26 @@ double worstTurn(const Eigen::VectorXd& start_q, const Eigen::Vector3d& offset,
 TEST(BallServo, HoldsTheHeadingTheToolHadWhenItStarted) {
   // The palm side (tool x) must keep facing where the IBVS left it (the drawer's front plate):
   // the slide and the lift act along it. Pointing down only, with the yaw free, the servo
-  // turned the hand 90-180 degrees within 40 s (ball seeds 1 and 3, session 12 bags). With the
-  // ball task's re-solve of clamped joints, from the test's pose and from seed 3's at 35 s (J1 at
-  // its limit, J3 near it).
+  // turned the hand 90-180 degrees within 40 s (ball seeds 1 and 3, session 12 bags).
+  const Eigen::Vector3d beside(0.05, -0.15, -0.35), across(-0.10, 0.20, -0.35);
+  const oc::CoreParams shipped;  // adaptive damping, no re-solve
+  for (const Eigen::Vector3d& offset : {beside, across}) {
+    double aim_error = INFINITY;
+    EXPECT_LT(worstTurn(ballStart(), offset, shipped, &aim_error), 0.05) << offset.transpose();
+    EXPECT_LT(aim_error, 5e-3) << offset.transpose();
+  }
+  // From the wound-up pose of seed 3 at 35 s in session 12 (J1 at its limit, J3 near it), which
+  // the adaptive damping keeps the arm out of: with J1 clamped the hold only limits the turn
+  // (0.12 rad against 0.81 free); re-solving with J1 fixed keeps it (session 12's setting).
   Eigen::VectorXd seed3(7);
   seed3 << -2.55, -0.55, 2.75, 2.0, -0.05, 0.38, 0.12;
-  const Eigen::Vector3d beside(0.05, -0.15, -0.35), across(-0.10, 0.20, -0.35);
-  oc::CoreParams ball_task;
-  ball_task.safety.resolve_clamped_joints = true;
-  for (const Eigen::VectorXd& start_q : {ballStart(), seed3}) {
-    for (const Eigen::Vector3d& offset : {beside, across}) {
-      double aim_error = INFINITY;
-      EXPECT_LT(worstTurn(start_q, offset, ball_task, &aim_error), 0.05)
-          << "start " << start_q.transpose() << ", ball at " << offset.transpose();
-      // (from seed 3's pose, in limits, the hand is not yet over the ball after 8 s)
-      if (start_q == ballStart()) EXPECT_LT(aim_error, 5e-3) << offset.transpose();
-    }
-  }
   double aim_error = INFINITY;
-  oc::CoreParams free_yaw = ball_task;
+  oc::CoreParams free_yaw = shipped;
   free_yaw.ball.hold_heading = false;
-  EXPECT_GT(worstTurn(seed3, beside, free_yaw, &aim_error), 0.1);  // 0.16
-  // With the defaults (uniform scaling, as the drawer runs) the hold still helps: 0.12 rad
-  // against 0.81 free.
-  oc::CoreParams defaults_free;
-  defaults_free.ball.hold_heading = false;
-  const double held = worstTurn(seed3, beside, oc::CoreParams(), &aim_error);
-  EXPECT_LT(held, 0.5 * worstTurn(seed3, beside, defaults_free, &aim_error));
+  EXPECT_LT(worstTurn(seed3, beside, shipped, &aim_error),
+            0.5 * worstTurn(seed3, beside, free_yaw, &aim_error));
+  oc::CoreParams resolving = shipped;
+  resolving.safety.resolve_clamped_joints = true;
+  for (const Eigen::Vector3d& offset : {beside, across})
+    EXPECT_LT(worstTurn(seed3, offset, resolving, &aim_error), 0.05) << offset.transpose();
 }

@@ -6,6 +6,8 @@
 #include <cmath>
 #include <random>
 
+#include <Eigen/SVD>
+
 #include "test_helpers.h"
 
 using namespace obs_test;
@@ -155,11 +157,15 @@ TEST(Safety, LimitAvoidanceKeepsTheTwist) {
   q << -2.35, -0.17, 2.55, 2.44, 0.33, -0.11, -0.14;  // J1, J3 0.25 rad inside the band
   oc::Vector6d twist;
   twist << 0.03, -0.02, 0.01, 0.0, 0.05, 0.0;
-  oc::SafetyParams off = safetyParams();
+  oc::SafetyParams constant = safetyParams();
+  // J2 = -0.17 is inside the adaptive damping's region, which trades some twist for less J1/J3
+  // spin; the subject here is the avoidance, so both runs use the constant lambda.
+  constant.dls_singular_region = 0.0;
+  oc::SafetyParams off = constant;
   off.limit_avoidance_band = 0.0;
   double j1[2];
   int i = 0;
-  for (const oc::SafetyParams& p : {off, safetyParams()}) {
+  for (const oc::SafetyParams& p : {off, constant}) {
     const oc::SafetyLimiter safety(kin->limits(), p);
     oc::SaturationFlags flags;
     const Eigen::VectorXd qdot = safety.toJointVelocities(q, kin->toolJacobian(q), twist, &flags);
@@ -178,6 +184,7 @@ TEST(Safety, WithResolveAJointAtItsLimitIsTakenOutAndTheOthersKeepTheTwist) {
   oc::Vector6d twist;
   twist << 0.03, -0.02, 0.01, 0.0, 0.05, 0.0;
   oc::SafetyParams p = safetyParams();
+  p.dls_singular_region = 0.0;  // the re-solve was made for the constant lambda (session 12)
   p.resolve_clamped_joints = true;
   const oc::SafetyLimiter safety(kin->limits(), p);
   oc::SaturationFlags flags;
@@ -190,6 +197,54 @@ TEST(Safety, WithResolveAJointAtItsLimitIsTakenOutAndTheOthersKeepTheTwist) {
   const Eigen::VectorXd clamped =
       clamping.toJointVelocities(q, kin->toolJacobian(q), twist, &flags);
   EXPECT_GT((kin->toolJacobian(q) * clamped - twist).norm(), 0.05);
+}
+
+TEST(Safety, AdaptiveDampingGrowsOnlyInsideTheSingularRegion) {
+  auto kin = loadKinematics();
+  oc::SafetyParams p = safetyParams();
+  p.dls_damping = 0.02;
+  p.dls_singular_region = 0.0;  // off
+  const oc::SafetyLimiter constant(kin->limits(), p);
+  EXPECT_DOUBLE_EQ(constant.dampingSquared(0.0), 0.02 * 0.02);  // off: lambda only
+  p.dls_singular_region = 0.1;
+  p.dls_damping_max = 0.2;
+  const oc::SafetyLimiter adaptive(kin->limits(), p);
+  EXPECT_DOUBLE_EQ(adaptive.dampingSquared(0.1 * 0.1), 0.02 * 0.02);  // at the region's edge
+  EXPECT_DOUBLE_EQ(adaptive.dampingSquared(0.5 * 0.5), 0.02 * 0.02);  // outside
+  EXPECT_NEAR(adaptive.dampingSquared(0.0), 0.02 * 0.02 + 0.2 * 0.2, 1e-15);  // singular
+  EXPECT_NEAR(adaptive.dampingSquared(0.05 * 0.05), 0.02 * 0.02 + 0.75 * 0.2 * 0.2, 1e-15);
+}
+
+TEST(Safety, NearTheJ1J3AlignmentAdaptiveDampingStopsTheSpinButKeepsTheRest) {
+  // Ball seed 1, 3 s in (session 12's bag): J2 = -0.11, so J1 and J3 are nearly aligned and the
+  // smallest singular value of J is 0.03. With the constant lambda the DLS turned J1 and J3
+  // against each other at the cap for 4 s.
+  auto kin = loadKinematics();
+  Eigen::VectorXd q(7);
+  q << 1.19, -0.11, -1.42, 2.70, -0.71, -0.27, 0.46;
+  const oc::Matrix6Xd jacobian = kin->toolJacobian(q);
+  const Eigen::JacobiSVD<oc::Matrix6Xd> svd(jacobian, Eigen::ComputeThinU | Eigen::ComputeThinV);
+  ASSERT_LT(svd.singularValues()[5], 0.05);
+  oc::Vector6d twist;
+  twist << 0.03, -0.02, 0.01, 0.10, 0.05, 0.0;
+  oc::SafetyParams p = safetyParams();
+  p.dls_singular_region = 0.0;  // constant lambda
+  const Eigen::VectorXd plain =
+      oc::SafetyLimiter(kin->limits(), p).dampedLeastSquares(jacobian, twist);
+  p.dls_singular_region = 0.08;
+  p.dls_damping_max = 0.1;
+  const Eigen::VectorXd damped =
+      oc::SafetyLimiter(kin->limits(), p).dampedLeastSquares(jacobian, twist);
+  const Eigen::VectorXd weakest = svd.matrixV().col(5);
+  // the motion along the weakest direction (which barely moves the tool) shrinks severalfold
+  EXPECT_LT(std::abs(weakest.dot(damped)), 0.3 * std::abs(weakest.dot(plain)));
+  EXPECT_LT(damped.norm(), plain.norm());
+  // the twist along the well-conditioned directions (sigma > 0.3) is still made
+  for (int k = 0; k < 4; ++k) {
+    ASSERT_GT(svd.singularValues()[k], 0.3);
+    const oc::Vector6d u = svd.matrixU().col(k);
+    EXPECT_NEAR(u.dot(jacobian * damped), u.dot(twist), 0.1 * twist.norm()) << "direction " << k;
+  }
 }
 
 TEST(Safety, NonFiniteTwistGivesZeros) {
@@ -374,6 +429,9 @@ TEST(Params, ValidationNamesTheKeyAndValue) {
   p = oc::CoreParams();
   p.safety.limit_avoidance_band = -0.1;
   EXPECT_EQ(oc::validateParams(p), "limit_avoidance_band = -0.1: must be >= 0");
+  p = oc::CoreParams();
+  p.safety.dls_damping_max = -0.1;
+  EXPECT_EQ(oc::validateParams(p), "dls_damping_max = -0.1: must be >= 0");
 }
 
 // --- contact force guard ----------------------------------------------------------------------
