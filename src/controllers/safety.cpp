@@ -40,16 +40,23 @@ Vector6d SafetyLimiter::capTwist(const Vector6d& twist, SaturationFlags* flags) 
 
 Eigen::VectorXd SafetyLimiter::dampedLeastSquares(const Matrix6Xd& jacobian,
                                                   const Vector6d& twist) const {
+  return dampedLeastSquares(jacobian, twist, dampingAt(jacobian));
+}
+
+Eigen::VectorXd SafetyLimiter::dampedLeastSquares(const Matrix6Xd& jacobian, const Vector6d& twist,
+                                                  double lambda_squared) const {
   Eigen::Matrix<double, 6, 6> jjt = jacobian * jacobian.transpose();
-  double sigma_min_squared = 0.0;
-  if (params_.dls_singular_region > 0.0 && params_.dls_damping_max > 0.0) {
-    // J J^T is symmetric 6x6: its smallest eigenvalue is sigma_min^2, cheaper than an SVD of J.
-    const Eigen::SelfAdjointEigenSolver<Eigen::Matrix<double, 6, 6>> eig(jjt,
-                                                                         Eigen::EigenvaluesOnly);
-    sigma_min_squared = std::max(0.0, eig.eigenvalues()[0]);  // ascending
-  }
-  jjt.diagonal().array() += dampingSquared(sigma_min_squared);
+  jjt.diagonal().array() += lambda_squared;
   return jacobian.transpose() * jjt.ldlt().solve(twist);
+}
+
+double SafetyLimiter::dampingAt(const Matrix6Xd& jacobian) const {
+  if (params_.dls_singular_region <= 0.0 || params_.dls_damping_max <= 0.0)
+    return dampingSquared(0.0);  // constant lambda: no eigen-solve
+  // J J^T is symmetric 6x6: its smallest eigenvalue is sigma_min^2, cheaper than an SVD of J.
+  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix<double, 6, 6>> eig(
+      jacobian * jacobian.transpose(), Eigen::EigenvaluesOnly);
+  return dampingSquared(std::max(0.0, eig.eigenvalues()[0]));  // ascending
 }
 
 double SafetyLimiter::dampingSquared(double sigma_min_squared) const {
@@ -144,9 +151,12 @@ Eigen::VectorXd SafetyLimiter::resolveWithLimits(const Eigen::VectorXd& q,
   // hand turned about its axis. Fixed at the cap instead, the other joints make up the twist
   // and J2 leaves the alignment.
   const Eigen::VectorXd avoid = limitAvoidance(q, jacobian);
+  // lambda from the arm's whole Jacobian, once: the re-solve's Jacobians, with the fixed joints'
+  // columns zeroed, are rank-deficient by construction, not near a singularity of the arm.
+  const double lambda_squared = dampingAt(jacobian);
   // Off: one pass; limitJoints then scales and clamps.
   if (!params_.resolve_clamped_joints)
-    return avoid + dampedLeastSquares(jacobian, twist - jacobian * avoid);
+    return avoid + dampedLeastSquares(jacobian, twist - jacobian * avoid, lambda_squared);
   const int n = static_cast<int>(q.size());
   Matrix6Xd free_jacobian = jacobian;
   Eigen::VectorXd fixed = Eigen::VectorXd::Zero(n);
@@ -156,7 +166,7 @@ Eigen::VectorXd SafetyLimiter::resolveWithLimits(const Eigen::VectorXd& q,
     Eigen::VectorXd preset = fixed;
     for (int i = 0; i < n; ++i)
       if (!clamped[i]) preset[i] = avoid[i];
-    qdot = preset + dampedLeastSquares(free_jacobian, twist - jacobian * preset);
+    qdot = preset + dampedLeastSquares(free_jacobian, twist - jacobian * preset, lambda_squared);
     bool more = false;
     for (int i = 0; i < n; ++i) {
       if (clamped[i]) continue;

@@ -72,8 +72,10 @@ class SafetyLimiter {
   bool forceGuardEnabled() const { return params_.max_contact_force > 0.0; }
   // Scales a [v; w] twist (base axes) down uniformly to the linear and angular caps.
   Vector6d capTwist(const Vector6d& twist, SaturationFlags* flags) const;
-  // qdot = J^T (J J^T + lambda^2 I)^-1 twist, lambda from dampingSquared.
+  // qdot = J^T (J J^T + lambda^2 I)^-1 twist, lambda^2 = dampingAt(J) or as given.
   Eigen::VectorXd dampedLeastSquares(const Matrix6Xd& jacobian, const Vector6d& twist) const;
+  Eigen::VectorXd dampedLeastSquares(const Matrix6Xd& jacobian, const Vector6d& twist,
+                                     double lambda_squared) const;
   // All joints are scaled by one factor so that none exceeds its velocity limit (keeps the
   // direction of motion). Then, within 2*margin of a limit the speed toward it ramps down to zero
   // at limit - margin; inside the margin the joint moves away at no less than
@@ -105,6 +107,8 @@ class SafetyLimiter {
 
   // lambda^2 for a Jacobian whose J J^T has smallest eigenvalue sigma_min^2.
   double dampingSquared(double sigma_min_squared) const;
+  // lambda^2 for this Jacobian (dampingSquared of its sigma_min^2).
+  double dampingAt(const Matrix6Xd& jacobian) const;
 
   const Eigen::VectorXd& velocityLimits() const { return velocity_limits_; }
 
