@@ -68,8 +68,9 @@ struct RememberedFeature {
 // Published by the image thread, read by the tick; immutable once published.
 struct FeatureSnapshot {
   int view_index = -1;
-  double image_time = 0;                    // time of the image that produced it
-  int matched_now = 0;                      // features matched in that image
+  double image_time = 0;  // time of the image that produced it
+  int matched_now = 0;    // features matched in that image
+  int rejected_now = 0;   // ratio-test matches no rigid motion from the goal view explains
   std::vector<RememberedFeature> features;  // newest observations first, at most max_features
 };
 

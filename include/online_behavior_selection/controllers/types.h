@@ -85,8 +85,11 @@ struct BallServoParams {
 };
 
 struct IbvsParams {
-  double default_gain = 0.5;     // lambda (1/s) when the command's servo_gain is 0
-  double ratio_test = 0.6;       // Lowe ratio for SIFT matches
+  double default_gain = 0.5;  // lambda (1/s) when the command's servo_gain is 0
+  double ratio_test = 0.6;    // Lowe ratio for SIFT matches
+  // px (at the image's resolution): a match whose goal-view 3-D point, moved by the camera
+  // motion PnP RANSAC finds, lands farther than this from its pixel is an outlier.
+  double inlier_reprojection_px = 8.0;
   double image_scale = 0.5;      // SIFT runs on the image scaled by this (speed)
   int sift_features = 1000;      // keypoints per image (0 = all)
   int max_features = 16;         // point features in the servo law (tick cost grows with it)
