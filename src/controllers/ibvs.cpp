@@ -276,10 +276,18 @@ std::shared_ptr<const FeatureSnapshot> FeatureTracker::process(
     const cv::Matx33d K(camera.fx, 0.0, camera.cx, 0.0, camera.fy, camera.cy, 0.0, 0.0, 1.0);
     cv::Mat rvec, tvec;
     std::vector<int> inlier_indices;
-    if (cv::solvePnPRansac(goal_points, current_px, K, cv::noArray(), rvec, tvec, false,
-                           kRansacIterations, static_cast<float>(params_.inlier_reprojection_px),
-                           0.99, inlier_indices, cv::SOLVEPNP_EPNP))
-      for (int k : inlier_indices) inlier[k] = 1;
+    bool found = false;
+    try {
+      found =
+          cv::solvePnPRansac(goal_points, current_px, K, cv::noArray(), rvec, tvec, false,
+                             kRansacIterations, static_cast<float>(params_.inlier_reprojection_px),
+                             0.99, inlier_indices, cv::SOLVEPNP_EPNP);
+    } catch (const cv::Exception&) {
+      found = false;  // a degenerate point set (all on a line, say): as no motion found
+    }
+    if (found)
+      for (int k : inlier_indices)
+        if (k >= 0 && k < static_cast<int>(inlier.size())) inlier[k] = 1;
   }
   snapshot->rejected_now = static_cast<int>(std::count(inlier.begin(), inlier.end(), 0));
   for (size_t k = 0; k < goals.size(); ++k) {
