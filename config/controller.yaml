@@ -108,7 +108,11 @@ ball_servo:
 ibvs:
   default_gain: 0.5          # lambda (1/s) when ControllerCommand.servo_gain is 0
   ratio_test: 0.6            # SIFT ratio test (the paper)
-  inlier_reprojection_px: 8.0  # PnP RANSAC on the goal view's 3-D points: farther = outlier
+  # which matches enter the feature memory: pnp (one rigid camera motion from the goal view
+  # explains them: PnP RANSAC on the goal view's 3-D points) or fundamental (the epipolar test
+  # used until session 14; the drawer task keeps it: config/tasks/drawer_opening_controller.yaml)
+  outlier_check: pnp
+  inlier_reprojection_px: 8.0  # pnp: a match reprojected farther than this is an outlier
   image_scale: 0.5           # SIFT on the half-size image: ~4x faster, keeps up with 30 fps
   sift_features: 1000        # keypoints per image (0 = all)
   max_features: 16           # point features in the servo law (tick time grows with it)

@@ -19,6 +19,8 @@ namespace fs = std::filesystem;
 
 // Fewer ratio-test survivors than this are not checked for one rigid motion (too few to tell).
 constexpr int kMinMatchesForRansac = 8;
+// outlier_check "fundamental": RANSAC threshold (pixels) on the epipolar lines.
+constexpr double kEpipolarThresholdPx = 3.0;
 constexpr int kRansacIterations = 100;
 
 bool readMat(const cv::FileStorage& fs_yml, const std::string& key, int rows, int cols,
@@ -256,23 +258,25 @@ std::shared_ptr<const FeatureSnapshot> FeatureTracker::process(
   }
   std::vector<int> goals;
   std::vector<cv::Point3f> goal_points;  // goal camera frame, from the goal view's depth
-  std::vector<cv::Point2f> current_px;
+  std::vector<cv::Point2f> goal_px, current_px;
   for (size_t g = 0; g < best_query.size(); ++g) {
     if (best_query[g] < 0) continue;
     goals.push_back(static_cast<int>(g));
     const Eigen::Vector3d& p = view.features[g].p_camera;
     goal_points.emplace_back(static_cast<float>(p.x()), static_cast<float>(p.y()),
                              static_cast<float>(p.z()));
+    goal_px.emplace_back(view.features[g].pixel.x(), view.features[g].pixel.y());
     current_px.push_back(keypoints[best_query[g]].pt);
   }
-  // Keep only the matches that one rigid camera motion from the goal view explains: PnP RANSAC
-  // of the goal's 3-D points on the pixels matched now. A fundamental matrix (used until
-  // session 14) accepts any displacement along an epipolar line, and so kept a ball lying
-  // elsewhere than in the goal view while the camera moved along it: 14 of 124 matches 140 px
-  // off, which held the IBVS 12 degrees short of its goal (ball seed 2). Too few matches to
-  // tell, or no consistent motion found: nothing from this image enters the memory.
-  std::vector<uchar> inlier(goals.size(), goals.size() < kMinMatchesForRansac ? 1 : 0);
-  if (goals.size() >= kMinMatchesForRansac) {
+  // "pnp": keep only the matches that one rigid camera motion from the goal view explains (PnP
+  // RANSAC of the goal's 3-D points on the pixels matched now). A fundamental matrix accepts
+  // any displacement along an epipolar line, and so kept a ball lying elsewhere than in the goal
+  // view while the camera moved along it: 14 of 124 matches 140 px off, which held the IBVS 12
+  // degrees short of its goal (ball seed 2, session 14). Too few matches to tell: all are kept;
+  // no consistent motion found: nothing from this image enters the memory.
+  std::vector<uchar> inlier(goals.size(), 1);
+  if (goals.size() >= kMinMatchesForRansac && params_.outlier_check == "pnp") {
+    std::fill(inlier.begin(), inlier.end(), 0);
     const cv::Matx33d K(camera.fx, 0.0, camera.cx, 0.0, camera.fy, camera.cy, 0.0, 0.0, 1.0);
     cv::Mat rvec, tvec;
     std::vector<int> inlier_indices;
@@ -288,6 +292,10 @@ std::shared_ptr<const FeatureSnapshot> FeatureTracker::process(
     if (found)
       for (int k : inlier_indices)
         if (k >= 0 && k < static_cast<int>(inlier.size())) inlier[k] = 1;
+  } else if (goals.size() >= kMinMatchesForRansac) {
+    cv::Mat F = cv::findFundamentalMat(goal_px, current_px, cv::FM_RANSAC, kEpipolarThresholdPx,
+                                       0.99, inlier);
+    if (F.empty()) std::fill(inlier.begin(), inlier.end(), 1);
   }
   snapshot->rejected_now = static_cast<int>(std::count(inlier.begin(), inlier.end(), 0));
   for (size_t k = 0; k < goals.size(); ++k) {

@@ -135,6 +135,8 @@ std::string validateParams(const CoreParams& p) {
            ": must be >= ball_servo/approach_height (" + num(p.ball.approach_height) + ")";
   if (!(p.ibvs.ratio_test > 0.0 && p.ibvs.ratio_test <= 1.0))
     return "ibvs/ratio_test = " + num(p.ibvs.ratio_test) + ": must be in (0, 1]";
+  if (p.ibvs.outlier_check != "pnp" && p.ibvs.outlier_check != "fundamental")
+    return "ibvs/outlier_check = '" + p.ibvs.outlier_check + "': must be 'pnp' or 'fundamental'";
   if (!(p.ibvs.inlier_reprojection_px > 0.0) || !std::isfinite(p.ibvs.inlier_reprojection_px))
     return "ibvs/inlier_reprojection_px = " + num(p.ibvs.inlier_reprojection_px) + ": must be > 0";
   if (p.ibvs.image_scale > 1.0)

@@ -87,7 +87,11 @@ struct BallServoParams {
 struct IbvsParams {
   double default_gain = 0.5;  // lambda (1/s) when the command's servo_gain is 0
   double ratio_test = 0.6;    // Lowe ratio for SIFT matches
-  // px (at the image's resolution): a match whose goal-view 3-D point, moved by the camera
+  // Which matches enter the feature memory: "pnp" (those one rigid camera motion from the goal
+  // view explains: PnP RANSAC of the goal's 3-D points) or "fundamental" (those on the epipolar
+  // lines of a fundamental matrix, 3 px: until session 14, and still the drawer task's).
+  std::string outlier_check = "pnp";
+  // px (at the image's resolution), "pnp": a match whose goal-view 3-D point, moved by the camera
   // motion PnP RANSAC finds, lands farther than this from its pixel is an outlier.
   double inlier_reprojection_px = 8.0;
   double image_scale = 0.5;      // SIFT runs on the image scaled by this (speed)

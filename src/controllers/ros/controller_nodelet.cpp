@@ -232,6 +232,7 @@ NodeConfig readConfig(const ros::NodeHandle& pnh) {
   p.get("ball_servo/ball_radius", &k.ball.ball_radius);
   p.get("ibvs/default_gain", &k.ibvs.default_gain);
   p.get("ibvs/ratio_test", &k.ibvs.ratio_test);
+  p.get("ibvs/outlier_check", &k.ibvs.outlier_check);
   p.get("ibvs/inlier_reprojection_px", &k.ibvs.inlier_reprojection_px);
   p.get("ibvs/image_scale", &k.ibvs.image_scale);
   p.get("ibvs/sift_features", &k.ibvs.sift_features);

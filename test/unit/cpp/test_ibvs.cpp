@@ -269,41 +269,57 @@ TEST_F(RenderedScene, TheServoedSubsetIsKeptFromFrameToFrame) {
     EXPECT_EQ(second->features[k].goal_index, again_in_order[k]) << "position " << k;
 }
 
-// An object that lies elsewhere than in the goal view (a ball the experimenter moved): its
-// features match the goal view's well, but no rigid camera motion explains where they are. The
-// camera moves sideways, so the object's shift runs along the epipolar lines and a fundamental
-// matrix cannot reject it; the goal view's 3-D points (PnP RANSAC) do.
-TEST_F(RenderedScene, MatchesOfAnObjectThatMovedSinceTheGoalViewAreRejected) {
-  oc::IbvsParams params = params_.ibvs;
-  params.max_features = 1000;  // the snapshot then lists every observed feature
-  oc::FeatureTracker tracker({view_}, params);
-  const double sideways = 0.04, distance = 0.6;
-  const Eigen::Isometry3d T = T_goal_ * Eigen::Translation3d(sideways, 0.0, 0.0);
-  const oc::CameraIntrinsics camera = testCamera();
-  cv::Mat bgr, depth;
-  plane_.render(T, camera, &bgr, &depth);
-  // The object: goal-image region `object` (depth of the plane, like a ball on the floor). The
-  // camera motion moves the plane by -35 px in the image; the object is shown 60 px to the right
-  // of its goal place instead, and where it would have been the plane shows plain grey.
-  const cv::Rect object(200, 160, 120, 120);
-  const int rigid_shift = static_cast<int>(std::lround(-camera.fx * sideways / distance));
-  const int moved_shift = 60;
-  bgr(object + cv::Point(rigid_shift, 0)).setTo(cv::Scalar(128, 128, 128));
-  view_->color(object).copyTo(bgr(object + cv::Point(moved_shift, 0)));
-  auto snapshot = tracker.process(0, bgr, depth, camera, T, 1.0);
+// Remembered features farther than 1 cm from their true 3-D point, features of the object, and
+// matches refused, after one image with the object moved (see the test below).
+struct MovedObjectCounts {
+  int matched = 0, wrong = 0, object = 0, rejected = 0;
+};
 
-  int object_matches = 0, wrong = 0;
-  for (const auto& f : snapshot->features) {
-    const Eigen::Vector2d& px = view_->features[f.goal_index].pixel;
-    if (object.contains(cv::Point(static_cast<int>(px.x()), static_cast<int>(px.y()))))
-      ++object_matches;
-    const Eigen::Vector3d truth = T_goal_ * view_->features[f.goal_index].p_camera;
-    if ((f.p_base - truth).norm() > 0.01) ++wrong;
-  }
-  EXPECT_GE(snapshot->matched_now, 40);
-  EXPECT_EQ(wrong, 0) << "of " << snapshot->features.size() << " remembered features";
-  EXPECT_EQ(object_matches, 0);
-  EXPECT_GE(snapshot->rejected_now, 5);  // the object's features did match, and were refused
+TEST_F(RenderedScene, MatchesOfAnObjectThatMovedSinceTheGoalViewAreRejected) {
+  auto run = [&](const std::string& outlier_check) {
+    oc::IbvsParams params = params_.ibvs;
+    params.outlier_check = outlier_check;
+    params.max_features = 1000;  // the snapshot then lists every observed feature
+    oc::FeatureTracker tracker({view_}, params);
+    const double sideways = 0.04, distance = 0.6;
+    const Eigen::Isometry3d T = T_goal_ * Eigen::Translation3d(sideways, 0.0, 0.0);
+    const oc::CameraIntrinsics camera = testCamera();
+    cv::Mat bgr, depth;
+    plane_.render(T, camera, &bgr, &depth);
+    // The object: goal-image region `object` (depth of the plane, like a ball on the floor).
+    // The camera motion moves the plane by -35 px in the image; the object is shown 60 px to the
+    // right of its goal place instead, and where it would have been the plane shows plain grey.
+    const cv::Rect object(200, 160, 120, 120);
+    const int rigid_shift = static_cast<int>(std::lround(-camera.fx * sideways / distance));
+    const int moved_shift = 60;
+    bgr(object + cv::Point(rigid_shift, 0)).setTo(cv::Scalar(128, 128, 128));
+    view_->color(object).copyTo(bgr(object + cv::Point(moved_shift, 0)));
+    auto snapshot = tracker.process(0, bgr, depth, camera, T, 1.0);
+    MovedObjectCounts c;
+    c.matched = snapshot->matched_now;
+    c.rejected = snapshot->rejected_now;
+    for (const auto& f : snapshot->features) {
+      const Eigen::Vector2d& px = view_->features[f.goal_index].pixel;
+      if (object.contains(cv::Point(static_cast<int>(px.x()), static_cast<int>(px.y()))))
+        ++c.object;
+      const Eigen::Vector3d truth = T_goal_ * view_->features[f.goal_index].p_camera;
+      if ((f.p_base - truth).norm() > 0.01) ++c.wrong;
+    }
+    return c;
+  };
+  // An object that lies elsewhere than in the goal view (a ball the experimenter moved): its
+  // features match the goal view's well, but no rigid camera motion explains where they are.
+  // The camera moves sideways, so the object's shift runs along the epipolar lines.
+  const MovedObjectCounts pnp = run("pnp");
+  EXPECT_GE(pnp.matched, 40);
+  EXPECT_EQ(pnp.wrong, 0);
+  EXPECT_EQ(pnp.object, 0);
+  EXPECT_GE(pnp.rejected, 5);  // the object's features did match, and were refused
+  // The fundamental matrix cannot tell: the object's matches enter the memory, wrongly placed.
+  const MovedObjectCounts fundamental = run("fundamental");
+  EXPECT_GE(fundamental.matched, 40);
+  EXPECT_GE(fundamental.wrong, 5);
+  EXPECT_GE(fundamental.object, 5);
 }
 
 TEST_F(RenderedScene, ClosedLoopOnRenderedImagesConverges) {

@@ -420,6 +420,10 @@ TEST(Params, ValidationNamesTheKeyAndValue) {
   p.ibvs.ratio_test = 1.5;
   EXPECT_EQ(oc::validateParams(p), "ibvs/ratio_test = 1.5: must be in (0, 1]");
   p = oc::CoreParams();
+  p.ibvs.outlier_check = "homography";
+  EXPECT_EQ(oc::validateParams(p),
+            "ibvs/outlier_check = 'homography': must be 'pnp' or 'fundamental'");
+  p = oc::CoreParams();
   p.ibvs.inlier_reprojection_px = 0;
   EXPECT_EQ(oc::validateParams(p), "ibvs/inlier_reprojection_px = 0: must be > 0");
   p = oc::CoreParams();
