@@ -10,9 +10,9 @@ bash "$REPO/tools/setup.sh" || exit 1
 source "$REPO/tools/env.sh"
 OUT="${1:-$REPO/out/demo}"
 status=0
-# task condition seed; ball seed 3: in the session-12 pilot it lifted all three balls out
-# (64 s), seed 1 one and seed 2 none (README, "Ball grasping (session 12)")
-for spec in "drawer_opening strong 1" "ball_grasping none 3"; do
+# task condition seed; ball seed 1: on session 14's tree it lifted all three balls out (58 s),
+# seed 3 one (results/ball_grasping_2026-12-18_s14_partial)
+for spec in "drawer_opening strong 1" "ball_grasping none 1"; do
   set -- $spec
   rosrun online_behavior_selection run_episode --task "$1" --method reactive --condition "$2" \
     --seed "$3" --out "$OUT" --plot --print-timeline || status=1
