@@ -275,27 +275,29 @@ std::shared_ptr<const FeatureSnapshot> FeatureTracker::process(
   // degrees short of its goal (ball seed 2, session 14). Too few matches to tell: all are kept;
   // no consistent motion found: nothing from this image enters the memory.
   std::vector<uchar> inlier(goals.size(), 1);
-  if (goals.size() >= kMinMatchesForRansac && params_.outlier_check == "pnp") {
-    std::fill(inlier.begin(), inlier.end(), 0);
-    const cv::Matx33d K(camera.fx, 0.0, camera.cx, 0.0, camera.fy, camera.cy, 0.0, 0.0, 1.0);
-    cv::Mat rvec, tvec;
-    std::vector<int> inlier_indices;
-    bool found = false;
-    try {
-      found =
-          cv::solvePnPRansac(goal_points, current_px, K, cv::noArray(), rvec, tvec, false,
-                             kRansacIterations, static_cast<float>(params_.inlier_reprojection_px),
-                             0.99, inlier_indices, cv::SOLVEPNP_EPNP);
-    } catch (const cv::Exception&) {
-      found = false;  // a degenerate point set (all on a line, say): as no motion found
+  if (goals.size() >= kMinMatchesForRansac) {
+    if (params_.outlier_check == "pnp") {
+      std::fill(inlier.begin(), inlier.end(), 0);
+      const cv::Matx33d K(camera.fx, 0.0, camera.cx, 0.0, camera.fy, camera.cy, 0.0, 0.0, 1.0);
+      cv::Mat rvec, tvec;
+      std::vector<int> inlier_indices;
+      bool found = false;
+      try {
+        found = cv::solvePnPRansac(goal_points, current_px, K, cv::noArray(), rvec, tvec, false,
+                                   kRansacIterations,
+                                   static_cast<float>(params_.inlier_reprojection_px), 0.99,
+                                   inlier_indices, cv::SOLVEPNP_EPNP);
+      } catch (const cv::Exception&) {
+        found = false;  // a degenerate point set (all on a line, say): as no motion found
+      }
+      if (found)
+        for (int k : inlier_indices)
+          if (k >= 0 && k < static_cast<int>(inlier.size())) inlier[k] = 1;
+    } else {  // "fundamental" (validateParams admits no other value)
+      cv::Mat F = cv::findFundamentalMat(goal_px, current_px, cv::FM_RANSAC, kEpipolarThresholdPx,
+                                         0.99, inlier);
+      if (F.empty()) std::fill(inlier.begin(), inlier.end(), 1);
     }
-    if (found)
-      for (int k : inlier_indices)
-        if (k >= 0 && k < static_cast<int>(inlier.size())) inlier[k] = 1;
-  } else if (goals.size() >= kMinMatchesForRansac) {
-    cv::Mat F = cv::findFundamentalMat(goal_px, current_px, cv::FM_RANSAC, kEpipolarThresholdPx,
-                                       0.99, inlier);
-    if (F.empty()) std::fill(inlier.begin(), inlier.end(), 1);
   }
   snapshot->rejected_now = static_cast<int>(std::count(inlier.begin(), inlier.end(), 0));
   for (size_t k = 0; k < goals.size(); ++k) {
