@@ -12,3 +12,11 @@ resolve_clamped_joints: false
 # (24.0 s before). The contact phase was tuned on the fundamental matrix's arrival poses.
 ibvs:
   outlier_check: fundamental
+# Constant damped least squares (lambda 0.02), as until session 13. The drawer's reach to the
+# plate comes near the wrist singularity (J6 -0.09 to 0.04, J5 and J7 nearly aligned, where
+# sigma_min is lowest): undisturbed seed 7 ran at sigma_min 0.03-0.05 from 5 to 28 s, and the
+# adaptive damping (the ball task's fix for J1/J3 at its start) raised lambda to 0.08-0.096. The
+# contact phase then cycled between pregrasp and front-plate contact: undisturbed seeds 7 and 8
+# did not open in 45 s; with this, 23.1 and 25.7 s, session 11's figures (session 15;
+# benchmarks/bag_jacobian_conditioning.py on the seed-7 bag).
+dls_damping_max: 0.0
