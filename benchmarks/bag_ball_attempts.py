@@ -8,8 +8,8 @@ Prints every STEP s of simulated time: the true phase (/sim/ground_truth/phase),
 (/supervisor/wrench, tool frame), the tool position (/wam/pose, base frame), the number of balls
 detected in the last image (/ball_detector/balls), and each ball's centre in the tool frame
 (/sim/ground_truth/ball_poses; x toward the drawer's front plate when pointing down, z down;
-a ball the experimenter has put aside shows as metres away). Ground truth is read for analysis
-only. Bags from
+a ball the experimenter has put aside shows as metres away; with --base, in the base frame).
+Ground truth is read for analysis only. Bags from
 `python -m online_behavior_selection.evaluation.episode --task ball_grasping ... --bag` have all
 these topics. Run with the package's interpreter (`source tools/env.sh`).
 """
@@ -92,18 +92,24 @@ def main():
     ap.add_argument("--step", type=float, default=0.5, help="s of simulated time")
     ap.add_argument("--from", dest="start", type=float, default=0.0, help="s from the start")
     ap.add_argument("--to", dest="stop", type=float, default=None, help="s from the start")
+    ap.add_argument(
+        "--base", action="store_true", help="ball centres in the base frame, not the tool frame"
+    )
     a = ap.parse_args()
     s = read(a.bag)
     base_in_world = np.array(load_world_params().robot.base_xyz)  # base_yaw 0 as shipped
     t0 = s["wrench"][0][0]
     stop = a.stop if a.stop is not None else s["wrench"][-1][0] - t0
     np.set_printoptions(precision=3, suppress=True)
-    print("t_s  true_phase  MAP  inflation  F_tool(x y z)  tool_base(x y z)  seen  balls_in_tool")
+    frame = "base" if a.base else "tool"
+    print(
+        f"t_s  true_phase  MAP  inflation  F_tool(x y z)  tool_base(x y z)  seen  balls_in_{frame}"
+    )
     for rel in np.arange(a.start, stop, a.step):
         t = t0 + rel
         p, R = at(s["pose"], t)
         tool_world = p + base_in_world
-        balls = [R.T @ (b - tool_world) for b in at(s["balls"], t)]
+        balls = [b - base_in_world if a.base else R.T @ (b - tool_world) for b in at(s["balls"], t)]
         text = " ".join(f"[{b[0]:+.2f} {b[1]:+.2f} {b[2]:+.2f}]" for b in balls)
         print(
             f"{rel:6.1f} {at(s['phase'], t):20s} {at(s['map'], t):20s} "

@@ -76,6 +76,13 @@ ball_servo:
   # descent). The MAP can reach top_down with the camera still short of the drawer (ball seed 1,
   # session 9: the balls behind the front plate, 0.25 m ahead; it held for 115 s). 0: hold.
   search_forward: 0.25
+  # m, with no ball in view, none targeted and none remembered to look at (lifted out, given up,
+  # rolled away), sweep at search_height along the front plate (perpendicular to the held
+  # heading): over the last ball's place +-search_step, +-2 search_step, ... up to
+  # +-search_sweep, looked_for at each, then again. Before, the hand held over the last ball's
+  # place with none in view: 60-90 s of undisturbed ball seeds 2 and 3 (session 14). 0: hold.
+  search_sweep: 0.24
+  search_step: 0.12          # m; the camera's footprint from search_height is ~0.35 m wide
   # With a target offset (the ball task's tool 0.13 m behind the ball) take the ball foremost
   # along the slide (-offset: toward the front plate), not the one closest to where the tool
   # aims: the hand then slides it to the plate with no other ball in its way and, the balls

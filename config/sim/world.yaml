@@ -88,6 +88,13 @@ balls:
   radius: 0.0335
   mass: 0.10
   friction: 1.0
+  # m, rolling friction (MuJoCo: resisting torque = this x normal force; 0 = none, contact
+  # dimension 4). Without it a ball nudged by the hand rolled on at a steady 1-2 cm/s until a
+  # wall stopped it (ball seed 3, session 14's tree: two balls 0.3 m into the cabinet, out of
+  # view and reach). 0.001 is a rolling resistance coefficient of 0.03 (0.001 / radius), an
+  # assumption for a felt ball on wood, not a measurement: a 0.1 m/s nudge now stops within
+  # 0.09 m (0.3 m, at the drawer's wall, without).
+  rolling_friction: 0.001
   rgba: [0.80, 1.0, 0.10, 1.0]   # fluorescent yellow-green, absent from every texture
   # Balls start with their centre within this of the front plate's inner face. The pick-up (tool
   # 0.13 m behind the ball, slide to the plate) lifts a ball lying 0.04-0.08 m from the plate

@@ -141,6 +141,18 @@ bool BallServoController::closestBall(const RobotState& state, const BallDetecti
   return closestOf(state, ballsInBase(state, balls, camera), now, p_base);
 }
 
+int BallServoController::sweepWaypoints() const {
+  if (!(params_.search_sweep > 0.0)) return 0;
+  // the last ball's place, then pairs at +-k step out to the sweep's half-width
+  return 1 + 2 * static_cast<int>(std::floor(params_.search_sweep / params_.search_step + 1e-9));
+}
+
+double BallServoController::sweepOffset(int i) const {
+  if (i <= 0) return 0.0;
+  const double distance = ((i + 1) / 2) * params_.search_step;
+  return i % 2 == 1 ? distance : -distance;
+}
+
 Eigen::Vector2d BallServoController::cappedXy(const Eigen::Vector2d& error) const {
   Eigen::Vector2d v = params_.xy_gain * error;
   if (v.norm() > params_.max_xy_speed) v *= params_.max_xy_speed / v.norm();
@@ -223,6 +235,7 @@ ControlResult BallServoController::compute(const RobotState& state, const Vector
   const bool guarded = wrench.head<3>().norm() > params_.force_guard;
   out.error_norm = NAN;
   if (remembers(now)) {
+    sweeping_ = false;  // a later loss sweeps around the ball then lost
     const Eigen::Vector2d error_xy =
         (last_ball_ + R * cmd_.target_offset - state.tool.translation()).head<2>();
     twist.head<2>() = cappedXy(error_xy);
@@ -290,6 +303,34 @@ ControlResult BallServoController::compute(const RobotState& state, const Vector
       if (error_xy.norm() <= params_.descend_within) look_at.looked += dt;
       if (look_at.looked >= params_.looked_for)
         seen_.erase(seen_.begin() + static_cast<std::ptrdiff_t>(look));
+    } else if (sweepWaypoints() > 0) {
+      // Nothing left to look at: sweep along the front plate, where the slide leaves the balls,
+      // over the last ball's place and to either side (a ball the hand nudged aside, one given
+      // up and rolled off, one never in view). Before, the hand held over the last ball's place
+      // with none in view for 60-90 s (undisturbed ball seeds 2 and 3, session 14).
+      if (!sweeping_) {
+        sweeping_ = true;
+        sweep_centre_ = last_ball_;
+        sweep_waypoint_ = 0;
+        sweep_looked_ = 0.0;
+      }
+      Eigen::Vector3d facing = heading_set_ ? heading_ : Eigen::Vector3d(R.col(0));
+      facing.z() = 0.0;
+      const Eigen::Vector3d along =
+          facing.norm() > 1e-3 ? z_goal.cross(facing.normalized()) : Eigen::Vector3d::UnitY();
+      const Eigen::Vector3d waypoint = sweep_centre_ + sweepOffset(sweep_waypoint_) * along;
+      const Eigen::Vector2d error_xy = (waypoint - aim).head<2>();
+      const double over = state.tool.translation().z() - sweep_centre_.z();
+      twist[2] =
+          std::clamp(params_.xy_gain * (params_.search_height - over), -cmd_.speed, cmd_.speed);
+      if (guarded) twist[2] = std::max(twist[2], 0.0);
+      const bool low = over < params_.approach_height - params_.approach_band;
+      if (!low) twist.head<2>() = cappedXy(error_xy);
+      if (error_xy.norm() <= params_.descend_within) sweep_looked_ += dt;
+      if (sweep_looked_ >= params_.looked_for) {
+        sweep_waypoint_ = (sweep_waypoint_ + 1) % sweepWaypoints();
+        sweep_looked_ = 0.0;
+      }
     }
   } else if (params_.search_forward > 0.0) {
     // No ball seen yet. The supervisor can read the view as top-down before the camera looks

@@ -108,6 +108,8 @@ std::string validateParams(const CoreParams& p) {
       positive("ball_servo/approach_band", p.ball.approach_band),
       positive("ball_servo/search_height", p.ball.search_height),
       non_negative("ball_servo/search_forward", p.ball.search_forward),
+      non_negative("ball_servo/search_sweep", p.ball.search_sweep),
+      positive("ball_servo/search_step", p.ball.search_step),
       non_negative("ball_servo/seen_memory", p.ball.seen_memory),
       positive("ball_servo/looked_for", p.ball.looked_for),
       positive("ball_servo/seen_max_tilt", p.ball.seen_max_tilt),

@@ -51,7 +51,9 @@ class ImpedanceController {
 // guard, capped at speed). Guarded over the target for blocked_after in all, the ball's approach is
 // blocked (the hand presses on the cabinet, say, and no contact state explains the force): that
 // ball is skipped for blocked_memory and the closest other one is servoed on. With no ball
-// remembered (lost or given up) it rises to search_height above the last one, without descent.
+// remembered (lost or given up) it rises to search_height above the last one, without descent,
+// goes to look over balls seen earlier, and with none of those left sweeps along the front plate
+// (search_sweep).
 // Flagged wrench axes are force-servoed as above.
 class BallServoController {
  public:
@@ -121,6 +123,16 @@ class BallServoController {
     double looked;  // s over it, no ball in view
   };
   std::vector<SeenBall> seen_;
+  // The sweep (search_sweep): its centre (the last ball's place when it began, base frame), the
+  // waypoint being gone to, and the time looked from it. Restarted when a ball is targeted.
+  bool sweeping_ = false;
+  Eigen::Vector3d sweep_centre_ = Eigen::Vector3d::Zero();
+  int sweep_waypoint_ = 0;
+  double sweep_looked_ = 0.0;
+  // Lateral offset (m, along the plate) of sweep waypoint i: +step, -step, +2 step, -2 step, ...
+  double sweepOffset(int i) const;
+  // Number of waypoints of one sweep (0: no sweep).
+  int sweepWaypoints() const;
 };
 
 // Rotation vector (axis * angle) of R.

@@ -64,6 +64,12 @@ struct BallServoParams {
   double search_height = 0.32;     // m, tool origin above the last ball while none is remembered
   double search_forward = 0.25;    // m, horizontal travel along the camera's look before any
                                    // ball has been seen (0: none)
+  // m, with no ball in view, none targeted and none remembered to look at: sweep at
+  // search_height along the front plate (perpendicular to the held heading), to the last ball's
+  // place +-search_step, +-2 search_step, ... up to +-search_sweep, looking looked_for at each,
+  // then over again (0: hold at search_height over the last ball)
+  double search_sweep = 0.24;
+  double search_step = 0.12;  // m
   double target_memory = 5.0;      // s, a ball lost from view is servoed on (base frame) this long
   // s, every ball seen while servoing is remembered (base frame) this long; with none in view and
   // no target, the servo goes to look from search_height over the nearest remembered (0: off)

@@ -220,6 +220,8 @@ NodeConfig readConfig(const ros::NodeHandle& pnh) {
   p.get("ball_servo/approach_band", &k.ball.approach_band);
   p.get("ball_servo/search_height", &k.ball.search_height);
   p.get("ball_servo/search_forward", &k.ball.search_forward);
+  p.get("ball_servo/search_sweep", &k.ball.search_sweep);
+  p.get("ball_servo/search_step", &k.ball.search_step);
   p.get("ball_servo/seen_memory", &k.ball.seen_memory);
   p.get("ball_servo/looked_for", &k.ball.looked_for);
   p.get("ball_servo/seen_max_tilt", &k.ball.seen_max_tilt);

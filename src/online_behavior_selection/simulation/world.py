@@ -395,8 +395,10 @@ def _add_world(spec, params, layout):
             size=[b.radius, 0, 0],
             mass=b.mass,
             rgba=b.rgba,
-            condim=4,
-            friction=[b.friction, 0.005, 0.0001],
+            # 6: sliding, torsional and rolling friction (4 has no rolling resistance: a ball
+            # the hand nudged rolled on at a steady 1-2 cm/s, 0.3 m into the cabinet)
+            condim=6 if b.rolling_friction > 0.0 else 4,
+            friction=[b.friction, 0.005, b.rolling_friction],
             contype=WORLD_BITS[0],
             conaffinity=WORLD_BITS[1],
         )

@@ -109,6 +109,7 @@ def load_world_params(path=DEFAULT_WORLD_FILE):
         radius=s.number("radius", 0.01, 0.06),
         mass=s.number("mass", 0.005, 1.0),
         friction=s.number("friction", 0.0, 5.0),
+        rolling_friction=s.number("rolling_friction", 0.0, 0.01),
         rgba=s.vector("rgba", 4, 0.0, 1.0),
         max_distance_from_plate=s.number("max_distance_from_plate", 0.06, 0.4),
         drawer_task_max_distance_from_plate=s.number(

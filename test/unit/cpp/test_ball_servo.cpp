@@ -244,8 +244,11 @@ TEST(BallServo, ABallLostFromViewIsServoedOnForTargetMemoryThenItRisesToSearch) 
   const BallRun remembered = run(true, -10.0, Eigen::Vector3d::Zero(), lost_at, {},
                                  lost_at + defaults.target_memory - 0.5, oc::CoreParams(), false);
   EXPECT_LT(remembered.end.translation().z(), at_loss.end.translation().z() - 0.1);
+  // (without the sweep along the plate, which would then take it sideways: a test below)
+  oc::CoreParams no_sweep;
+  no_sweep.ball.search_sweep = 0.0;
   const BallRun searched = run(true, -10.0, Eigen::Vector3d::Zero(), lost_at, {},
-                               lost_at + defaults.target_memory + 12.0, oc::CoreParams(), false);
+                               lost_at + defaults.target_memory + 12.0, no_sweep, false);
   EXPECT_NEAR(searched.end.translation().z() - searched.near_ball.z(), defaults.search_height,
               0.01);
   EXPECT_LT(searched.final_offset, remembered.final_offset + 0.01);  // no sideways drift
@@ -443,15 +446,75 @@ TEST(BallServo, TheTargetGoneItLooksWhereItHadSeenAnotherBall) {
   // With seen_memory the servo goes over the far ball it saw at the start, sees it there and
   // servoes on it; without, it waits at the search height over the near ball's place.
   EXPECT_LT(farOffsetAfterTheNearBallIsGone(oc::CoreParams(), 30.0), 0.01);
+  // (the sweep along the plate off in the counterfactuals: it could find the far ball too)
   oc::CoreParams forgetful;
   forgetful.ball.seen_memory = 0.0;
+  forgetful.ball.search_sweep = 0.0;
   EXPECT_GT(farOffsetAfterTheNearBallIsGone(forgetful, 30.0), 0.1);
   // Seen only in the first 0.1 s, with the tool still ~17 degrees off pointing down: remembered
   // within the default seen_max_tilt, not within 0.05 rad.
   EXPECT_LT(farOffsetAfterTheNearBallIsGone(oc::CoreParams(), 30.0, 0.1), 0.01);
   oc::CoreParams straight_down_only;
   straight_down_only.ball.seen_max_tilt = 0.05;
+  straight_down_only.ball.search_sweep = 0.0;
   EXPECT_GT(farOffsetAfterTheNearBallIsGone(straight_down_only, 30.0, 0.1), 0.1);
+}
+
+namespace {
+
+// The near ball in view for 3 s, then gone (lifted out); another ball, never seen before, lies
+// `along_plate` m from the near one's place along the front plate (perpendicular to the tool's
+// starting heading) and is detected only with the tool within 0.05 m of it horizontally
+// (occluded by the fingers, out of view). Returns the tool's final horizontal distance from it.
+double hiddenBallOffsetAfterTheTargetIsGone(const oc::CoreParams& params, double along_plate,
+                                            double seconds) {
+  auto kin = loadKinematics();
+  oc::ControllerCore core(*kin, params, {});
+  Inputs in;
+  in.q = ballStart();
+  in.command = ballCommand(0.03);
+  in.have_command = true;
+  const Eigen::Isometry3d start = kin->toolPose(in.q);
+  const Eigen::Vector3d near_ball = start.translation() + Eigen::Vector3d(0.06, -0.04, -0.45);
+  Eigen::Vector3d facing = start.linear().col(0);
+  facing.z() = 0.0;
+  const Eigen::Vector3d along = Eigen::Vector3d(0.0, 0.0, -1.0).cross(facing.normalized());
+  const Eigen::Vector3d hidden = near_ball + along_plate * along;
+  const oc::CameraIntrinsics camera = testCamera();
+  for (int k = 0; k * 0.002 < seconds; ++k) {
+    const double now = k * 0.002;
+    const Eigen::Vector3d tool = kin->toolPose(in.q).translation();
+    std::vector<Eigen::Vector3d> visible;
+    if (now < 3.0)
+      visible = {near_ball};
+    else if ((tool - hidden).head<2>().norm() < 0.05)
+      visible = {hidden};
+    const oc::BallDetectionSet balls = detect(visible, kin->cameraPose(in.q), now, true);
+    oc::TickInputs ti = in.at(now);
+    ti.balls = &balls;
+    ti.camera = &camera;
+    const oc::TickOutput out = core.tick(ti);
+    EXPECT_FALSE(out.holding) << out.hold_reason;
+    if (out.holding) break;
+    in.q += out.qdot * 0.002;
+  }
+  return (kin->toolPose(in.q).translation() - hidden).head<2>().norm();
+}
+
+}  // namespace
+
+TEST(BallServo, WithNothingLeftToLookAtItSweepsAlongThePlate) {
+  // Having lost every ball it saw, the servo sweeps at the search height along the plate, to
+  // either side of the last ball's place, finds the one that was never in view and servoes on
+  // it; without the sweep it holds over the last ball's place (ball seeds 2 and 3, session 14:
+  // 60-90 s with no ball in view).
+  const oc::CoreParams shipped;
+  for (const double along : {0.12, -0.24}) {
+    EXPECT_LT(hiddenBallOffsetAfterTheTargetIsGone(shipped, along, 60.0), 0.01) << along;
+  }
+  oc::CoreParams no_sweep;
+  no_sweep.ball.search_sweep = 0.0;
+  EXPECT_GT(hiddenBallOffsetAfterTheTargetIsGone(no_sweep, -0.24, 60.0), 0.1);
 }
 
 namespace {

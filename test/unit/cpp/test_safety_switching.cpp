@@ -439,6 +439,12 @@ TEST(Params, ValidationNamesTheKeyAndValue) {
   p = oc::CoreParams();
   p.safety.dls_damping_max = -0.1;
   EXPECT_EQ(oc::validateParams(p), "dls_damping_max = -0.1: must be >= 0");
+  p = oc::CoreParams();
+  p.ball.search_step = 0.0;
+  EXPECT_EQ(oc::validateParams(p), "ball_servo/search_step = 0: must be > 0");
+  p = oc::CoreParams();
+  p.ball.search_sweep = -0.2;
+  EXPECT_EQ(oc::validateParams(p), "ball_servo/search_sweep = -0.2: must be >= 0");
 }
 
 // --- contact force guard ----------------------------------------------------------------------

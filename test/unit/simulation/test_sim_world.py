@@ -92,3 +92,33 @@ def test_drawer_geometry_is_inside_the_slot(params):
     assert Drawer.HANDLE_Z > Drawer.FLOOR_Z
     assert world.ball_positions().shape == (params.balls.count, 3)
     assert all(world.ball_in_drawer(i) for i in range(params.balls.count))
+
+
+def _roll_after_a_nudge(params, seconds):
+    """Ball 0 of the ball task's seed-1 world, alone, rolled toward the cabinet at 0.1 m/s:
+    (distance travelled, speed) after `seconds`."""
+    world = World(params, "balls", seed=1)
+    m, d = world.model, world.data
+    for i in range(1, params.balls.count):
+        world.set_ball_aside(i)
+    for _ in range(200):  # settle on the floor
+        world.step()
+    start = world.ball_positions()[0].copy()
+    dof = m.jnt_dofadr[m.body_jntadr[world.ball_bodies[0]]]
+    v = -0.1 * world.drawer_axis_world()
+    d.qvel[dof : dof + 3] = v
+    d.qvel[dof + 3 : dof + 6] = np.cross([0.0, 0.0, 1.0], v) / params.balls.radius  # rolling
+    for _ in range(int(seconds / m.opt.timestep)):
+        world.step()
+    travelled = np.linalg.norm((world.ball_positions()[0] - start)[:2])
+    return travelled, np.linalg.norm(d.qvel[dof : dof + 3])
+
+
+def test_a_nudged_ball_rolls_to_a_stop(params):
+    # Rolling friction: without it (contact dimension 4) the ball rolls on at a steady speed
+    # until a wall stops it, and balls the hand nudged ended up inside the cabinet.
+    travelled, speed = _roll_after_a_nudge(params, 2.0)
+    assert travelled < 0.12 and speed < 0.005, (travelled, speed)
+    params.balls.rolling_friction = 0.0
+    travelled, speed = _roll_after_a_nudge(params, 2.0)
+    assert travelled > 0.15 and speed > 0.05, (travelled, speed)
