@@ -69,8 +69,8 @@ struct BallServoParams {
   // place +-search_step, +-2 search_step, ... up to +-search_sweep, looking looked_for at each,
   // then over again (0: hold at search_height over the last ball)
   double search_sweep = 0.24;
-  double search_step = 0.12;  // m
-  double target_memory = 5.0;      // s, a ball lost from view is servoed on (base frame) this long
+  double search_step = 0.12;   // m
+  double target_memory = 5.0;  // s, a ball lost from view is servoed on (base frame) this long
   // s, every ball seen while servoing is remembered (base frame) this long; with none in view and
   // no target, the servo goes to look from search_height over the nearest remembered (0: off)
   double seen_memory = 60.0;
