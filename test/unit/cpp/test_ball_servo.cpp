@@ -405,29 +405,35 @@ TEST(BallServo, HavingSeenNoBallItMovesAlongWhereTheCameraLookedBySearchForward)
 
 namespace {
 
-// Both balls in view for `seen_for` s; then the near one is gone (lifted out) and the far one is
-// detected only with the tool within 0.05 m of it horizontally (out of view, occluded by the
-// fingers, anywhere else). Returns the tool's final horizontal distance from the far ball.
-double farOffsetAfterTheNearBallIsGone(const oc::CoreParams& params, double seconds,
-                                       double seen_for = 3.0) {
+// Places the other ball from the start tool pose and the near ball (base frame).
+using PlaceBall = std::function<Eigen::Vector3d(const Eigen::Isometry3d&, const Eigen::Vector3d&)>;
+
+// The near ball (with other_seen_first, the other one too) in view for `seen_for` s; then the
+// near one is gone (lifted out) and the other is detected only with the tool within 0.05 m of it
+// horizontally (out of view, occluded by the fingers, anywhere else). Returns the tool's final
+// horizontal distance from the other ball.
+double otherBallOffsetAfterTheNearBallIsGone(const oc::CoreParams& params, double seconds,
+                                             const PlaceBall& place_other, bool other_seen_first,
+                                             double seen_for = 3.0) {
   auto kin = loadKinematics();
   oc::ControllerCore core(*kin, params, {});
   Inputs in;
   in.q = ballStart();
   in.command = ballCommand(0.03);
   in.have_command = true;
-  const Eigen::Vector3d start = kin->toolPose(in.q).translation();
-  const Eigen::Vector3d near_ball = start + Eigen::Vector3d(0.06, -0.04, -0.45);
-  const Eigen::Vector3d far_ball = start + Eigen::Vector3d(-0.10, 0.12, -0.45);
+  const Eigen::Isometry3d start = kin->toolPose(in.q);
+  const Eigen::Vector3d near_ball = start.translation() + Eigen::Vector3d(0.06, -0.04, -0.45);
+  const Eigen::Vector3d other = place_other(start, near_ball);
   const oc::CameraIntrinsics camera = testCamera();
   for (int k = 0; k * 0.002 < seconds; ++k) {
     const double now = k * 0.002;
     const Eigen::Vector3d tool = kin->toolPose(in.q).translation();
     std::vector<Eigen::Vector3d> visible;
     if (now < seen_for)
-      visible = {near_ball, far_ball};
-    else if ((tool - far_ball).head<2>().norm() < 0.05)
-      visible = {far_ball};
+      visible = other_seen_first ? std::vector<Eigen::Vector3d>{near_ball, other}
+                                 : std::vector<Eigen::Vector3d>{near_ball};
+    else if ((tool - other).head<2>().norm() < 0.05)
+      visible = {other};
     const oc::BallDetectionSet balls = detect(visible, kin->cameraPose(in.q), now, true);
     oc::TickInputs ti = in.at(now);
     ti.balls = &balls;
@@ -437,7 +443,16 @@ double farOffsetAfterTheNearBallIsGone(const oc::CoreParams& params, double seco
     if (out.holding) break;
     in.q += out.qdot * 0.002;
   }
-  return (kin->toolPose(in.q).translation() - far_ball).head<2>().norm();
+  return (kin->toolPose(in.q).translation() - other).head<2>().norm();
+}
+
+// Both balls seen at first, the far one 0.16 m along base -x and +y from the near one.
+double farOffsetAfterTheNearBallIsGone(const oc::CoreParams& params, double seconds,
+                                       double seen_for = 3.0) {
+  const PlaceBall far = [](const Eigen::Isometry3d& start, const Eigen::Vector3d&) {
+    return Eigen::Vector3d(start.translation() + Eigen::Vector3d(-0.10, 0.12, -0.45));
+  };
+  return otherBallOffsetAfterTheNearBallIsGone(params, seconds, far, true, seen_for);
 }
 
 }  // namespace
@@ -462,43 +477,18 @@ TEST(BallServo, TheTargetGoneItLooksWhereItHadSeenAnotherBall) {
 
 namespace {
 
-// The near ball in view for 3 s, then gone (lifted out); another ball, never seen before, lies
-// `along_plate` m from the near one's place along the front plate (perpendicular to the tool's
-// starting heading) and is detected only with the tool within 0.05 m of it horizontally
-// (occluded by the fingers, out of view). Returns the tool's final horizontal distance from it.
+// The other ball, never seen, `along_plate` m from the near one along the front plate
+// (perpendicular to the tool's starting heading).
 double hiddenBallOffsetAfterTheTargetIsGone(const oc::CoreParams& params, double along_plate,
                                             double seconds) {
-  auto kin = loadKinematics();
-  oc::ControllerCore core(*kin, params, {});
-  Inputs in;
-  in.q = ballStart();
-  in.command = ballCommand(0.03);
-  in.have_command = true;
-  const Eigen::Isometry3d start = kin->toolPose(in.q);
-  const Eigen::Vector3d near_ball = start.translation() + Eigen::Vector3d(0.06, -0.04, -0.45);
-  Eigen::Vector3d facing = start.linear().col(0);
-  facing.z() = 0.0;
-  const Eigen::Vector3d along = Eigen::Vector3d(0.0, 0.0, -1.0).cross(facing.normalized());
-  const Eigen::Vector3d hidden = near_ball + along_plate * along;
-  const oc::CameraIntrinsics camera = testCamera();
-  for (int k = 0; k * 0.002 < seconds; ++k) {
-    const double now = k * 0.002;
-    const Eigen::Vector3d tool = kin->toolPose(in.q).translation();
-    std::vector<Eigen::Vector3d> visible;
-    if (now < 3.0)
-      visible = {near_ball};
-    else if ((tool - hidden).head<2>().norm() < 0.05)
-      visible = {hidden};
-    const oc::BallDetectionSet balls = detect(visible, kin->cameraPose(in.q), now, true);
-    oc::TickInputs ti = in.at(now);
-    ti.balls = &balls;
-    ti.camera = &camera;
-    const oc::TickOutput out = core.tick(ti);
-    EXPECT_FALSE(out.holding) << out.hold_reason;
-    if (out.holding) break;
-    in.q += out.qdot * 0.002;
-  }
-  return (kin->toolPose(in.q).translation() - hidden).head<2>().norm();
+  const PlaceBall beside = [along_plate](const Eigen::Isometry3d& start,
+                                         const Eigen::Vector3d& near_ball) {
+    Eigen::Vector3d facing = start.linear().col(0);
+    facing.z() = 0.0;
+    const Eigen::Vector3d along = Eigen::Vector3d(0.0, 0.0, -1.0).cross(facing.normalized());
+    return Eigen::Vector3d(near_ball + along_plate * along);
+  };
+  return otherBallOffsetAfterTheNearBallIsGone(params, seconds, beside, false);
 }
 
 }  // namespace
