@@ -153,20 +153,6 @@ double BallServoController::sweepOffset(int i) const {
   return i % 2 == 1 ? distance : -distance;
 }
 
-void BallServoController::lookFrom(const Eigen::Vector3d& place, const Eigen::Vector3d& aim,
-                                   double tool_z, bool guarded, double dt, double* looked,
-                                   Vector6d* twist) const {
-  const Eigen::Vector2d error_xy = (place - aim).head<2>();
-  const double over = tool_z - place.z();
-  (*twist)[2] =
-      std::clamp(params_.xy_gain * (params_.search_height - over), -cmd_.speed, cmd_.speed);
-  if (guarded) (*twist)[2] = std::max((*twist)[2], 0.0);
-  // low in the drawer, rise before moving sideways (as off target)
-  const bool low = over < params_.approach_height - params_.approach_band;
-  if (!low) twist->head<2>() = cappedXy(error_xy);
-  if (error_xy.norm() <= params_.descend_within) *looked += dt;
-}
-
 Eigen::Vector2d BallServoController::cappedXy(const Eigen::Vector2d& error) const {
   Eigen::Vector2d v = params_.xy_gain * error;
   if (v.norm() > params_.max_xy_speed) v *= params_.max_xy_speed / v.norm();
@@ -306,8 +292,15 @@ ControlResult BallServoController::compute(const RobotState& state, const Vector
     }
     if (look < seen_.size()) {
       SeenBall& look_at = seen_[look];
-      lookFrom(look_at.p_base, aim, state.tool.translation().z(), guarded, dt, &look_at.looked,
-               &twist);
+      const Eigen::Vector2d error_xy = (look_at.p_base - aim).head<2>();
+      const double over = state.tool.translation().z() - look_at.p_base.z();
+      twist[2] =
+          std::clamp(params_.xy_gain * (params_.search_height - over), -cmd_.speed, cmd_.speed);
+      if (guarded) twist[2] = std::max(twist[2], 0.0);
+      // low in the drawer, rise before moving sideways (as off target above)
+      const bool low = over < params_.approach_height - params_.approach_band;
+      if (!low) twist.head<2>() = cappedXy(error_xy);
+      if (error_xy.norm() <= params_.descend_within) look_at.looked += dt;
       if (look_at.looked >= params_.looked_for)
         seen_.erase(seen_.begin() + static_cast<std::ptrdiff_t>(look));
     } else if (sweepWaypoints() > 0) {
@@ -325,9 +318,15 @@ ControlResult BallServoController::compute(const RobotState& state, const Vector
       facing.z() = 0.0;
       const Eigen::Vector3d along =
           facing.norm() > 1e-3 ? z_goal.cross(facing.normalized()) : Eigen::Vector3d::UnitY();
-      // horizontal offset: the waypoint is at the centre's height
       const Eigen::Vector3d waypoint = sweep_centre_ + sweepOffset(sweep_waypoint_) * along;
-      lookFrom(waypoint, aim, state.tool.translation().z(), guarded, dt, &sweep_looked_, &twist);
+      const Eigen::Vector2d error_xy = (waypoint - aim).head<2>();
+      const double over = state.tool.translation().z() - sweep_centre_.z();
+      twist[2] =
+          std::clamp(params_.xy_gain * (params_.search_height - over), -cmd_.speed, cmd_.speed);
+      if (guarded) twist[2] = std::max(twist[2], 0.0);
+      const bool low = over < params_.approach_height - params_.approach_band;
+      if (!low) twist.head<2>() = cappedXy(error_xy);
+      if (error_xy.norm() <= params_.descend_within) sweep_looked_ += dt;
       if (sweep_looked_ >= params_.looked_for) {
         sweep_waypoint_ = (sweep_waypoint_ + 1) % sweepWaypoints();
         sweep_looked_ = 0.0;

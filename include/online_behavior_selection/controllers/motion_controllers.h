@@ -88,12 +88,6 @@ class BallServoController {
                  double now, Eigen::Vector3d* p_base) const;
   // xy_gain * error, capped at max_xy_speed (horizontal servo, base frame).
   Eigen::Vector2d cappedXy(const Eigen::Vector2d& error) const;
-  // Go and look at `place` (base frame) from search_height above it, aimed as for the grasp
-  // (`aim`: the point tool - R target_offset): the vertical servo (no descent while guarded),
-  // rising before moving sideways when low, and *looked += dt once within descend_within.
-  // Sets twist[2] and, unless low, the horizontal part (base frame).
-  void lookFrom(const Eigen::Vector3d& place, const Eigen::Vector3d& aim, double tool_z,
-                bool guarded, double dt, double* looked, Vector6d* twist) const;
   // Adds or refreshes the seen balls and drops those older than seen_memory.
   void rememberSeen(const std::vector<Eigen::Vector3d>& seen, double now);
 
