@@ -45,6 +45,29 @@ DEFAULT_SIM_TIMEOUT = {"drawer_opening": 60.0, "ball_grasping": 120.0}
 SIM_TASK = {"drawer_opening": "drawer", "ball_grasping": "balls"}  # the simulator's world names
 
 
+def source_revision(root: pathlib.Path = PACKAGE_ROOT) -> str | None:
+    """The package's git commit (with "-dirty" if tracked files differ), or None outside a
+    checkout: a record says which tree produced it, so a run resumed later can be checked."""
+    try:
+        rev = subprocess.run(
+            ["git", "-C", str(root), "rev-parse", "HEAD"],
+            capture_output=True,
+            text=True,
+            timeout=10,
+        )
+        if rev.returncode != 0:
+            return None
+        dirty = subprocess.run(
+            ["git", "-C", str(root), "status", "--porcelain", "--untracked-files=no"],
+            capture_output=True,
+            text=True,
+            timeout=10,
+        )
+    except (OSError, subprocess.SubprocessError):
+        return None
+    return rev.stdout.strip() + ("-dirty" if dirty.stdout.strip() else "")
+
+
 def scenario_file(task: str, condition: str) -> pathlib.Path:
     """none|light|strong -> the shipped scenario of that task; anything else is a file path."""
     if condition == "none":
@@ -108,6 +131,7 @@ def run_episode(task, method, condition, seed, sim_timeout=None, bag=None, log_d
         "seed": int(seed),
         "started": datetime.datetime.now(datetime.UTC).isoformat(timespec="seconds"),
         "host": platform.node(),
+        "source_revision": source_revision(),
         "log_dir": str(log_dir),
     }
     try:

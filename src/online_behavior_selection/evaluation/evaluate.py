@@ -126,7 +126,10 @@ def main(argv=None):
         "finished": datetime.datetime.now(datetime.UTC).isoformat(timespec="seconds"),
         "wall_duration_s_this_invocation": round(time.time() - started, 1),
     }
-    entries = write_summary(load_records(out), out, meta)
+    records = load_records(out)
+    # Every revision that wrote a record here: more than one means the run mixes trees.
+    meta["source_revisions"] = sorted({str(r.get("source_revision")) for r in records})
+    entries = write_summary(records, out, meta)
     print(markdown_table(entries))
     print(json.dumps({"out": str(out), "trials_failed_to_run": failures}))
     return 1 if failures else 0

@@ -141,3 +141,22 @@ def test_monitor_counts_distinct_balls_ever_removed():
     m.on_balls_removed_ids(5.0, [0])
     assert m.outcome()["balls_removed"] == 2 and m.outcome()["removed_ball_ids"] == [0, 2]
     assert m.success_t is None  # all three are needed to end early
+
+
+def test_a_record_names_the_tree_that_wrote_it_and_whether_it_was_modified(tmp_path):
+    import subprocess
+
+    from online_behavior_selection.evaluation.episode import source_revision
+
+    assert source_revision(tmp_path) is None  # not a checkout: says nothing rather than guess
+    git = ["git", "-C", str(tmp_path), "-c", "user.name=t", "-c", "user.email=t@t"]
+    subprocess.run(git[:3] + ["init", "-q"], check=True)
+    (tmp_path / "task.yaml").write_text("a: 1\n")
+    subprocess.run(git + ["add", "task.yaml"], check=True)
+    subprocess.run(git + ["commit", "-qm", "one"], check=True)
+    head = subprocess.run(
+        git[:3] + ["rev-parse", "HEAD"], capture_output=True, text=True, check=True
+    ).stdout.strip()
+    assert source_revision(tmp_path) == head
+    (tmp_path / "task.yaml").write_text("a: 2\n")
+    assert source_revision(tmp_path) == head + "-dirty"
