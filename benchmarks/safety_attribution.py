@@ -3,6 +3,7 @@
 
   benchmarks/safety_attribution.py RESULTS_DIR [--after 2.0]
 
+The summary of every run carries the same split at 2 s; this script varies --after.
 The envelope monitor counts every entry outside the envelope, including the tool speed a person's
 push gives the arm. Per task x method x condition this prints the violations by kind and, of
 those with a start time (records' `safety_events`), how many began within --after seconds after
@@ -15,23 +16,7 @@ import collections
 import sys
 
 from online_behavior_selection.evaluation.records import load_records
-
-
-def disturbance_starts(record):
-    """Simulated times at which scripted disturbances began."""
-    timeline = record.get("timeline") or {}
-    return [float(t) for t, _text in timeline.get("disturbances") or []]
-
-
-def split_events(events, starts, after):
-    """(caused, other) event counts by kind: caused = began within `after` s after a start."""
-    caused, other = collections.Counter(), collections.Counter()
-    for t, kind in events:
-        if any(0.0 <= t - s <= after for s in starts):
-            caused[kind] += 1
-        else:
-            other[kind] += 1
-    return caused, other
+from online_behavior_selection.evaluation.summary import disturbance_starts, split_safety_events
 
 
 def main(argv=None):
@@ -57,7 +42,7 @@ def main(argv=None):
             totals.update(r.get("safety_violations_by_kind") or {})
             if r.get("safety_events") is not None:
                 timed += 1
-                c, o = split_events(r["safety_events"], disturbance_starts(r), args.after)
+                c, o = split_safety_events(r["safety_events"], disturbance_starts(r), args.after)
                 caused.update(c)
                 other.update(o)
         print(

@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+import collections
 import json
+import statistics
 
 from .records import atomic_write_bytes, atomic_write_json, atomic_write_text
 
@@ -18,6 +20,43 @@ PAPER_DRAWER_SUCCESSES = {
     ("reactive", "strong"): 10,
     ("linear", "strong"): 0,
 }
+
+
+# A safety entry that begins this soon after a scripted disturbance began is counted as caused
+# by it (the push moves the arm; the controller did not command that speed).
+AFTER_DISTURBANCE_S = 2.0
+
+
+def disturbance_starts(record) -> list:
+    """Simulated times at which the record's scripted disturbances began."""
+    timeline = record.get("timeline") or {}
+    return [float(t) for t, _text in timeline.get("disturbances") or []]
+
+
+def split_safety_events(events, starts, after=AFTER_DISTURBANCE_S):
+    """(after_disturbance, other) counts by kind; after = began within `after` s after a start."""
+    caused, other = collections.Counter(), collections.Counter()
+    for t, kind in events:
+        if any(0.0 <= t - s <= after for s in starts):
+            caused[kind] += 1
+        else:
+            other[kind] += 1
+    return caused, other
+
+
+def _safety_fields(finished) -> dict:
+    by_kind, caused, other = collections.Counter(), collections.Counter(), collections.Counter()
+    for r in finished:
+        by_kind.update({k: v for k, v in (r.get("safety_violations_by_kind") or {}).items() if v})
+        if r.get("safety_events") is not None:
+            c, o = split_safety_events(r["safety_events"], disturbance_starts(r))
+            caused.update(c)
+            other.update(o)
+    return {
+        "safety_violations_by_kind": dict(sorted(by_kind.items())),
+        "safety_after_disturbance": sum(caused.values()),
+        "safety_otherwise": sum(other.values()),
+    }
 
 
 def summarize(records) -> list:
@@ -45,7 +84,12 @@ def summarize(records) -> list:
             # the episode stores the monitor's count next to the outcome; None = no monitor
             "safety_violations": sum(r.get("safety_violations") or 0 for r in finished),
             "safety_unmonitored": sum(1 for r in finished if r.get("safety_violations") is None),
+            **_safety_fields(finished),
         }
+        # Drawer: open; grasping: all balls out. Failed trials have no time and are left out.
+        times = [r["outcome"].get("success_time_s") for r in finished]
+        times = [t for t in times if t is not None]
+        e["median_success_time_s"] = statistics.median(times) if times else None
         if task == "ball_grasping" and finished:
             balls = [r["outcome"]["balls_removed"] for r in finished]
             total = [r["outcome"]["balls_total"] for r in finished]
@@ -61,15 +105,24 @@ def _pct(x):
 
 def _violations(e):
     text = str(e.get("safety_violations", 0))
+    if e.get("safety_violations_by_kind"):
+        kinds = ", ".join(f"{k} {v}" for k, v in e["safety_violations_by_kind"].items())
+        text += f" ({kinds}; {e.get('safety_after_disturbance', 0)} within "
+        text += f"{AFTER_DISTURBANCE_S:g} s after a disturbance)"
     unmonitored = e.get("safety_unmonitored", 0)
     return text + (f" ({unmonitored} trials unmonitored)" if unmonitored else "")
+
+
+def _seconds(x):
+    return "–" if x is None else f"{x:.1f} s"
 
 
 def markdown_table(entries) -> str:
     lines = [
         "| task | method | condition | trials | successes | success rate | balls removed | "
-        "≥ 1 ball | paper (n = 10) | safety violations |",
-        "|---|---|---|---|---|---|---|---|---|---|",
+        "≥ 1 ball | median time to done (open; all balls out) | paper (n = 10) | "
+        "safety violations |",
+        "|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for e in entries:
         paper = "figure 7 only"
@@ -80,7 +133,7 @@ def markdown_table(entries) -> str:
             f"| {e['task']} | {e['method']} | {e['condition']} | {e['trials']} | "
             f"{e['successes']} | {_pct(e['success_rate'])} | "
             f"{_pct(e.get('balls_removed_fraction'))} | {_pct(e.get('at_least_one_fraction'))} | "
-            f"{paper} | {_violations(e)} |"
+            f"{_seconds(e.get('median_success_time_s'))} | {paper} | {_violations(e)} |"
         )
     return "\n".join(lines) + "\n"
 

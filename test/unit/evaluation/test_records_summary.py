@@ -160,3 +160,23 @@ def test_a_record_names_the_tree_that_wrote_it_and_whether_it_was_modified(tmp_p
     assert source_revision(tmp_path) == head
     (tmp_path / "task.yaml").write_text("a: 2\n")
     assert source_revision(tmp_path) == head + "-dirty"
+
+
+def test_the_summary_splits_safety_entries_by_whether_a_disturbance_just_began():
+    pushed = record("drawer_opening", "reactive", "light", 1, True)
+    pushed["outcome"]["success_time_s"] = 20.0
+    pushed["safety_violations"] = 3
+    pushed["safety_violations_by_kind"] = {"tool_speed": 2, "joint_limit": 1, "workspace": 0}
+    # a push at 10 s: the entries 0.5 s and 2.0 s after it are the push's, the one at 15 s not
+    pushed["timeline"] = {"disturbances": [[10.0, "scenario: push_ee"]]}
+    pushed["safety_events"] = [[10.5, "tool_speed"], [12.0, "tool_speed"], [15.0, "joint_limit"]]
+    quiet = record("drawer_opening", "reactive", "light", 2, True)
+    quiet["outcome"]["success_time_s"] = 30.0
+    failed = record("drawer_opening", "reactive", "light", 3, False)
+    (cell,) = summarize([pushed, quiet, failed])
+    assert cell["safety_violations"] == 3
+    assert cell["safety_violations_by_kind"] == {"joint_limit": 1, "tool_speed": 2}
+    assert (cell["safety_after_disturbance"], cell["safety_otherwise"]) == (2, 1)
+    assert cell["median_success_time_s"] == 25.0  # the failed trial has no time to count
+    row = markdown_table([cell]).splitlines()[2]
+    assert "25.0 s" in row and "2 within 2 s after a disturbance" in row
