@@ -19,7 +19,7 @@ import sys
 import time
 from concurrent.futures import ThreadPoolExecutor, as_completed
 
-from .episode import scenario_file
+from .episode import scenario_file, source_revision
 from .records import load_records, read_record, trial_path
 from .summary import markdown_table, write_summary
 
@@ -70,6 +70,19 @@ def pending_trials(out, tasks, methods, conditions, trials, first_seed):
     return todo, done
 
 
+def other_revisions(records, current) -> dict:
+    """{revision: records} of finished records another tree wrote (records from before
+    revisions were recorded count as "unknown"); empty when this tree's revision is unknown."""
+    if current is None:
+        return {}
+    other = {}
+    for r in records:
+        rev = r.get("source_revision") or "unknown"
+        if rev != current:
+            other[rev] = other.get(rev, 0) + 1
+    return other
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--task", default=",".join(TASKS), help="comma list of tasks")
@@ -83,6 +96,11 @@ def main(argv=None):
     ap.add_argument("--workers", type=int, default=1)
     ap.add_argument("--sim-timeout", type=float, default=None)
     ap.add_argument("--bag", action="store_true", help="record a bag per trial")
+    ap.add_argument(
+        "--allow-mixed-revisions",
+        action="store_true",
+        help="resume a run whose records another source tree wrote",
+    )
     a = ap.parse_args(argv)
     tasks = _split(a.task, TASKS, "task")
     methods = _split(a.method, METHODS, "method")
@@ -97,6 +115,15 @@ def main(argv=None):
     out = pathlib.Path(a.out)
     out.mkdir(parents=True, exist_ok=True)
     todo, done = pending_trials(out, tasks, methods, conditions, a.trials, a.seed)
+    current = source_revision()
+    other = other_revisions(load_records(out), current)
+    if todo and other and not a.allow_mixed_revisions:
+        found = ", ".join(f"{n} by {rev}" for rev, n in sorted(other.items()))
+        raise SystemExit(
+            f"evaluate: error: --out {out}: records written by another tree ({found}), this "
+            f"tree is {current}; resume from a checkout at that revision, or pass "
+            "--allow-mixed-revisions"
+        )
     started = time.time()
     print(f"evaluate: {done} trials already finished in {out}, {len(todo)} to run")
     try:

@@ -180,3 +180,26 @@ def test_the_summary_splits_safety_entries_by_whether_a_disturbance_just_began()
     assert cell["median_success_time_s"] == 25.0  # the failed trial has no time to count
     row = markdown_table([cell]).splitlines()[2]
     assert "25.0 s" in row and "2 within 2 s after a disturbance" in row
+
+
+def test_a_run_is_not_resumed_on_another_tree_unless_asked(tmp_path, monkeypatch):
+    import pytest
+
+    from online_behavior_selection.evaluation import evaluate
+
+    rec = record("drawer_opening", "reactive", "none", 1, True)
+    rec["source_revision"] = "aaaa"
+    atomic_write_json(trial_path(tmp_path, "drawer_opening", "reactive", "none", 1), rec)
+    assert evaluate.other_revisions([rec], "aaaa") == {}
+    assert evaluate.other_revisions([rec], None) == {}  # this tree unknown: nothing to compare
+    assert evaluate.other_revisions([rec, {"status": "finished"}], "bbbb") == {
+        "aaaa": 1,
+        "unknown": 1,
+    }
+    monkeypatch.setattr(evaluate, "source_revision", lambda: "bbbb")
+    args = ["--task", "drawer_opening", "--method", "reactive", "--condition", "none"]
+    with pytest.raises(SystemExit, match=r"--out .*1 by aaaa.*this tree is bbbb"):
+        evaluate.main(args + ["--trials", "2", "--out", str(tmp_path)])
+    # nothing left to run: the summary of the records present is written, whoever wrote them
+    assert evaluate.main(args + ["--trials", "1", "--out", str(tmp_path)]) == 0
+    assert (tmp_path / "summary.json").is_file()
