@@ -1,0 +1,48 @@
+<launch>
+  <!-- The package's graph on a real Barrett WAM, against a running classic wam_node
+       (/wam/joint_states, /wam/pose, /fts/fts_states, /wam/jnt_vel_cmd), a RealSense wrist
+       camera (/camera/color/*, /camera/aligned_depth_to_color/*) and the soft hand's
+       inflation driver (/hand/inflation). Nothing here starts a simulator; wall clock, no
+       lockstep. Start wam_node first, then
+         roslaunch online_behavior_selection wam.launch task:=drawer_opening method:=reactive \
+             views_dir:=/your/goal/views vision_model:=/your/model.joblib
+       The shipped goal views and vision models were recorded in the simulator: on a real
+       cabinet record your own (doc/vision.md, doc/controllers.md "Goal views"). rviz on top:
+         roslaunch online_behavior_selection inspect.launch source:=live task:=...
+       (it starts robot_state_publisher; the nodes here need no TF). -->
+  <arg name="task" default="drawer_opening" doc="drawer_opening | ball_grasping"/>
+  <arg name="method" default="reactive" doc="reactive | linear"/>
+  <arg name="wrench_topic" default="/fts/fts_states" doc="the FT stream of your setup"/>
+  <arg name="wrench_type" default="wrench" doc="wrench (wam_node, unstamped) | stamped"/>
+  <arg name="vision_model" default="" doc="'' = the model the task file names"/>
+  <arg name="views_dir" default="$(find online_behavior_selection)/config/views/$(arg task)"/>
+  <arg name="manager" default="" doc="nodelet manager to load the controller into; '' = its own node"/>
+  <arg name="backend" default="wam_driver" doc="wam_driver (wam_msgs/RTJointVel) | ros_control"/>
+  <arg name="safety" default="$(find online_behavior_selection)/config/safety.yaml"/>
+
+  <param name="robot_description" textfile="$(find online_behavior_selection)/urdf/wam7_softhand.urdf"/>
+
+  <include file="$(find online_behavior_selection)/launch/supervisor.launch">
+    <arg name="task" value="$(arg task)"/>
+    <arg name="method" value="$(arg method)"/>
+    <arg name="wrench_topic" value="$(arg wrench_topic)"/>
+    <arg name="wrench_type" value="$(arg wrench_type)"/>
+    <arg name="vision_model" value="$(arg vision_model)"/>
+  </include>
+
+  <include file="$(find online_behavior_selection)/launch/controller.launch">
+    <arg name="views_dir" value="$(arg views_dir)"/>
+    <arg name="overrides" value="$(find online_behavior_selection)/config/tasks/$(arg task)_controller.yaml"/>
+    <arg name="manager" value="$(arg manager)"/>
+    <arg name="backend" value="$(arg backend)"/>
+    <arg name="load_robot_description" value="false"/>  <!-- loaded above -->
+  </include>
+
+  <!-- records every envelope violation (config/safety.yaml); the controller enforces its own -->
+  <node pkg="online_behavior_selection" type="safety_monitor" name="safety_monitor" output="screen">
+    <param name="config" value="$(arg safety)"/>
+    <remap from="wrench" to="/supervisor/wrench"/>
+  </node>
+
+  <include if="$(eval task == 'ball_grasping')" file="$(find online_behavior_selection)/launch/vision.launch"/>
+</launch>
