@@ -7,7 +7,8 @@
          roslaunch online_behavior_selection wam.launch task:=drawer_opening method:=reactive \
              views_dir:=/your/goal/views vision_model:=/your/model.joblib
        The shipped goal views and vision models were recorded in the simulator: on a real
-       cabinet record your own (doc/vision.md, doc/controllers.md "Goal views"). rviz on top:
+       cabinet record your own (record_views goal-view; record_views live and
+       train_vision for the SVM: doc/vision.md). rviz on top:
          roslaunch online_behavior_selection inspect.launch source:=live task:=...
        (it starts robot_state_publisher; the nodes here need no TF). -->
   <arg name="task" default="drawer_opening" doc="drawer_opening | ball_grasping"/>
