@@ -8,7 +8,7 @@ import unittest
 import numpy as np
 import rospy
 import rostest
-from geometry_msgs.msg import PoseStamped, Wrench
+from geometry_msgs.msg import PoseStamped, WrenchStamped
 from sensor_msgs.msg import Image
 from std_msgs.msg import Header
 
@@ -21,8 +21,11 @@ class SimScenarioTest(unittest.TestCase):
         self.poses, self.wrenches, self.images = [], [], []
         self.done = threading.Event()
         self.ack = rospy.Publisher("/lockstep/ack", Header, queue_size=10, tcp_nodelay=True)
+        # The stamped copy of the FT stream, published with /fts/fts_states or not at all: its
+        # stamps time the samples exactly, where rospy.get_time() on receipt of the unstamped
+        # topic ran late on a loaded machine (samples of < 2.0 s seen at 2.01-2.19 s).
         rospy.Subscriber(
-            "/fts/fts_states", Wrench, self._on_wrench, queue_size=1000, tcp_nodelay=True
+            "/fts/wrench_stamped", WrenchStamped, self._on_wrench, queue_size=1000, tcp_nodelay=True
         )
         rospy.Subscriber("/camera/color/image_raw", Image, self._on_image, queue_size=10)
         while self.ack.get_num_connections() == 0:
@@ -31,7 +34,7 @@ class SimScenarioTest(unittest.TestCase):
 
     def _on_wrench(self, msg):
         with self.lock:
-            self.wrenches.append((rospy.get_time(), msg.force.x))
+            self.wrenches.append((msg.header.stamp.to_sec(), msg.wrench.force.x))
 
     def _on_image(self, msg):
         rgb = np.frombuffer(msg.data, np.uint8)
