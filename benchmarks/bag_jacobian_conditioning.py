@@ -21,6 +21,7 @@ import numpy as np
 import yaml
 from rosbags.highlevel import AnyReader
 
+from online_behavior_selection.simulation.kinematics import tool_jacobian
 from online_behavior_selection.simulation.world import World
 from online_behavior_selection.simulation.world_params import load_world_params
 
@@ -45,9 +46,7 @@ def main():
     a = ap.parse_args()
     cfg = yaml.safe_load(CONTROLLER_YAML.read_text())
     world = World(load_world_params(), "balls", seed=0)
-    m, d = world.model, world.data
-    site = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SITE, "tool_site")
-    jacp, jacr = np.zeros((3, m.nv)), np.zeros((3, m.nv))
+    scratch = mujoco.MjData(world.model)
     print("t_s  q(J1..J7)  singular values  lambda")
     last = -math.inf
     with AnyReader([a.bag]) as reader:
@@ -61,11 +60,7 @@ def main():
                 continue
             last = t
             q = np.asarray(msg.position[:7], dtype=float)
-            d.qpos[world.arm_qpos] = q
-            mujoco.mj_kinematics(m, d)
-            mujoco.mj_comPos(m, d)
-            mujoco.mj_jacSite(m, d, jacp, jacr, site)
-            jac = np.vstack([jacp[:, world.arm_dof], jacr[:, world.arm_dof]])
+            jac = tool_jacobian(world, scratch, q)
             sv = np.linalg.svd(jac, compute_uv=False)
             print(f"{t:6.2f}  {np.round(q, 2)}  {np.round(sv, 3)}  {damping(sv[-1], cfg):.3f}")
 

@@ -25,6 +25,7 @@ import numpy as np
 from rosbags.highlevel import AnyReader
 
 from online_behavior_selection.safety.envelope import load_envelope
+from online_behavior_selection.simulation.kinematics import tool_jacobian
 from online_behavior_selection.simulation.world import World
 from online_behavior_selection.simulation.world_params import load_world_params
 
@@ -78,20 +79,14 @@ def main():
     state_t = [t for t, _ in states]
     pose_t = [t for t, _ in poses]
     world = World(load_world_params(), "drawer", seed=0)
-    m, d = world.model, world.data
-    site = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SITE, "tool_site")
-    jacp, jacr = np.zeros((3, m.nv)), np.zeros((3, m.nv))
+    scratch = mujoco.MjData(world.model)
     print("t_s  commanded twist [vx vy vz wx wy wz]  |v| cmd  |v| measured")
     rows = []
     for k, (t, qdot) in enumerate(commands):
         i = bisect.bisect_right(state_t, t) - 1
         if t < a.start or i < 0:
             continue
-        d.qpos[world.arm_qpos] = states[i][1]
-        mujoco.mj_kinematics(m, d)
-        mujoco.mj_comPos(m, d)
-        mujoco.mj_jacSite(m, d, jacp, jacr, site)
-        twist = np.vstack([jacp[:, world.arm_dof], jacr[:, world.arm_dof]]) @ qdot
+        twist = tool_jacobian(world, scratch, states[i][1]) @ qdot
         speed = measured_speed(poses, pose_t, t, envelope.tool_speed_window)
         rows.append((t, twist, speed))
         if k % a.every == 0:

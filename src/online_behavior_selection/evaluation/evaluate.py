@@ -70,14 +70,19 @@ def pending_trials(out, tasks, methods, conditions, trials, first_seed):
     return todo, done
 
 
+def record_revision(record) -> str:
+    """The revision that wrote a record; "unknown" for records from before revisions were kept."""
+    return record.get("source_revision") or "unknown"
+
+
 def other_revisions(records, current) -> dict:
-    """{revision: records} of finished records another tree wrote (records from before
-    revisions were recorded count as "unknown"); empty when this tree's revision is unknown."""
+    """{revision: records} of finished records another tree wrote; empty when this tree's
+    revision is unknown."""
     if current is None:
         return {}
     other = {}
     for r in records:
-        rev = r.get("source_revision") or "unknown"
+        rev = record_revision(r)
         if rev != current:
             other[rev] = other.get(rev, 0) + 1
     return other
@@ -155,7 +160,7 @@ def main(argv=None):
     }
     records = load_records(out)
     # Every revision that wrote a record here: more than one means the run mixes trees.
-    meta["source_revisions"] = sorted({str(r.get("source_revision")) for r in records})
+    meta["source_revisions"] = sorted({record_revision(r) for r in records})
     entries = write_summary(records, out, meta)
     print(markdown_table(entries))
     print(json.dumps({"out": str(out), "trials_failed_to_run": failures}))

@@ -8,6 +8,19 @@ import mujoco
 import numpy as np
 
 
+def tool_jacobian(world, data, q):
+    """6x7 Jacobian [linear; angular] of wam/tool at joint angles q, base = world frame, on a
+    scratch MjData `data` of world.model (analysis of recorded joint states)."""
+    m = world.model
+    site = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SITE, "tool_site")
+    jacp, jacr = np.zeros((3, m.nv)), np.zeros((3, m.nv))
+    data.qpos[world.arm_qpos] = q
+    mujoco.mj_kinematics(m, data)
+    mujoco.mj_comPos(m, data)
+    mujoco.mj_jacSite(m, data, jacp, jacr, site)
+    return np.vstack([jacp[:, world.arm_dof], jacr[:, world.arm_dof]])
+
+
 def solve_tool_pose(world, position, rotation, q_start=None, iterations=300, tol=1e-4):
     """Joint angles putting wam/tool at (world position[3], world rotation 3x3), or None."""
     m = world.model
