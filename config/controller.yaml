@@ -46,6 +46,14 @@ resolve_clamped_joints: false
 max_contact_force: 60.0      # N, above it: stop pushing, back off (0 = off; on: every controller
                              # needs a fresh wrench, so a silent FT sensor holds the arm)
 force_backoff_speed: 0.02    # m/s, back-off speed along the contact force
+# Workspace box for the tool origin (wam/base_link, m): config/safety.yaml's box 0.03 m in on
+# every side. Within workspace_band of a face the speed toward it ramps to zero at the face;
+# outside, the tool moves back in at workspace_recovery_gain x its distance out (1/s).
+workspace:
+  min: [-0.17, -0.97, -0.32]
+  max: [1.27, 0.97, 1.37]
+workspace_band: 0.05
+workspace_recovery_gain: 2.0
 max_joint_acceleration: 0.0  # rad/s^2, largest change of a joint's command per second; 0 = off
                              # (4.0 lost pushed drawer episodes: doc/controllers.md); a HOLD
                              # always stops at once

@@ -8,6 +8,6 @@ string active_controller
 uint8 type                         # ControllerCommand type constants
 float64 error_norm                 # controller's task-space error (pixels, m or N, per type)
 float64[] joint_velocities         # last commanded joint velocities (rad/s)
-bool saturated                     # a velocity limit, speed cap, joint-limit margin or the acceleration ramp acted
+bool saturated                     # a velocity limit, speed cap, joint-limit margin, the contact force guard, the workspace box or the acceleration ramp acted
 bool holding
 string hold_reason

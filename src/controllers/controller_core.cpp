@@ -165,9 +165,10 @@ TickOutput ControllerCore::tick(const TickInputs& in) {
       out.error_norm = result.error_norm;
       Eigen::Vector3d force_base = Eigen::Vector3d::Zero();  // environment on tool, base axes
       if (safety_.forceGuardEnabled()) force_base = state_.tool.linear() * in.wrench->head<3>();
+      const Eigen::Vector3d tool_position = state_.tool.translation();
       const Eigen::VectorXd wanted = safety_.toJointVelocities(
           state_.q, kinematics_.toolJacobian(state_.q), result.twist, &out.saturation,
-          safety_.forceGuardEnabled() ? &force_base : nullptr);
+          safety_.forceGuardEnabled() ? &force_base : nullptr, &tool_position);
       if (last_qdot_.size() != wanted.size()) last_qdot_.setZero(wanted.size());
       out.qdot =
           safety_.limitAcceleration(last_qdot_, wanted, in.now - last_tick_time_, &out.saturation);

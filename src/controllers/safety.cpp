@@ -27,6 +27,31 @@ Vector6d SafetyLimiter::guardContactForce(const Vector6d& twist, const Eigen::Ve
   return out;
 }
 
+Vector6d SafetyLimiter::limitWorkspace(const Eigen::Vector3d& tool_position, const Vector6d& twist,
+                                       SaturationFlags* flags) const {
+  Vector6d out = twist;
+  const double band = params_.workspace_band;
+  const double full = params_.max_linear_speed;
+  for (int a = 0; a < 3; ++a) {
+    const double lo = params_.workspace_min[a], hi = params_.workspace_max[a];
+    const double p = tool_position[a];
+    double v = out[a];
+    const double room = v > 0.0 ? hi - p : p - lo;  // to the face the tool moves toward
+    // Clear of the band the component is left to capTwist (exactly unchanged), so the box
+    // changes nothing away from its faces.
+    const double ramp = band > 0.0 ? std::clamp(room / band, 0.0, 1.0) : (room > 0.0 ? 1.0 : 0.0);
+    if (ramp < 1.0 && std::abs(v) > ramp * full) v = std::copysign(ramp * full, v);
+    const double recover = params_.workspace_recovery_gain;
+    if (recover > 0.0 && p > hi) {
+      v = std::min(v, -std::min(recover * (p - hi), full));
+    } else if (recover > 0.0 && p < lo) {
+      v = std::max(v, std::min(recover * (lo - p), full));
+    }
+    if (v != out[a]) out[a] = v, flags->workspace = true;
+  }
+  return out;
+}
+
 Vector6d SafetyLimiter::capTwist(const Vector6d& twist, SaturationFlags* flags) const {
   const double linear = twist.head<3>().norm();
   const double angular = twist.tail<3>().norm();
@@ -197,11 +222,14 @@ Eigen::VectorXd SafetyLimiter::limitAcceleration(const Eigen::VectorXd& previous
 Eigen::VectorXd SafetyLimiter::toJointVelocities(const Eigen::VectorXd& q,
                                                  const Matrix6Xd& jacobian, const Vector6d& twist,
                                                  SaturationFlags* flags,
-                                                 const Eigen::Vector3d* contact_force) const {
+                                                 const Eigen::Vector3d* contact_force,
+                                                 const Eigen::Vector3d* tool_position) const {
   if (!twist.allFinite() || !q.allFinite()) return Eigen::VectorXd::Zero(q.size());
   if (contact_force && !contact_force->allFinite()) return Eigen::VectorXd::Zero(q.size());
+  if (tool_position && !tool_position->allFinite()) return Eigen::VectorXd::Zero(q.size());
   const Vector6d guarded = contact_force ? guardContactForce(twist, *contact_force, flags) : twist;
-  const Vector6d capped = capTwist(guarded, flags);
+  const Vector6d boxed = tool_position ? limitWorkspace(*tool_position, guarded, flags) : guarded;
+  const Vector6d capped = capTwist(boxed, flags);
   const Eigen::VectorXd qdot = limitJoints(q, resolveWithLimits(q, jacobian, capped), flags);
   if (!qdot.allFinite()) return Eigen::VectorXd::Zero(q.size());
   return qdot;

@@ -88,6 +88,8 @@ std::string validateParams(const CoreParams& p) {
       non_negative("max_contact_force", p.safety.max_contact_force),
       non_negative("force_backoff_speed", p.safety.force_backoff_speed),
       non_negative("max_joint_acceleration", p.safety.max_joint_acceleration),
+      non_negative("workspace_band", p.safety.workspace_band),
+      non_negative("workspace_recovery_gain", p.safety.workspace_recovery_gain),
       positive("joint_state_timeout", p.joint_state_timeout),
       positive("wrench_timeout", p.wrench_timeout),
       positive("image_timeout", p.image_timeout),
@@ -132,6 +134,13 @@ std::string validateParams(const CoreParams& p) {
     if (!std::isfinite(p.impedance.default_stiffness[i]) || p.impedance.default_stiffness[i] < 0)
       return "impedance/default_stiffness[" + std::to_string(i) +
              "] = " + num(p.impedance.default_stiffness[i]) + ": must be >= 0";
+  for (int i = 0; i < 3; ++i) {
+    const double lo = p.safety.workspace_min[i], hi = p.safety.workspace_max[i];
+    // NaN fails the comparison; +-inf are allowed (the default box is off)
+    if (!(lo < hi))
+      return "workspace/min[" + std::to_string(i) + "] = " + num(lo) +
+             ": must be < workspace/max[" + std::to_string(i) + "] (" + num(hi) + ")";
+  }
   if (p.ball.search_height < p.ball.approach_height)
     return "ball_servo/search_height = " + num(p.ball.search_height) +
            ": must be >= ball_servo/approach_height (" + num(p.ball.approach_height) + ")";

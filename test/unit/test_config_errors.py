@@ -149,6 +149,22 @@ def test_controller_parameter(master):
     )
 
 
+def test_controller_workspace_box(master):
+    rosrun = shutil.which("rosrun")
+    refuses(
+        master,
+        [
+            rosrun,
+            "online_behavior_selection",
+            "controller_node",
+            "__name:=controller_box",
+            "_workspace/max:=[1.0, 2.0]",
+        ],
+        "/controller_box/workspace/max",
+        "must be a list of 3 numbers",
+    )
+
+
 def test_safety_envelope_file(master, tmp_path):
     envelope = yaml.safe_load((ROOT / "config" / "safety.yaml").read_text())
     envelope["max_contact_force"] = -3.0

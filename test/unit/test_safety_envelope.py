@@ -47,6 +47,17 @@ def test_shipped_envelope_loads_and_matches_the_urdf():
     assert limits.lower[3] == pytest.approx(-0.9) and limits.upper[3] == pytest.approx(3.1)
 
 
+def test_the_controllers_workspace_box_lies_inside_the_monitors():
+    # The controller enforces its box a little inside the one watched here, so a workspace
+    # violation means the enforcement failed (config/controller.yaml, safety.h limitWorkspace).
+    env = load_envelope(ROOT / "config" / "safety.yaml")
+    controller = yaml.safe_load((ROOT / "config" / "controller.yaml").read_text())
+    box = controller["workspace"]
+    assert all(lo > m for lo, m in zip(box["min"], env.workspace_min, strict=True))
+    assert all(hi < m for hi, m in zip(box["max"], env.workspace_max, strict=True))
+    assert controller["max_linear_speed"] < env.max_tool_speed
+
+
 def test_joint_velocity_counts_each_excursion_once():
     m = monitor()
     for t, v in enumerate([0.1, 0.6, 0.7, 0.2, 0.56, 0.1]):

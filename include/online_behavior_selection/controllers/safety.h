@@ -1,9 +1,11 @@
-// From a desired tool twist to safe joint velocities: contact force guard, Cartesian speed cap,
-// damped least squares through the Jacobian, joint-limit margin and joint velocity limits.
+// From a desired tool twist to safe joint velocities: contact force guard, workspace box,
+// Cartesian speed cap, damped least squares through the Jacobian, joint-limit margin and joint
+// velocity limits.
 // Always applied, whatever controller produced the twist.
 #pragma once
 
 #include <Eigen/Core>
+#include <limits>
 
 #include "online_behavior_selection/controllers/kinematics.h"
 
@@ -42,6 +44,16 @@ struct SafetyParams {
   // off along the force. 0 = off. When on, every controller needs a fresh wrench to move.
   double max_contact_force = 0.0;
   double force_backoff_speed = 0.02;  // m/s, away from the contact while the guard is active
+  // Workspace box for the tool origin (base frame, m). Within workspace_band of a face the tool's
+  // speed toward it ramps down to zero at the face; outside, it moves back in at no less than
+  // workspace_recovery_gain times its distance out (1/s). Motion along a face stays free, and
+  // rotation about the tool origin does not move it. The default (infinite) box is off.
+  Eigen::Vector3d workspace_min =
+      Eigen::Vector3d::Constant(-std::numeric_limits<double>::infinity());
+  Eigen::Vector3d workspace_max =
+      Eigen::Vector3d::Constant(std::numeric_limits<double>::infinity());
+  double workspace_band = 0.05;
+  double workspace_recovery_gain = 2.0;
   // Largest change of any joint's velocity command per second (rad/s^2). 0 = off, as shipped:
   // 4 rad/s^2 removed the undisturbed tool-speed overshoot but lost pushed drawer episodes
   // (doc/controllers.md). A stop (HOLD) is never ramped: it zeroes the command at once.
@@ -54,8 +66,9 @@ struct SaturationFlags {
   bool joint_limit = false;     // a joint near its limit was slowed, stopped or moved back out
   bool force_guard = false;     // the contact force was above the limit: pushing removed
   bool acceleration = false;    // the change since the last command was scaled down
+  bool workspace = false;       // motion toward a face of the workspace box was slowed or reversed
   bool any() const {
-    return cartesian || joint_velocity || joint_limit || force_guard || acceleration;
+    return cartesian || joint_velocity || joint_limit || force_guard || acceleration || workspace;
   }
 };
 
@@ -70,6 +83,12 @@ class SafetyLimiter {
   Vector6d guardContactForce(const Vector6d& twist, const Eigen::Vector3d& force,
                              SaturationFlags* flags) const;
   bool forceGuardEnabled() const { return params_.max_contact_force > 0.0; }
+  // Workspace box on a [v; w] twist (base axes, at the tool origin), per axis: at least
+  // workspace_band from the faces the twist is unchanged; nearer, the component toward the face
+  // is limited to max_linear_speed * room / band; outside, it is at least the recovery speed back
+  // in (capped at max_linear_speed). An infinite box (the default) changes nothing.
+  Vector6d limitWorkspace(const Eigen::Vector3d& tool_position, const Vector6d& twist,
+                          SaturationFlags* flags) const;
   // Scales a [v; w] twist (base axes) down uniformly to the linear and angular caps.
   Vector6d capTwist(const Vector6d& twist, SaturationFlags* flags) const;
   // qdot = J^T (J J^T + lambda^2 I)^-1 twist, lambda^2 = dampingAt(J) or as given.
@@ -90,11 +109,13 @@ class SafetyLimiter {
   // without it (up to dof passes), so the other joints keep the twist where they can.
   Eigen::VectorXd resolveWithLimits(const Eigen::VectorXd& q, const Matrix6Xd& jacobian,
                                     const Vector6d& twist) const;
-  // The whole chain: force guard (if contact_force is given), cap, resolveWithLimits,
-  // limitJoints. Non-finite input gives zeros.
+  // The whole chain: force guard (if contact_force is given), workspace box (if tool_position
+  // is given; after the guard, so that a back-off cannot leave the box), cap, resolveWithLimits,
+  // limitJoints. Non-finite input gives zeros. ControllerCore always passes the tool position.
   Eigen::VectorXd toJointVelocities(const Eigen::VectorXd& q, const Matrix6Xd& jacobian,
                                     const Vector6d& twist, SaturationFlags* flags,
-                                    const Eigen::Vector3d* contact_force = nullptr) const;
+                                    const Eigen::Vector3d* contact_force = nullptr,
+                                    const Eigen::Vector3d* tool_position = nullptr) const;
 
   // The step from `previous` to `qdot` scaled down (one factor for all joints, so the step keeps
   // its direction) to at most max_joint_acceleration * dt on every joint; dt is clamped to

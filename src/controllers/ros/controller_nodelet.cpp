@@ -148,13 +148,14 @@ class ParamReader {
     if (!nh_.getParam(key, *value))
       throw ParamError("parameter " + nh_.resolveName(key) + " = " + raw(key) + ": wrong type");
   }
-  void getVector6(const std::string& key, oc::Vector6d* value) const {
+  template <int N>
+  void getVector(const std::string& key, Eigen::Matrix<double, N, 1>* value) const {
     std::vector<double> v;
     if (!nh_.hasParam(key)) return;
-    if (!nh_.getParam(key, v) || v.size() != 6)
+    if (!nh_.getParam(key, v) || v.size() != static_cast<size_t>(N))
       throw ParamError("parameter " + nh_.resolveName(key) + " = " + raw(key) +
-                       ": must be a list of 6 numbers");
-    for (int i = 0; i < 6; ++i) (*value)[i] = v[i];
+                       ": must be a list of " + std::to_string(N) + " numbers");
+    for (int i = 0; i < N; ++i) (*value)[i] = v[i];
   }
 
  private:
@@ -203,7 +204,11 @@ NodeConfig readConfig(const ros::NodeHandle& pnh) {
   p.get("max_contact_force", &k.safety.max_contact_force);
   p.get("force_backoff_speed", &k.safety.force_backoff_speed);
   p.get("max_joint_acceleration", &k.safety.max_joint_acceleration);
-  p.getVector6("impedance/default_stiffness", &k.impedance.default_stiffness);
+  p.getVector("workspace/min", &k.safety.workspace_min);
+  p.getVector("workspace/max", &k.safety.workspace_max);
+  p.get("workspace_band", &k.safety.workspace_band);
+  p.get("workspace_recovery_gain", &k.safety.workspace_recovery_gain);
+  p.getVector("impedance/default_stiffness", &k.impedance.default_stiffness);
   p.get("impedance/linear_damping", &k.impedance.linear_damping);
   p.get("impedance/angular_damping", &k.impedance.angular_damping);
   p.get("impedance/force_gain", &k.impedance.force_gain);

@@ -576,6 +576,138 @@ TEST(Params, ForceGuardParametersAreValidated) {
   EXPECT_NE(oc::validateParams(p).find("force_backoff_speed"), std::string::npos);
 }
 
+// --- workspace box ----------------------------------------------------------------------------
+
+namespace {
+
+// A box around the working configuration's tool position, its +x face `ahead` m in front.
+oc::SafetyParams boxedParams(const Eigen::Vector3d& tool, double ahead) {
+  oc::SafetyParams p = safetyParams();  // max_linear_speed 0.1
+  p.workspace_min = tool - Eigen::Vector3d::Constant(0.5);
+  p.workspace_max = tool + Eigen::Vector3d::Constant(0.5);
+  p.workspace_max.x() = tool.x() + ahead;
+  p.workspace_band = 0.05;
+  p.workspace_recovery_gain = 2.0;
+  return p;
+}
+
+}  // namespace
+
+TEST(Workspace, ClearOfTheBandOrWithTheDefaultBoxTheTwistIsUnchanged) {
+  auto kin = loadKinematics();
+  const Eigen::VectorXd q = workingConfiguration();
+  const Eigen::Vector3d tool = kin->toolPose(q).translation();
+  oc::Vector6d twist;
+  twist << 3.0, -2.0, 1.0, 0.3, 0.0, -0.2;  // over the cap: capTwist's business, not the box's
+  oc::SaturationFlags flags;
+  const oc::SafetyLimiter boxed(kin->limits(), boxedParams(tool, 0.05));
+  EXPECT_EQ(boxed.limitWorkspace(tool, twist, &flags), twist);
+  const oc::SafetyLimiter unboxed(kin->limits(), safetyParams());  // infinite: off
+  EXPECT_EQ(unboxed.limitWorkspace(tool + Eigen::Vector3d(1e6, 0, 0), twist, &flags), twist);
+  EXPECT_FALSE(flags.any());
+  // The whole chain is bit-identical with and without a box the tool is clear of.
+  const Eigen::VectorXd with =
+      boxed.toJointVelocities(q, kin->toolJacobian(q), twist, &flags, nullptr, &tool);
+  EXPECT_EQ(with, unboxed.toJointVelocities(q, kin->toolJacobian(q), twist, &flags));
+}
+
+TEST(Workspace, NearAFaceTheSpeedTowardItRampsDownAndAlongItStaysFree) {
+  auto kin = loadKinematics();
+  const Eigen::Vector3d tool = kin->toolPose(workingConfiguration()).translation();
+  const oc::SafetyLimiter safety(kin->limits(), boxedParams(tool, 0.02));  // 0.4 of the band
+  oc::Vector6d twist;
+  twist << 0.08, 0.03, -0.02, 0.0, 0.0, 0.3;
+  oc::SaturationFlags flags;
+  const oc::Vector6d out = safety.limitWorkspace(tool, twist, &flags);
+  EXPECT_TRUE(flags.workspace);
+  EXPECT_TRUE(flags.any());
+  EXPECT_NEAR(out[0], 0.4 * 0.1, 1e-12);      // toward the face: max_linear_speed * room / band
+  EXPECT_EQ(out.tail<5>(), twist.tail<5>());  // along the face and the rotation: kept
+  // Moving away from the face is never limited.
+  twist[0] = -0.08;
+  flags = oc::SaturationFlags();
+  EXPECT_EQ(safety.limitWorkspace(tool, twist, &flags), twist);
+  EXPECT_FALSE(flags.workspace);
+}
+
+TEST(Workspace, OutsideTheBoxTheToolIsBroughtBackIn) {
+  auto kin = loadKinematics();
+  const Eigen::Vector3d tool = kin->toolPose(workingConfiguration()).translation();
+  const oc::SafetyLimiter safety(kin->limits(), boxedParams(tool, -0.01));  // 1 cm out
+  oc::Vector6d twist = oc::Vector6d::Zero();
+  oc::SaturationFlags flags;
+  EXPECT_NEAR(safety.limitWorkspace(tool, twist, &flags)[0], -2.0 * 0.01, 1e-12);
+  EXPECT_TRUE(flags.workspace);
+  twist[0] = 0.05;  // still driving out: reversed
+  EXPECT_NEAR(safety.limitWorkspace(tool, twist, &flags)[0], -0.02, 1e-12);
+  twist[0] = -0.08;  // coming back faster already: kept
+  EXPECT_NEAR(safety.limitWorkspace(tool, twist, &flags)[0], -0.08, 1e-12);
+  // Far out, the recovery is capped at the linear speed cap.
+  const oc::SafetyLimiter far(kin->limits(), boxedParams(tool, -1.0));
+  EXPECT_NEAR(far.limitWorkspace(tool, oc::Vector6d::Zero(), &flags)[0], -0.1, 1e-12);
+}
+
+TEST(Workspace, DrivenAtTheFaceThroughTheWholeChainTheToolStopsThere) {
+  // 4 s of a controller asking for 0.1 m/s through a face 5 cm ahead (the linear drawer
+  // baseline's retreat, session 16): the tool slides along the face and does not cross it.
+  auto kin = loadKinematics();
+  Eigen::VectorXd q = workingConfiguration();
+  const Eigen::Vector3d start = kin->toolPose(q).translation();
+  const oc::SafetyParams p = boxedParams(start, 0.05);
+  const oc::SafetyLimiter safety(kin->limits(), p);
+  oc::Vector6d twist;
+  twist << 0.1, 0.02, 0.0, 0.0, 0.0, 0.0;
+  double furthest = -1.0;
+  bool flagged = false;
+  for (int k = 0; k < 2000; ++k) {
+    const Eigen::Vector3d tool = kin->toolPose(q).translation();
+    furthest = std::max(furthest, tool.x() - p.workspace_max.x());
+    oc::SaturationFlags flags;
+    q += safety.toJointVelocities(q, kin->toolJacobian(q), twist, &flags, nullptr, &tool) * 0.002;
+    flagged = flagged || flags.workspace;
+  }
+  const Eigen::Vector3d end = kin->toolPose(q).translation();
+  EXPECT_TRUE(flagged);
+  EXPECT_LT(furthest, 0.002);  // the DLS does not follow the twist exactly: a few mm at most
+  EXPECT_GT(end.x() - start.x(), 0.04);  // it did go up to the face
+  EXPECT_GT(end.y() - start.y(), 0.05);  // and kept moving along it
+  // A non-finite tool position cannot be judged: no motion.
+  const Eigen::Vector3d bad(0.0, NAN, 0.0);
+  oc::SaturationFlags flags;
+  EXPECT_EQ(safety.toJointVelocities(q, kin->toolJacobian(q), twist, &flags, nullptr, &bad).norm(),
+            0.0);
+}
+
+TEST_F(CoreTest, TheCoreKeepsTheToolInsideTheWorkspaceBox) {
+  const Eigen::Vector3d tool = kin_->toolPose(in_.q).translation();
+  const Eigen::Vector3d z_tool = kin_->toolPose(in_.q).linear().col(2);
+  // The box's faces 1 cm from the tool on every side: any motion of the tool origin is slowed.
+  params_.safety.workspace_min = tool - Eigen::Vector3d::Constant(0.01);
+  params_.safety.workspace_max = tool + Eigen::Vector3d::Constant(0.01);
+  params_.safety.workspace_band = 0.05;
+  core_ = std::make_unique<oc::ControllerCore>(*kin_, params_,
+                                               std::vector<std::shared_ptr<const oc::GoalView>>());
+  const oc::TickOutput out = send(impedanceCommand(1, Eigen::Vector3d::UnitZ(), 0.1), 0.0);
+  ASSERT_FALSE(out.holding) << out.hold_reason;
+  EXPECT_TRUE(out.saturation.workspace);
+  const oc::Vector6d twist = kin_->toolJacobian(in_.q) * out.qdot;
+  EXPECT_GT(twist.head<3>().dot(z_tool), 0.0);                          // still the commanded way
+  EXPECT_LT(twist.head<3>().cwiseAbs().maxCoeff(), 0.2 * 0.15 + 2e-3);  // room / band of the cap
+}
+
+TEST(Params, WorkspaceBoxIsValidated) {
+  oc::CoreParams p;
+  p.safety.workspace_min = Eigen::Vector3d(-1, -1, -1);
+  p.safety.workspace_max = Eigen::Vector3d(1, -2, 1);
+  EXPECT_EQ(oc::validateParams(p), "workspace/min[1] = -1: must be < workspace/max[1] (-2)");
+  p.safety.workspace_max.y() = NAN;
+  EXPECT_NE(oc::validateParams(p).find("workspace/min[1]"), std::string::npos);
+  p = oc::CoreParams();
+  EXPECT_EQ(oc::validateParams(p), "");  // the default (infinite) box is valid: off
+  p.safety.workspace_band = -0.1;
+  EXPECT_EQ(oc::validateParams(p), "workspace_band = -0.1: must be >= 0");
+}
+
 TEST(Safety, AccelerationLimitScalesTheStepKeepsItsDirectionAndClampsLateTicks) {
   auto kin = loadKinematics();
   oc::SafetyParams p = safetyParams();
