@@ -173,10 +173,14 @@ TickOutput ControllerCore::tick(const TickInputs& in) {
       out.qdot =
           safety_.limitAcceleration(last_qdot_, wanted, in.now - last_tick_time_, &out.saturation);
       // A ramped command can keep a joint moving toward its limit for a few ticks, so the
-      // joint-limit margin is applied again after the ramp (only when it acted: otherwise the
-      // command is the one toJointVelocities already limited). The margin wins over the ramp.
-      if (out.saturation.acceleration)
+      // joint-limit margin and the workspace box are applied again after the ramp (only when it
+      // acted: otherwise the command is the one toJointVelocities already limited). They win
+      // over the ramp.
+      if (out.saturation.acceleration) {
         out.qdot = safety_.limitJoints(state_.q, out.qdot, &out.saturation);
+        out.qdot = safety_.keepInWorkspace(tool_position, kinematics_.toolJacobian(state_.q),
+                                           out.qdot, &out.saturation);
+      }
       last_qdot_ = out.qdot;
       last_twist_ = result.twist;
     }

@@ -27,21 +27,26 @@ Vector6d SafetyLimiter::guardContactForce(const Vector6d& twist, const Eigen::Ve
   return out;
 }
 
+double SafetyLimiter::workspaceRamp(int axis, double position, double speed) const {
+  const double lo = params_.workspace_min[axis], hi = params_.workspace_max[axis];
+  const double room = speed > 0.0 ? hi - position : position - lo;  // to the face ahead
+  const double band = params_.workspace_band;
+  return band > 0.0 ? std::clamp(room / band, 0.0, 1.0) : (room > 0.0 ? 1.0 : 0.0);
+}
+
 Vector6d SafetyLimiter::limitWorkspace(const Eigen::Vector3d& tool_position, const Vector6d& twist,
                                        SaturationFlags* flags) const {
   Vector6d out = twist;
-  const double band = params_.workspace_band;
   const double full = params_.max_linear_speed;
+  const double recover = params_.workspace_recovery_gain;
   for (int a = 0; a < 3; ++a) {
     const double lo = params_.workspace_min[a], hi = params_.workspace_max[a];
     const double p = tool_position[a];
     double v = out[a];
-    const double room = v > 0.0 ? hi - p : p - lo;  // to the face the tool moves toward
     // Clear of the band the component is left to capTwist (exactly unchanged), so the box
     // changes nothing away from its faces.
-    const double ramp = band > 0.0 ? std::clamp(room / band, 0.0, 1.0) : (room > 0.0 ? 1.0 : 0.0);
+    const double ramp = workspaceRamp(a, p, v);
     if (ramp < 1.0 && std::abs(v) > ramp * full) v = std::copysign(ramp * full, v);
-    const double recover = params_.workspace_recovery_gain;
     if (recover > 0.0 && p > hi) {
       v = std::min(v, -std::min(recover * (p - hi), full));
     } else if (recover > 0.0 && p < lo) {
@@ -50,6 +55,24 @@ Vector6d SafetyLimiter::limitWorkspace(const Eigen::Vector3d& tool_position, con
     if (v != out[a]) out[a] = v, flags->workspace = true;
   }
   return out;
+}
+
+Eigen::VectorXd SafetyLimiter::keepInWorkspace(const Eigen::Vector3d& tool_position,
+                                               const Matrix6Xd& jacobian,
+                                               const Eigen::VectorXd& qdot,
+                                               SaturationFlags* flags) const {
+  const Eigen::Vector3d v = (jacobian * qdot).head<3>();
+  const double full = params_.max_linear_speed;
+  double scale = 1.0;
+  for (int a = 0; a < 3; ++a) {
+    const double ramp = workspaceRamp(a, tool_position[a], v[a]);
+    const double allowed = ramp * full;
+    if (ramp < 1.0 && std::abs(v[a]) > allowed + kWorkspaceSpeedTolerance)
+      scale = std::min(scale, allowed / std::abs(v[a]));
+  }
+  if (scale >= 1.0) return qdot;
+  flags->workspace = true;
+  return qdot * scale;
 }
 
 Vector6d SafetyLimiter::capTwist(const Vector6d& twist, SaturationFlags* flags) const {
@@ -230,7 +253,11 @@ Eigen::VectorXd SafetyLimiter::toJointVelocities(const Eigen::VectorXd& q,
   const Vector6d guarded = contact_force ? guardContactForce(twist, *contact_force, flags) : twist;
   const Vector6d boxed = tool_position ? limitWorkspace(*tool_position, guarded, flags) : guarded;
   const Vector6d capped = capTwist(boxed, flags);
-  const Eigen::VectorXd qdot = limitJoints(q, resolveWithLimits(q, jacobian, capped), flags);
+  Eigen::VectorXd qdot = limitJoints(q, resolveWithLimits(q, jacobian, capped), flags);
+  // The joint rules can bend the motion the twist asked for (linear drawer baseline, session
+  // 17: J2, J4 and J6 at their margins while pulling, and the tool sank 6 cm through the box's
+  // floor), so the box is checked again on the motion the joints will make.
+  if (tool_position) qdot = keepInWorkspace(*tool_position, jacobian, qdot, flags);
   if (!qdot.allFinite()) return Eigen::VectorXd::Zero(q.size());
   return qdot;
 }

@@ -89,6 +89,12 @@ class SafetyLimiter {
   // in (capped at max_linear_speed). An infinite box (the default) changes nothing.
   Vector6d limitWorkspace(const Eigen::Vector3d& tool_position, const Vector6d& twist,
                           SaturationFlags* flags) const;
+  // The same box on the joint velocities the chain will send: where the tool motion J qdot goes
+  // toward a face faster than limitWorkspace allows (the joint rules can bend the motion a twist
+  // asked for), all of qdot is scaled down until it does not; outside the box, motion further
+  // out stops the arm. The box wins over the joint-limit recovery. Clear of the band: unchanged.
+  Eigen::VectorXd keepInWorkspace(const Eigen::Vector3d& tool_position, const Matrix6Xd& jacobian,
+                                  const Eigen::VectorXd& qdot, SaturationFlags* flags) const;
   // Scales a [v; w] twist (base axes) down uniformly to the linear and angular caps.
   Vector6d capTwist(const Vector6d& twist, SaturationFlags* flags) const;
   // qdot = J^T (J J^T + lambda^2 I)^-1 twist, lambda^2 = dampingAt(J) or as given.
@@ -111,7 +117,8 @@ class SafetyLimiter {
                                     const Vector6d& twist) const;
   // The whole chain: force guard (if contact_force is given), workspace box (if tool_position
   // is given; after the guard, so that a back-off cannot leave the box), cap, resolveWithLimits,
-  // limitJoints. Non-finite input gives zeros. ControllerCore always passes the tool position.
+  // limitJoints, keepInWorkspace. Non-finite input gives zeros. ControllerCore always passes the
+  // tool position.
   Eigen::VectorXd toJointVelocities(const Eigen::VectorXd& q, const Matrix6Xd& jacobian,
                                     const Vector6d& twist, SaturationFlags* flags,
                                     const Eigen::Vector3d* contact_force = nullptr,
@@ -125,6 +132,8 @@ class SafetyLimiter {
   static constexpr double kMaxAccelerationStep = 0.01;  // s, five 500 Hz periods
   // Singular values of J below this (m or rad per rad) count as null space for limit avoidance.
   static constexpr double kNullSpaceSingularValue = 1e-3;
+  // m/s of tool motion toward a face that keepInWorkspace lets pass (rounding of J qdot).
+  static constexpr double kWorkspaceSpeedTolerance = 1e-9;
 
   // lambda^2 for a Jacobian whose J J^T has smallest eigenvalue sigma_min^2.
   double dampingSquared(double sigma_min_squared) const;
@@ -137,6 +146,9 @@ class SafetyLimiter {
   // qdot_i after the per-joint rules of limitJoints (velocity cap, ramp toward the limit,
   // recovery inside the margin).
   double clampToLimit(const Eigen::VectorXd& q, int i, double v) const;
+  // 1 at least workspace_band from the face that motion at `speed` along `axis` heads for,
+  // falling to 0 at the face and beyond it.
+  double workspaceRamp(int axis, double position, double speed) const;
 
   JointLimits limits_;
   SafetyParams params_;

@@ -678,6 +678,50 @@ TEST(Workspace, DrivenAtTheFaceThroughTheWholeChainTheToolStopsThere) {
             0.0);
 }
 
+TEST(Workspace, WhenTheJointRulesBendAPullTheToolStillStopsAtTheFloor) {
+  // The linear drawer baseline, seed 1 undisturbed, 18 s in (bag, session 17): grasp and pull
+  // without the handle draws the tool toward the robot. J2, J4 and J6 reach their margins, and
+  // the clamped joints turn the pull downward. Limiting the twist alone let the tool sink 7 cm
+  // through the box's floor; the check on the joint motion (keepInWorkspace) stops it there.
+  auto kin = loadKinematics();
+  oc::SafetyParams p = safetyParams();
+  p.max_linear_speed = 0.15;
+  p.workspace_min = Eigen::Vector3d(-0.17, -0.97, -0.32);  // config/controller.yaml
+  p.workspace_max = Eigen::Vector3d(1.27, 0.97, 1.37);
+  const oc::SafetyLimiter safety(kin->limits(), p);
+  Eigen::VectorXd start(7);
+  start << -0.11, 0.98, -0.02, 2.65, -0.17, -1.45, -0.11;
+  oc::Vector6d pull = oc::Vector6d::Zero();
+  pull[0] = -0.1;
+  for (const bool whole_chain : {false, true}) {
+    Eigen::VectorXd q = start;
+    double lowest = 1.0;
+    bool joints_clamped = false;
+    for (int k = 0; k < 4000; ++k) {  // 8 s
+      const Eigen::Vector3d tool = kin->toolPose(q).translation();
+      lowest = std::min(lowest, tool.z());
+      const oc::Matrix6Xd jacobian = kin->toolJacobian(q);
+      oc::SaturationFlags flags;
+      const Eigen::VectorXd qdot =
+          whole_chain ? safety.toJointVelocities(q, jacobian, pull, &flags, nullptr, &tool)
+                      : safety.limitJoints(
+                            q,
+                            safety.resolveWithLimits(
+                                q, jacobian,
+                                safety.capTwist(safety.limitWorkspace(tool, pull, &flags), &flags)),
+                            &flags);
+      joints_clamped = joints_clamped || flags.joint_limit;
+      q += qdot * 0.002;
+    }
+    EXPECT_TRUE(joints_clamped) << whole_chain;
+    if (whole_chain) {
+      EXPECT_GT(lowest, p.workspace_min.z() - 1e-3);
+    } else {
+      EXPECT_LT(lowest, p.workspace_min.z() - 0.05);  // the case the check exists for
+    }
+  }
+}
+
 TEST_F(CoreTest, TheCoreKeepsTheToolInsideTheWorkspaceBox) {
   const Eigen::Vector3d tool = kin_->toolPose(in_.q).translation();
   const Eigen::Vector3d z_tool = kin_->toolPose(in_.q).linear().col(2);
