@@ -34,40 +34,22 @@
     <arg name="record" value="$(arg record)"/>
   </include>
 
-  <include file="$(find online_behavior_selection)/launch/supervisor.launch">
+  <!-- the package's nodes, as on the real WAM (wam.launch) -->
+  <include file="$(find online_behavior_selection)/launch/graph.launch">
     <arg name="task" value="$(arg task)"/>
     <arg name="method" value="$(arg method)"/>
     <arg name="vision_model" value="$(arg vision_model)"/>
-    <arg name="lockstep" value="$(arg lockstep)"/>
     <!-- the simulator stamps its FT samples on this topic; the unstamped /fts/fts_states of
          wam_node carries the same data -->
     <arg name="wrench_topic" value="/fts/wrench_stamped"/>
     <arg name="wrench_type" value="stamped"/>
-    <arg name="respawn" value="$(arg restartable)"/>
-  </include>
-
-  <include file="$(find online_behavior_selection)/launch/controller.launch">
-    <arg name="views_dir" value="$(find online_behavior_selection)/config/views/$(arg task)"/>
-    <arg name="overrides" value="$(find online_behavior_selection)/config/tasks/$(arg task)_controller.yaml"/>
-    <arg name="lockstep" value="$(arg lockstep)"/>
-    <arg name="load_robot_description" value="false"/>  <!-- world.launch loads it -->
     <arg name="manager" value="$(eval 'nodelet_manager' if restartable else '')"/>
+    <arg name="safety" value="$(arg safety)"/>
+    <arg name="lockstep" value="$(arg lockstep)"/>
     <arg name="respawn" value="$(arg restartable)"/>
   </include>
   <node if="$(arg restartable)" pkg="nodelet" type="nodelet" name="nodelet_manager" args="manager"
         output="screen" required="true"/>
-
-  <!-- The safety envelope monitor (config/safety.yaml): counts violations for every episode. -->
-  <node pkg="online_behavior_selection" type="safety_monitor" name="safety_monitor" output="screen">
-    <param name="config" value="$(arg safety)"/>
-    <remap from="wrench" to="/supervisor/wrench"/>
-  </node>
-
-  <!-- The ball detector feeds the controller's ball servo: a lockstep frame node (acks each
-       frame on /lockstep/frame_ack), not a per-step lockstep node. -->
-  <include if="$(eval task == 'ball_grasping')" file="$(find online_behavior_selection)/launch/vision.launch">
-    <arg name="lockstep" value="$(arg lockstep)"/>
-  </include>
 
   <node if="$(arg rviz)" pkg="rviz" type="rviz" name="rviz"
         args="-d $(find online_behavior_selection)/config/rviz/inspect.rviz"/>

@@ -23,27 +23,15 @@
 
   <param name="robot_description" textfile="$(find online_behavior_selection)/urdf/wam7_softhand.urdf"/>
 
-  <include file="$(find online_behavior_selection)/launch/supervisor.launch">
+  <include file="$(find online_behavior_selection)/launch/graph.launch">
     <arg name="task" value="$(arg task)"/>
     <arg name="method" value="$(arg method)"/>
     <arg name="wrench_topic" value="$(arg wrench_topic)"/>
     <arg name="wrench_type" value="$(arg wrench_type)"/>
     <arg name="vision_model" value="$(arg vision_model)"/>
-  </include>
-
-  <include file="$(find online_behavior_selection)/launch/controller.launch">
     <arg name="views_dir" value="$(arg views_dir)"/>
-    <arg name="overrides" value="$(find online_behavior_selection)/config/tasks/$(arg task)_controller.yaml"/>
     <arg name="manager" value="$(arg manager)"/>
     <arg name="backend" value="$(arg backend)"/>
-    <arg name="load_robot_description" value="false"/>  <!-- loaded above -->
+    <arg name="safety" value="$(arg safety)"/>
   </include>
-
-  <!-- records every envelope violation (config/safety.yaml); the controller enforces its own -->
-  <node pkg="online_behavior_selection" type="safety_monitor" name="safety_monitor" output="screen">
-    <param name="config" value="$(arg safety)"/>
-    <remap from="wrench" to="/supervisor/wrench"/>
-  </node>
-
-  <include if="$(eval task == 'ball_grasping')" file="$(find online_behavior_selection)/launch/vision.launch"/>
 </launch>
