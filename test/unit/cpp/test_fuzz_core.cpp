@@ -58,6 +58,8 @@ TEST(FuzzCore, AnyInputSequenceGivesFiniteLimitedOutputs) {
   auto kin = loadKinematics();
   oc::CoreParams params;
   params.safety.max_contact_force = 60.0;  // the shipped configuration: the guard is on
+  params.safety.workspace_min = Eigen::Vector3d(-0.17, -0.97, -0.32);  // and the workspace box
+  params.safety.workspace_max = Eigen::Vector3d(1.27, 0.97, 1.37);
   oc::ControllerCore core(*kin, params, {});
   Fuzzer f;
   Eigen::VectorXd q = workingConfiguration();
