@@ -1,16 +1,20 @@
 #!/usr/bin/env python3
-"""How far from the drawer's front plate a ball can lie and still be picked up (no ROS).
+"""How far from the drawer's front plate, and how far off the hand's line, a ball can lie and
+still be picked up (no ROS).
 
-  benchmarks/ball_pickup_reach.py [--distances 0.04,0.06,...] [--seeds 10] [--world FILE]
+  benchmarks/ball_pickup_reach.py [--distances 0.04,0.06,...] [--lateral 0,0.01,...]
+                                  [--seeds 10] [--world FILE]
 
-For each distance (ball centre to the plate's inner face, metres) and each seeded ball-task
-world, puts one ball at that distance from the plate (its place across the drawer as the seed
-drew it), sets the other two aside, and runs the scripted pick-up of
+For each distance (ball centre to the plate's inner face, metres), each lateral offset (the
+hand's approach moved that far sideways of the ball, along the plate; default 0) and each
+seeded ball-task world, puts one ball at that distance from the plate (its place across the
+drawer as the seed drew it), sets the other two aside, and runs the scripted pick-up of
 test/unit/simulation/test_sim_ball_pickup.py (tool 0.13 m behind the ball, slide to the plate,
-squeeze, lift). Prints per distance how many pick-ups lifted the ball out and held it, and what
-the others reached ('lifted' without the ball: it stayed behind; 'no IK': the approach pose is
-out of reach). This is what `balls.max_distance_from_plate` in config/sim/world.yaml rests on.
-Run with the package's interpreter (`source tools/env.sh`, MUJOCO_GL=egl).
+squeeze, lift). Prints per distance and offset how many pick-ups lifted the ball out and held
+it, and what the others reached ('lifted' without the ball: it stayed behind; 'no IK': the
+approach pose is out of reach). The distances are what `balls.max_distance_from_plate` in
+config/sim/world.yaml rests on; the offsets measure how centred on the ball the hand must
+arrive at the plate. Run with the package's interpreter (`source tools/env.sh`, MUJOCO_GL=egl).
 """
 
 import argparse
@@ -39,13 +43,13 @@ def place_ball(world, index, distance):
     mujoco.mj_forward(m, d)
 
 
-def pickup_outcome(params, seed, distance):
+def pickup_outcome(params, seed, distance, lateral=0.0):
     world = World(params, "balls", seed=seed)
     for other in range(1, params.balls.count):
         world.set_ball_aside(other)
     place_ball(world, 0, distance)
     try:
-        stage, height = scripted_ball_pickup(world, 0)
+        stage, height = scripted_ball_pickup(world, 0, lateral_offset=lateral)
     except AssertionError:  # the scripted pick-up asserts an IK solution for its approach
         return "no IK"
     rim = Drawer.WALL_TOP_Z - Drawer.FLOOR_Z
@@ -59,19 +63,24 @@ def pickup_outcome(params, seed, distance):
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--distances", default="0.04,0.06,0.07,0.08,0.09,0.10,0.11")
+    ap.add_argument("--lateral", default="0", help="approach offsets sideways of the ball (m)")
     ap.add_argument("--seeds", type=int, default=10, help="worlds 1..N per distance")
     ap.add_argument("--world", default=None, help="world parameters (default: the shipped ones)")
     args = ap.parse_args()
     params = load_world_params(args.world) if args.world else load_world_params()
     params.robot.start_jitter = 0.0
-    print("distance_m  picked_up  others")
+    print("distance_m  lateral_m  picked_up  others")
     for distance in (float(v) for v in args.distances.split(",")):
-        outcomes = collections.Counter(
-            pickup_outcome(params, seed, distance) for seed in range(1, args.seeds + 1)
-        )
-        picked = outcomes.pop("picked up", 0)
-        others = ", ".join(f"{k} {n}" for k, n in sorted(outcomes.items())) or "-"
-        print(f"{distance:10.3f}  {picked:4d}/{args.seeds:<4d}  {others}", flush=True)
+        for lateral in (float(v) for v in args.lateral.split(",")):
+            outcomes = collections.Counter(
+                pickup_outcome(params, seed, distance, lateral) for seed in range(1, args.seeds + 1)
+            )
+            picked = outcomes.pop("picked up", 0)
+            others = ", ".join(f"{k} {n}" for k, n in sorted(outcomes.items())) or "-"
+            print(
+                f"{distance:10.3f}  {lateral:9.3f}  {picked:4d}/{args.seeds:<4d}  {others}",
+                flush=True,
+            )
 
 
 if __name__ == "__main__":

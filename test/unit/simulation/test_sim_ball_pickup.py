@@ -35,8 +35,10 @@ def ball_nearest_the_plate(world):
     return int(np.argmax([world.drawer_front_distance(b) for b in world.ball_positions()]))
 
 
-def scripted_ball_pickup(world, ball):
-    """Returns (stage reached, ball centre height above the drawer floor at the end)."""
+def scripted_ball_pickup(world, ball, lateral_offset=0.0):
+    """Returns (stage reached, ball centre height above the drawer floor at the end).
+    lateral_offset (m): the approach is moved this far sideways of the ball, along the plate
+    (benchmarks/ball_pickup_reach.py --lateral)."""
     params = world.params
     m, d = world.model, world.data
     toward_plate = world.drawer_axis_world()
@@ -45,7 +47,13 @@ def scripted_ball_pickup(world, ball):
     R = frame([0, 0, -1], toward_plate)  # tool z down, palm side (tool x) toward the plate
     centre = world.ball_positions()[ball]
     floor = centre[2] - params.balls.radius
-    target = centre - toward_plate * BEHIND_BALL + [0, 0, 0.2 - params.balls.radius]
+    sideways = np.cross([0.0, 0.0, 1.0], toward_plate)
+    target = (
+        centre
+        - toward_plate * BEHIND_BALL
+        + sideways * lateral_offset
+        + [0, 0, 0.2 - params.balls.radius]
+    )
     q = next(
         (
             q
