@@ -166,8 +166,9 @@ TickOutput ControllerCore::tick(const TickInputs& in) {
       Eigen::Vector3d force_base = Eigen::Vector3d::Zero();  // environment on tool, base axes
       if (safety_.forceGuardEnabled()) force_base = state_.tool.linear() * in.wrench->head<3>();
       const Eigen::Vector3d tool_position = state_.tool.translation();
+      const Matrix6Xd jacobian = kinematics_.toolJacobian(state_.q);  // once per tick
       const Eigen::VectorXd wanted = safety_.toJointVelocities(
-          state_.q, kinematics_.toolJacobian(state_.q), result.twist, &out.saturation,
+          state_.q, jacobian, result.twist, &out.saturation,
           safety_.forceGuardEnabled() ? &force_base : nullptr, &tool_position);
       if (last_qdot_.size() != wanted.size()) last_qdot_.setZero(wanted.size());
       out.qdot =
@@ -178,8 +179,7 @@ TickOutput ControllerCore::tick(const TickInputs& in) {
       // over the ramp.
       if (out.saturation.acceleration) {
         out.qdot = safety_.limitJoints(state_.q, out.qdot, &out.saturation);
-        out.qdot = safety_.keepInWorkspace(tool_position, kinematics_.toolJacobian(state_.q),
-                                           out.qdot, &out.saturation);
+        out.qdot = safety_.keepInWorkspace(tool_position, jacobian, out.qdot, &out.saturation);
       }
       last_qdot_ = out.qdot;
       last_twist_ = result.twist;
