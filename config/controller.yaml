@@ -66,6 +66,11 @@ impedance:
   torque_gain: 0.05          # rad/s per N m of torque error
   force_deadband: 1.0        # N ignored by the compliance of held axes (sensor noise)
   torque_deadband: 0.1       # N m
+  # center_on_ball commands (the ball task's slide): the ball followed is the detection ahead of
+  # the tool origin along tool x, at most center_reach (m), and within center_window (m) along
+  # tool y of where the hand is held
+  center_reach: 0.30
+  center_window: 0.05
 
 ball_servo:
   xy_gain: 1.0               # 1/s, horizontal servo of the tool over the ball

@@ -28,6 +28,12 @@ float64 motion_delay               # s (IMPEDANCE): no motion along motion_direc
 # with the tool behind the ball (e.g. [-0.13, 0, 0]: palm side, tool x, toward the ball).
 geometry_msgs/Vector3 target_offset
 
+# IMPEDANCE: the tool's lateral axis (tool y) keeps the detected ball ahead of the hand (tool +x)
+# on the tool's x-z plane instead of a spring to the start pose: the slide pushes a ball that
+# drifts sideways straight ahead of the fingers. Without a fresh detection the spring holds where
+# the last one left the hand.
+bool center_on_ball
+
 # force servoing (IMPEDANCE, BALL_SERVO): desired wrench of the environment on the tool
 # (Fx Fy Fz Tx Ty Tz, N and N·m, tool frame) on the axes flagged in wrench_servo_axes
 float64[6] desired_wrench

@@ -75,6 +75,10 @@ states:
       desired_wrench: [-12, 0, -3, 0, 0, 0]   # paper -5; see description
       servo_axes: [fx, fz]
       stiffness: [300, 300, 300, 15, 15, 15]
+      # The pushed ball can drift sideways of the fingers (light seed 6, session 17: 2 cm during
+      # the slide, then squeezed out as they closed); the pick-up tolerates about 1 cm
+      # (benchmarks/ball_pickup_reach.py --lateral). Tool y follows the detected ball instead.
+      center_on_ball: true
       hand_inflation: 0.21        # paper: half inflated; the pre-curl of the descent
   - name: pushing_front_plate
     ft:

@@ -9,3 +9,8 @@
 # (dls_singular_region, config/controller.yaml, every task) removes the cause, and with it the
 # re-solve is off again: undisturbed seeds 1-3 removed 2, 2, 3 balls (with the re-solve: 1, 0, 3).
 resolve_clamped_joints: false
+
+# Lockstep (simulator): a colour frame is acked only once the ball detector's detections of it
+# have arrived here, so the tick after a frame servoes on them whatever the machine's load
+# (doc/interfaces.md, Frames). Unused outside lockstep.
+lockstep_detections_from: /ball_detector

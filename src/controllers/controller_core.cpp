@@ -138,7 +138,14 @@ TickOutput ControllerCore::tick(const TickInputs& in) {
       activation_pending_ = false;
     }
     ControlResult result;
-    if (selected_type_ == kImpedance) result = impedance_.compute(state_, *in.wrench, in.now);
+    if (selected_type_ == kImpedance) {
+      std::vector<Eigen::Vector3d> balls_base;
+      const bool fresh_balls = command_.center_on_ball && in.balls &&
+                               in.now - in.balls->time <= params_.ball.detection_timeout;
+      if (fresh_balls)
+        balls_base = ballCentresInBase(state_, *in.balls, in.camera, params_.ball.ball_radius);
+      result = impedance_.compute(state_, *in.wrench, in.now, fresh_balls ? &balls_base : nullptr);
+    }
     if (selected_type_ == kBallServo)
       result = ball_.compute(state_, *in.wrench, in.balls, in.camera, in.now);
     if (selected_type_ == kIbvs) {

@@ -67,7 +67,25 @@ Vector6d ImpedanceController::toolFrameTwist(const RobotState& state, const Vect
 }
 
 ControlResult ImpedanceController::compute(const RobotState& state, const Vector6d& wrench,
-                                           double now) const {
+                                           double now,
+                                           const std::vector<Eigen::Vector3d>* balls_base) {
+  if (cmd_.center_on_ball && balls_base) {
+    const Eigen::Matrix3d R = state.tool.linear();
+    const Eigen::Vector3d p_tool = state.tool.translation();
+    const double held_y = (R.transpose() * (anchor_.translation() - p_tool)).y();
+    double best = INFINITY, best_y = 0.0;
+    for (const Eigen::Vector3d& p : *balls_base) {
+      const Eigen::Vector3d b = R.transpose() * (p - p_tool);
+      const double off = std::abs(b.y() - held_y);
+      // ahead of the hand, and near where it is held: not a ball beside it
+      if (b.x() > 0.0 && b.x() <= params_.center_reach && off <= params_.center_window &&
+          off < best) {
+        best = off;
+        best_y = b.y();
+      }
+    }
+    if (std::isfinite(best)) anchor_.translation() += R.col(1) * (best_y - held_y);
+  }
   ControlResult out;
   out.twist = toBaseAxes(state.tool.linear(), toolFrameTwist(state, wrench, now));
   double force_error = 0.0;
@@ -95,15 +113,16 @@ bool BallServoController::isBlocked(const Eigen::Vector3d& p, double now) const 
   return false;
 }
 
-std::vector<Eigen::Vector3d> BallServoController::ballsInBase(
-    const RobotState& state, const BallDetectionSet& balls, const CameraIntrinsics* camera) const {
+std::vector<Eigen::Vector3d> ballCentresInBase(const RobotState& state,
+                                               const BallDetectionSet& balls,
+                                               const CameraIntrinsics* camera, double ball_radius) {
   std::vector<Eigen::Vector3d> out;
   for (const auto& ball : balls.balls) {
     Eigen::Vector3d p_cam = ball.p_camera;
     if (!p_cam.allFinite() || p_cam.z() <= 0.0) {
       if (!camera || !camera->valid() || !(ball.radius_px > 0.0)) continue;
       // Apparent radius -> depth of a ball of known size (pinhole).
-      const double z = camera->fx * params_.ball_radius / ball.radius_px;
+      const double z = camera->fx * ball_radius / ball.radius_px;
       p_cam = Eigen::Vector3d((ball.u - camera->cx) / camera->fx * z,
                               (ball.v - camera->cy) / camera->fy * z, z);
     }
@@ -138,7 +157,8 @@ void BallServoController::rememberSeen(const std::vector<Eigen::Vector3d>& seen,
 bool BallServoController::closestBall(const RobotState& state, const BallDetectionSet& balls,
                                       const CameraIntrinsics* camera, double now,
                                       Eigen::Vector3d* p_base) const {
-  return closestOf(state, ballsInBase(state, balls, camera), now, p_base);
+  return closestOf(state, ballCentresInBase(state, balls, camera, params_.ball_radius), now,
+                   p_base);
 }
 
 int BallServoController::sweepWaypoints() const {
@@ -217,7 +237,8 @@ ControlResult BallServoController::compute(const RobotState& state, const Vector
   const bool fresh = balls && now - balls->time <= params_.detection_timeout;
   // once per tick: the memory and the choice of target read the same centres
   const std::vector<Eigen::Vector3d> seen =
-      fresh ? ballsInBase(state, *balls, camera) : std::vector<Eigen::Vector3d>();
+      fresh ? ballCentresInBase(state, *balls, camera, params_.ball_radius)
+            : std::vector<Eigen::Vector3d>();
   // Only looking down: during the oblique approach the MAP can flicker to top_down, and balls
   // remembered from there sent the hand to look from places the approach then had to undo (ball
   // seed 2, session 10: the first ball out 31 s later than without the memory).

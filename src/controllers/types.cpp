@@ -100,6 +100,8 @@ std::string validateParams(const CoreParams& p) {
       non_negative("impedance/torque_gain", p.impedance.torque_gain),
       non_negative("impedance/force_deadband", p.impedance.force_deadband),
       non_negative("impedance/torque_deadband", p.impedance.torque_deadband),
+      positive("impedance/center_reach", p.impedance.center_reach),
+      non_negative("impedance/center_window", p.impedance.center_window),
       non_negative("ball_servo/xy_gain", p.ball.xy_gain),
       non_negative("ball_servo/orientation_gain", p.ball.orientation_gain),
       positive("ball_servo/max_xy_speed", p.ball.max_xy_speed),

@@ -55,7 +55,9 @@ def image(encoding, stamp, channels, dtype):
     return msg
 
 
-class LockstepTest(unittest.TestCase):
+class LockstepHarness(unittest.TestCase):
+    """Plays the simulator: sim time, samples, and the acks it waits for."""
+
     def setUp(self):
         self.cond = threading.Condition()
         self.acks = []
@@ -153,6 +155,8 @@ class LockstepTest(unittest.TestCase):
         self.clock_pub.publish(Clock(clock=rospy.Time.from_sec(self.sim_time)))
         time.sleep(0.5)  # let the other subscriptions connect as well
 
+
+class LockstepTest(LockstepHarness):
     def test_one_command_and_ack_per_joint_state(self):
         self.wait_connected()
         cmd = ControllerCommand(sequence=1, state="approach", controller="forward")
@@ -251,6 +255,105 @@ class LockstepTest(unittest.TestCase):
         self.assertIn("image", values["stale inputs"])  # no camera here
 
 
+class DetectionWaitTest(LockstepHarness):
+    """With lockstep_detections_from (controller_lockstep_detections.test: /fake_detector,
+    detection_wait_timeout 1 s), a frame is acked only once the detector has acked it and every
+    detection set its ack's seq announced has arrived: detections and acks travel on different
+    connections, and the tick after the frame must see them."""
+
+    DETECTOR = "/fake_detector"
+
+    def setUp(self):
+        super().setUp()
+        from online_behavior_selection.msg import BallDetections
+
+        self.balls_pub = rospy.Publisher("/ball_detector/balls", BallDetections, queue_size=10)
+        self.detector_ack_pub = rospy.Publisher("/lockstep/frame_ack", Header, queue_size=10)
+
+    def controller_acked(self, stamp):
+        return any(a.stamp == stamp and a.frame_id == "/controller" for a in self.frame_acks)
+
+    def assert_not_acked_for(self, stamp, seconds, why):
+        time.sleep(seconds)
+        with self.cond:
+            self.assertFalse(self.controller_acked(stamp), why)
+
+    def frame(self):
+        stamp = rospy.Time.from_sec(self.sim_time - DT)
+        self.color_pub.publish(image("rgb8", stamp, 3, np.uint8))
+        self.depth_pub.publish(image("16UC1", stamp, 1, np.uint16))
+        return stamp
+
+    def detector_ack(self, stamp, published):
+        self.detector_ack_pub.publish(Header(seq=published, stamp=stamp, frame_id=self.DETECTOR))
+
+    def balls(self, stamp):
+        from online_behavior_selection.msg import BallDetections
+
+        self.balls_pub.publish(BallDetections(header=Header(stamp=stamp)))
+
+    def test_frame_acks_wait_for_the_detections(self):
+        self.wait_connected()
+        self.start_impedance()
+        for _ in range(5):
+            self.step(Q_WORKING)
+        info = CameraInfo(width=WIDTH, height=HEIGHT)
+        info.K = [50.0, 0.0, 32.0, 0.0, 50.0, 24.0, 0.0, 0.0, 1.0]
+        deadline = time.monotonic() + 20.0
+        while True:  # ready needs the detector's topics connected as well
+            self.info_pub.publish(info)
+            with self.cond:
+                if any(a.stamp.is_zero() and a.frame_id == "/controller" for a in self.frame_acks):
+                    break
+            self.assertLess(time.monotonic(), deadline, "no 'ready' on /lockstep/frame_ack")
+            time.sleep(0.1)
+
+        # Frame 1: the detector's ack (one set announced) arrives before its detections.
+        stamp = self.frame()
+        self.assert_not_acked_for(stamp, 0.3, "acked before the detector acked the frame")
+        self.detector_ack(stamp, 1)
+        self.assert_not_acked_for(stamp, 0.3, "acked before the announced detections arrived")
+        self.balls(stamp)
+        self.wait_until(lambda: self.controller_acked(stamp), 0.9, "the ack after the detections")
+        self.step(Q_WORKING)
+
+        # Frame 2: nothing detected or published (a rejected image): the detector's ack alone.
+        stamp = self.frame()
+        self.assert_not_acked_for(stamp, 0.3, "acked before the detector acked the frame")
+        self.detector_ack(stamp, 1)
+        self.wait_until(lambda: self.controller_acked(stamp), 0.9, "the ack after the detector's")
+        self.step(Q_WORKING)
+
+        # Frame 3: a set announced never comes: acked after detection_wait_timeout, and counted.
+        stamp = self.frame()
+        self.detector_ack(stamp, 2)
+        start = time.monotonic()
+        self.wait_until(lambda: self.controller_acked(stamp), 5.0, "the ack after the timeout")
+        self.assertGreater(time.monotonic() - start, 0.8)
+        self.step(Q_WORKING)
+
+        def counted():
+            for status in reversed(self.diagnostics):
+                values = {kv.key: kv.value for kv in status.values}
+                key = "frame acks sent without detections (total)"
+                if key in values:
+                    return int(values[key]) >= 1
+            return False
+
+        deadline = time.monotonic() + 5.0
+        while time.monotonic() < deadline and not counted():
+            self.step(Q_WORKING)
+        with self.cond:
+            self.assertTrue(counted(), "the timed-out wait is not on /diagnostics")
+
+
 if __name__ == "__main__":
+    import sys
+
     rospy.init_node("controller_lockstep_test")
-    rostest.rosrun("online_behavior_selection", "controller_lockstep", LockstepTest)
+    if "--detections" in sys.argv:
+        rostest.rosrun(
+            "online_behavior_selection", "controller_lockstep_detections", DetectionWaitTest
+        )
+    else:
+        rostest.rosrun("online_behavior_selection", "controller_lockstep", LockstepTest)

@@ -19,12 +19,17 @@ struct ControlResult {
 // Motion along the command's direction at speed; flagged axes servo v = g (F - F_desired);
 // other axes are springs to the pose at activation: v = (K e + F) / D (F past a deadband).
 // With a motion_delay there is no motion for that long after activation (servo and springs act).
+// With center_on_ball, each set of ball centres given (base frame, fresh detections) moves the
+// spring's lateral (tool y) rest place onto the ball ahead of the hand (ImpedanceParams), so the
+// hand follows a pushed ball that drifts sideways; with none given it holds the last place.
 // Times (activate's and compute's now) are seconds on the caller's clock.
 class ImpedanceController {
  public:
   explicit ImpedanceController(const ImpedanceParams& params) : params_(params) {}
   void activate(const CommandSpec& cmd, const RobotState& state, double now);
-  ControlResult compute(const RobotState& state, const Vector6d& wrench, double now) const;
+  // balls_base: centres of the latest fresh detections (nullptr: none); used by center_on_ball.
+  ControlResult compute(const RobotState& state, const Vector6d& wrench, double now,
+                        const std::vector<Eigen::Vector3d>* balls_base = nullptr);
   // Tool-frame twist before conversion to base axes (exposed for tests).
   Vector6d toolFrameTwist(const RobotState& state, const Vector6d& wrench, double now) const;
   // Speed along motion_direction at time now (0 during the motion delay).
@@ -79,10 +84,6 @@ class BallServoController {
   }
   // p (base frame) is within same_ball of a ball found blocked within blocked_memory.
   bool isBlocked(const Eigen::Vector3d& p, double now) const;
-  // Base-frame centres of the usable detections (3-D from the detector, else from the apparent
-  // radius).
-  std::vector<Eigen::Vector3d> ballsInBase(const RobotState& state, const BallDetectionSet& balls,
-                                           const CameraIntrinsics* camera) const;
   // closestBall's choice among base-frame ball centres.
   bool closestOf(const RobotState& state, const std::vector<Eigen::Vector3d>& balls_base,
                  double now, Eigen::Vector3d* p_base) const;
@@ -137,5 +138,11 @@ class BallServoController {
 
 // Rotation vector (axis * angle) of R.
 Eigen::Vector3d rotationVector(const Eigen::Matrix3d& R);
+
+// Base-frame centres of the usable detections: 3-D from the detector, else from the apparent
+// radius of a ball of ball_radius (needs the camera intrinsics); others are skipped.
+std::vector<Eigen::Vector3d> ballCentresInBase(const RobotState& state,
+                                               const BallDetectionSet& balls,
+                                               const CameraIntrinsics* camera, double ball_radius);
 
 }  // namespace obs_controllers

@@ -28,6 +28,7 @@ struct CommandSpec {
   double speed = 0.0;
   double motion_delay = 0.0;  // IMPEDANCE: s after activation before the motion starts
   Eigen::Vector3d target_offset = Eigen::Vector3d::Zero();  // BALL_SERVO, tool frame
+  bool center_on_ball = false;  // IMPEDANCE: tool y follows the detected ball ahead
   Vector6d desired_wrench = Vector6d::Zero();
   std::array<bool, 6> wrench_servo_axes{};
   Vector6d stiffness = Vector6d::Zero();
@@ -50,6 +51,10 @@ struct ImpedanceParams {
   double torque_gain = 0.05;      // rad/s per N m of torque error on servoed axes
   double force_deadband = 1.0;    // N, compliance ignores smaller forces (sensor noise)
   double torque_deadband = 0.1;   // N m
+  // center_on_ball: the ball followed is the detection ahead of the tool origin along tool x
+  // (0 < x <= center_reach) nearest the held lateral place, and within center_window of it.
+  double center_reach = 0.30;   // m
+  double center_window = 0.05;  // m
 };
 
 struct BallServoParams {

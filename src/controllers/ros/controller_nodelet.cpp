@@ -132,6 +132,10 @@ struct NodeConfig {
   std::string wrench_frame = "wam/tool";
   double image_pair_tolerance = 0.02;  // s between colour and depth stamps
   double diagnostics_period = 1.0;     // wall s between /diagnostics messages (0 = none)
+  // Lockstep: the node whose ball detections steer this controller ('' = none). A colour frame
+  // is then acked only once the detections of it have arrived here (doc/interfaces.md, Frames).
+  std::string lockstep_detections_from;
+  double detection_wait_timeout = 0.25;  // wall s; then the frame is acked anyway (counted)
 };
 
 // Why a parameter is unusable: one line naming it and its value.
@@ -182,6 +186,8 @@ NodeConfig readConfig(const ros::NodeHandle& pnh) {
   p.get("wrench_frame", &c.wrench_frame);
   p.get("image_pair_tolerance", &c.image_pair_tolerance);
   p.get("diagnostics_period", &c.diagnostics_period);
+  p.get("lockstep_detections_from", &c.lockstep_detections_from);
+  p.get("detection_wait_timeout", &c.detection_wait_timeout);
   p.get("base_frame", &c.frames.base);
   p.get("tool_frame", &c.frames.tool);
   p.get("camera_frame", &c.frames.camera);
@@ -215,6 +221,8 @@ NodeConfig readConfig(const ros::NodeHandle& pnh) {
   p.get("impedance/torque_gain", &k.impedance.torque_gain);
   p.get("impedance/force_deadband", &k.impedance.force_deadband);
   p.get("impedance/torque_deadband", &k.impedance.torque_deadband);
+  p.get("impedance/center_reach", &k.impedance.center_reach);
+  p.get("impedance/center_window", &k.impedance.center_window);
   p.get("ball_servo/xy_gain", &k.ball.xy_gain);
   p.get("ball_servo/orientation_gain", &k.ball.orientation_gain);
   p.get("ball_servo/max_xy_speed", &k.ball.max_xy_speed);
@@ -264,6 +272,9 @@ NodeConfig readConfig(const ros::NodeHandle& pnh) {
     throw bad("image_pair_tolerance", std::to_string(c.image_pair_tolerance), "must be > 0");
   if (!(c.diagnostics_period >= 0.0 && c.diagnostics_period <= 60.0))
     throw bad("diagnostics_period", std::to_string(c.diagnostics_period), "must be in [0, 60] s");
+  if (!(c.detection_wait_timeout > 0.0 && c.detection_wait_timeout <= 10.0))
+    throw bad("detection_wait_timeout", std::to_string(c.detection_wait_timeout),
+              "must be in (0, 10] s");
   const std::string core_error = oc::validateParams(c.core);
   if (!core_error.empty()) throw ParamError("parameter " + pnh.getNamespace() + "/" + core_error);
   return c;
@@ -295,8 +306,17 @@ class ControllerNodelet : public nodelet::Nodelet {
   void imageLoop();
   void lawLoop();
   bool nearestJoints(const ros::Time& stamp, Eigen::VectorXd* q);
-  // Lockstep: this colour frame is done with (features published, or nothing to do).
+  // Lockstep: this colour frame is done with (features published, or nothing to do). With
+  // lockstep_detections_from, its ack waits for that node's detections of it.
   void ackFrame(const ros::Time& stamp);
+  bool waitsForDetections() const {
+    return config_.lockstep && !config_.lockstep_detections_from.empty();
+  }
+  // Acks the frames whose detections have all arrived, and (timed_out) those waited for longer
+  // than detection_wait_timeout. Caller holds frame_ack_mutex_.
+  void releaseFrameAcksLocked(bool timed_out);
+  void onFrameAck(const std_msgs::Header::ConstPtr& msg);
+  void checkDetectionWait(const ros::WallTimerEvent&);
   void announceFrameReady(const ros::WallTimerEvent&);
   void publishDiagnostics(const ros::WallTimerEvent&);
 
@@ -350,6 +370,18 @@ class ControllerNodelet : public nodelet::Nodelet {
   std::atomic<uint64_t> commands_published_{0};  // lockstep: Header.seq of each ack
   std::atomic<bool> got_frame_{false};
 
+  // Lockstep with lockstep_detections_from: the detector acks a frame (on /lockstep/frame_ack)
+  // after publishing its detections, with Header.seq = the detection sets it has published so
+  // far; they travel on a connection of their own and can arrive after the simulator has
+  // stepped on (the next tick would not see them). So this node's own ack of a frame waits until
+  // the detector has acked it and every set announced has been received here.
+  std::mutex frame_ack_mutex_;  // callbacks, image thread, wait timer
+  std::deque<std::pair<ros::Time, ros::WallTime>> unacked_frames_;  // done here, not yet acked
+  ros::Time detector_acked_;           // newest frame the detector acked
+  uint64_t detections_announced_ = 0;  // its latest ack's seq
+  uint64_t detections_received_ = 0;
+  std::atomic<uint64_t> detection_wait_timeouts_{0};
+
   // Joint-state history for the image thread (camera pose at the image time); not tick data.
   std::mutex history_mutex_;
   std::deque<std::pair<ros::Time, Eigen::VectorXd>> history_;
@@ -380,7 +412,8 @@ class ControllerNodelet : public nodelet::Nodelet {
       depth_sub_;
   ros::Publisher velocity_pub_, hand_pub_, state_pub_, ack_pub_, frame_ack_pub_, diag_pub_,
       features_pub_;
-  ros::WallTimer ready_timer_, diag_timer_;
+  ros::Subscriber frame_ack_sub_;
+  ros::WallTimer ready_timer_, diag_timer_, detection_wait_timer_;
   DriverJointVel velocity_msg_;
   std_msgs::Float64MultiArray velocity_array_msg_;
 };
@@ -432,6 +465,12 @@ void ControllerNodelet::onInit() {
     // Wall timer: sim time stands still until the simulator has heard from every node.
     ready_timer_ =
         nh.createWallTimer(ros::WallDuration(0.2), &ControllerNodelet::announceFrameReady, this);
+    if (waitsForDetections()) {
+      frame_ack_sub_ = nh.subscribe("lockstep_frame_ack", 20, &ControllerNodelet::onFrameAck, this,
+                                    ros::TransportHints().tcpNoDelay());
+      detection_wait_timer_ =
+          nh.createWallTimer(ros::WallDuration(0.05), &ControllerNodelet::checkDetectionWait, this);
+    }
   }
   if (config_.diagnostics_period > 0.0) {
     diag_pub_ = nh.advertise<diagnostic_msgs::DiagnosticArray>("/diagnostics", 5);
@@ -676,6 +715,7 @@ void ControllerNodelet::onCommand(const ControllerCommand::ConstPtr& msg) {
   c.speed = msg->speed;
   c.motion_delay = msg->motion_delay;
   c.target_offset << msg->target_offset.x, msg->target_offset.y, msg->target_offset.z;
+  c.center_on_ball = msg->center_on_ball;
   for (int i = 0; i < 6; ++i) {
     c.desired_wrench[i] = msg->desired_wrench[i];
     c.wrench_servo_axes[i] = msg->wrench_servo_axes[i];
@@ -705,6 +745,53 @@ void ControllerNodelet::onBalls(const BallDetections::ConstPtr& msg) {
     set->balls.push_back(o);
   }
   balls_.put(set);
+  if (waitsForDetections()) {  // after the put: an ack released here must find the set there
+    std::lock_guard<std::mutex> lock(frame_ack_mutex_);
+    ++detections_received_;
+    releaseFrameAcksLocked(false);
+  }
+}
+
+void ControllerNodelet::onFrameAck(const std_msgs::Header::ConstPtr& msg) {
+  if (msg->stamp.isZero() || msg->frame_id != config_.lockstep_detections_from) return;
+  std::lock_guard<std::mutex> lock(frame_ack_mutex_);
+  detector_acked_ = std::max(detector_acked_, msg->stamp);
+  // A restarted detector counts from zero again: take its count as received (a set of it still
+  // on its way is then not waited for, once).
+  if (msg->seq < detections_announced_) detections_received_ = msg->seq;
+  detections_announced_ = msg->seq;
+  releaseFrameAcksLocked(false);
+}
+
+void ControllerNodelet::checkDetectionWait(const ros::WallTimerEvent&) {
+  std::lock_guard<std::mutex> lock(frame_ack_mutex_);
+  releaseFrameAcksLocked(true);
+}
+
+void ControllerNodelet::releaseFrameAcksLocked(bool timed_out) {
+  while (!unacked_frames_.empty()) {
+    const auto& [stamp, since] = unacked_frames_.front();
+    const bool detected = detector_acked_ >= stamp && detections_received_ >= detections_announced_;
+    if (!detected) {
+      if (!timed_out || (ros::WallTime::now() - since).toSec() < config_.detection_wait_timeout)
+        return;
+      // The detector never acked it, or a set it announced never came (published before this
+      // node connected): stop waiting for those.
+      ++detection_wait_timeouts_;
+      detections_received_ = std::max(detections_received_, detections_announced_);
+      NODELET_WARN_THROTTLE(5.0,
+                            "controller: frame %.3f acked without the detections of %s after "
+                            "%.2f s (%lu so far)",
+                            stamp.toSec(), config_.lockstep_detections_from.c_str(),
+                            config_.detection_wait_timeout,
+                            static_cast<unsigned long>(detection_wait_timeouts_.load()));
+    }
+    std_msgs::Header ack;
+    ack.stamp = stamp;
+    ack.frame_id = getName();
+    frame_ack_pub_.publish(ack);
+    unacked_frames_.pop_front();
+  }
 }
 
 void ControllerNodelet::onCameraInfo(const sensor_msgs::CameraInfo::ConstPtr& msg) {
@@ -841,6 +928,12 @@ void ControllerNodelet::onColor(const sensor_msgs::Image::ConstPtr& msg) {
 void ControllerNodelet::ackFrame(const ros::Time& stamp) {
   got_frame_ = true;
   if (!config_.lockstep) return;
+  if (waitsForDetections()) {
+    std::lock_guard<std::mutex> lock(frame_ack_mutex_);
+    unacked_frames_.emplace_back(stamp, ros::WallTime::now());
+    releaseFrameAcksLocked(false);
+    return;
+  }
   std_msgs::Header ack;
   ack.stamp = stamp;
   ack.frame_id = getName();
@@ -854,6 +947,10 @@ void ControllerNodelet::announceFrameReady(const ros::WallTimerEvent&) {
     return;
   }
   if (color_sub_.getNumPublishers() == 0 || depth_sub_.getNumPublishers() == 0 || !camera_.get())
+    return;
+  // the detections of the first frame must not be published before they can arrive here
+  if (waitsForDetections() &&
+      (balls_sub_.getNumPublishers() == 0 || frame_ack_sub_.getNumPublishers() == 0))
     return;
   std_msgs::Header ready;
   ready.frame_id = getName();
@@ -916,6 +1013,9 @@ void ControllerNodelet::publishDiagnostics(const ros::WallTimerEvent&) {
   add("images rejected (total)", std::to_string(bad_images_.count.load()));
   add("camera_info rejected (total)", std::to_string(bad_camera_infos_.count.load()));
   const auto [tick_mean, tick_max, ticks] = tick_stats_.take();
+  if (waitsForDetections())
+    add("frame acks sent without detections (total)",
+        std::to_string(detection_wait_timeouts_.load()));
   add("ticks", std::to_string(ticks));
   add("tick time mean (ms)", number(1e3 * tick_mean, 3));
   add("tick time max (ms)", number(1e3 * tick_max, 3));

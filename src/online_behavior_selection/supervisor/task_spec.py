@@ -33,6 +33,7 @@ _CONTROLLER_KEYS = {
         "desired_wrench",
         "servo_axes",
         "stiffness",
+        "center_on_ball",
     },
 }
 _REQUIRED_CONTROLLER_KEYS = {
@@ -71,6 +72,8 @@ class ControllerSpec:
     motion_delay: float = 0.0  # impedance: s after activation before the motion starts
     # ball_servo: tool origin relative to the closest ball, tool frame (m; horizontal part used)
     target_offset: tuple = (0.0, 0.0, 0.0)
+    # impedance: tool y follows the detected ball ahead of the hand (msg/ControllerCommand.msg)
+    center_on_ball: bool = False
     desired_wrench: tuple = (0.0,) * DIM
     servo_axes: tuple = (False,) * DIM
     stiffness: tuple = (0.0,) * DIM
@@ -342,6 +345,10 @@ def parse_controller(raw, key, ctx) -> ControllerSpec:
         # beyond 0.5 m the hand would not reach the ball it servos on
         offset = ctx.vector(f"{key}.target_offset", raw["target_offset"], 3, -0.5, 0.5)
         fields["target_offset"] = tuple(offset)
+    if "center_on_ball" in raw:
+        if not isinstance(raw["center_on_ball"], bool):
+            ctx.fail(f"{key}.center_on_ball", raw["center_on_ball"], "must be true or false")
+        fields["center_on_ball"] = raw["center_on_ball"]
     if "desired_wrench" in raw:
         fields["desired_wrench"] = ctx.vector(
             f"{key}.desired_wrench", raw["desired_wrench"], DIM, -50, 50

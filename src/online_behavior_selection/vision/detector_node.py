@@ -80,6 +80,7 @@ class BallDetectorNode:
         self.K = None
         self.rejected: Counter = Counter()
         self.frames = 0
+        self.published = 0  # detection sets (lockstep: the frame ack's seq)
         # Lockstep: synchronous publishing (queue_size None), so the detections are written to
         # the controller's socket before the frame ack is written to the simulator's.
         queue = None if config.lockstep else 5
@@ -145,7 +146,15 @@ class BallDetectorNode:
                 import rospy
                 from std_msgs.msg import Header
 
-                self.ack.publish(Header(stamp=colour_msg.header.stamp, frame_id=rospy.get_name()))
+                # seq: the detection sets published so far; the controller waits for them
+                # before acking the frame itself (doc/interfaces.md, Frames)
+                self.ack.publish(
+                    Header(
+                        seq=self.published,
+                        stamp=colour_msg.header.stamp,
+                        frame_id=rospy.get_name(),
+                    )
+                )
 
     def _process(self, colour_msg, depth_msg):
         from geometry_msgs.msg import Point
@@ -176,6 +185,7 @@ class BallDetectorNode:
                 )
             )
         self.pub.publish(out)
+        self.published += 1
 
 
 def main() -> None:

@@ -565,3 +565,85 @@ TEST(BallServo, HoldsTheHeadingTheToolHadWhenItStarted) {
   for (const Eigen::Vector3d& offset : {beside, across})
     EXPECT_LT(worstTurn(seed3, offset, resolving, &aim_error), 0.05) << offset.transpose();
 }
+
+namespace {
+
+// The ball task's slide (push_toward_front_plate, an IMPEDANCE command): the hand moves along
+// tool x at 3 cm/s from the ball-task start pose, the ball ahead of it (tool frame
+// (0.13, 0, 0.08) at the start: in front of the fingertips, on the floor) moves with it and
+// drifts along -tool y at `drift` m/s. Detections (3-D) every tick until `seen_until`. Returns
+// the ball's final lateral offset from the tool (tool y) and the tool's lateral travel.
+struct SlideRun {
+  double ball_y = NAN;  // m, ball in the final tool frame
+  double tool_y = NAN;  // m, tool travel along the start tool y
+  double tool_x = NAN;  // m, tool travel along the start tool x
+  bool held = false;
+};
+
+SlideRun slide(bool center_on_ball, double drift, double seconds,
+               const Eigen::Vector3d& ball_start_tool = Eigen::Vector3d(0.13, 0.0, 0.08),
+               double seen_until = INFINITY) {
+  auto kin = loadKinematics();
+  oc::ControllerCore core(*kin, oc::CoreParams(), {});
+  Inputs in;
+  in.q = ballStart();
+  in.command = impedanceCommand(1, Eigen::Vector3d::UnitX(), 0.03);
+  in.command.center_on_ball = center_on_ball;
+  in.have_command = true;
+  const Eigen::Isometry3d start = kin->toolPose(in.q);
+  const oc::CameraIntrinsics camera = testCamera();
+  const double dt = 0.002;
+  SlideRun r;
+  Eigen::Vector3d ball = start * ball_start_tool;
+  for (int k = 0; k * dt < seconds; ++k) {
+    const double t = k * dt;
+    ball = start * (ball_start_tool + Eigen::Vector3d(0.03 * t, -drift * t, 0.0));
+    oc::BallDetectionSet balls = detect({ball}, kin->cameraPose(in.q), t, true);
+    if (t > seen_until) balls.balls.clear();
+    oc::TickInputs ti = in.at(t);
+    ti.balls = &balls;
+    ti.camera = &camera;
+    const oc::TickOutput out = core.tick(ti);
+    r.held |= out.holding;
+    in.q += out.qdot * dt;
+  }
+  const Eigen::Isometry3d end = kin->toolPose(in.q);
+  r.ball_y = (end.inverse() * ball).y();
+  const Eigen::Vector3d travel =
+      start.linear().transpose() * (end.translation() - start.translation());
+  r.tool_y = travel.y();
+  r.tool_x = travel.x();
+  return r;
+}
+
+}  // namespace
+
+// Light grasping seed 6 at 8182232 (session 17): the pushed ball drifted 7 cm sideways of the
+// fingers during the slide and squirted out when they closed; the pick-up tolerates about 1 cm.
+TEST(CenterOnBall, TheSlideFollowsABallDriftingSideways) {
+  const SlideRun followed = slide(true, 0.01, 4.0);
+  ASSERT_FALSE(followed.held);
+  EXPECT_LT(std::abs(followed.ball_y), 5e-3);
+  EXPECT_NEAR(followed.tool_y, -0.04, 5e-3);
+  EXPECT_NEAR(followed.tool_x, 0.12, 0.01);         // the slide itself goes on
+  const SlideRun sprung = slide(false, 0.01, 4.0);  // the spring holds the start's lateral place
+  EXPECT_NEAR(sprung.ball_y, -0.04, 5e-3);
+  EXPECT_LT(std::abs(sprung.tool_y), 2e-3);
+}
+
+TEST(CenterOnBall, BallsBesideOrBehindTheHandAreNotFollowed) {
+  // 8 cm aside: beyond center_window (5 cm); 5 cm behind the tool origin; beyond center_reach
+  for (const Eigen::Vector3d& ball :
+       {Eigen::Vector3d(0.13, 0.08, 0.08), Eigen::Vector3d(-0.05, 0.02, 0.08),
+        Eigen::Vector3d(0.35, 0.02, 0.08)}) {
+    const SlideRun r = slide(true, 0.0, 2.0, ball);
+    EXPECT_LT(std::abs(r.tool_y), 2e-3) << ball.transpose();
+  }
+}
+
+TEST(CenterOnBall, LosingTheBallHoldsWhereTheLastDetectionLeftTheHand) {
+  // seen for 2 s while drifting 1 cm/s, then not at all: the hand keeps the -2 cm it reached and
+  // neither springs back to the start nor follows further
+  const SlideRun r = slide(true, 0.01, 4.0, Eigen::Vector3d(0.13, 0.0, 0.08), 2.0);
+  EXPECT_NEAR(r.tool_y, -0.02, 4e-3);
+}

@@ -103,6 +103,33 @@ def test_target_offset_only_for_the_ball_servo(tmp_path):
     )
 
 
+def test_grasp_task_slide_follows_the_pushed_ball():
+    task = load_task(TASKS / "ball_grasping.yaml")
+    by = {s.name: s.controller for s in task.states}
+    assert by["pushing_down"].type == "impedance" and by["pushing_down"].center_on_ball
+    assert not by["pushing_front_plate"].center_on_ball  # default off
+
+
+def test_center_on_ball_must_be_a_bool(tmp_path):
+    _refused(
+        tmp_path,
+        _set(["states", 1, "controller", "center_on_ball"], "yes"),
+        "states.",
+        "center_on_ball",
+        "yes",
+        "must be true or false",
+    )
+
+
+def test_center_on_ball_only_for_impedance(tmp_path):
+    _refused(
+        tmp_path,
+        _set(["states", 0, "controller", "center_on_ball"], True),
+        "center_on_ball",
+        "unknown key",
+    )
+
+
 def test_pull_waits_while_the_fingers_close(tmp_path):
     data = _base()
     data["states"][3]["controller"]["motion_delay"] = 2.0
