@@ -61,17 +61,27 @@ def pickup_outcome(params, seed, distance, lateral=0.0):
 
 
 def main():
+    def metres_list(text):
+        try:
+            return [float(v) for v in text.split(",")]
+        except ValueError as err:
+            raise argparse.ArgumentTypeError(
+                f"{text!r} is not a comma-separated list of metres"
+            ) from err
+
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("--distances", default="0.04,0.06,0.07,0.08,0.09,0.10,0.11")
-    ap.add_argument("--lateral", default="0", help="approach offsets sideways of the ball (m)")
+    ap.add_argument("--distances", type=metres_list, default="0.04,0.06,0.07,0.08,0.09,0.10,0.11")
+    ap.add_argument(
+        "--lateral", type=metres_list, default="0", help="approach offsets sideways of the ball (m)"
+    )
     ap.add_argument("--seeds", type=int, default=10, help="worlds 1..N per distance")
     ap.add_argument("--world", default=None, help="world parameters (default: the shipped ones)")
     args = ap.parse_args()
     params = load_world_params(args.world) if args.world else load_world_params()
     params.robot.start_jitter = 0.0
     print("distance_m  lateral_m  picked_up  others")
-    for distance in (float(v) for v in args.distances.split(",")):
-        for lateral in (float(v) for v in args.lateral.split(",")):
+    for distance in args.distances:
+        for lateral in args.lateral:
             outcomes = collections.Counter(
                 pickup_outcome(params, seed, distance, lateral) for seed in range(1, args.seeds + 1)
             )
