@@ -299,11 +299,24 @@ class DetectionWaitTest(LockstepHarness):
             self.step(Q_WORKING)
         info = CameraInfo(width=WIDTH, height=HEIGHT)
         info.K = [50.0, 0.0, 32.0, 0.0, 50.0, 24.0, 0.0, 0.0, 1.0]
-        deadline = time.monotonic() + 20.0
-        while True:  # ready needs the detector's topics connected as well
+
+        def controller_ready():
+            return any(a.stamp.is_zero() and a.frame_id == "/controller" for a in self.frame_acks)
+
+        # Not ready before the detector has been heard on /lockstep/frame_ack (its acks could be
+        # missed): camera_info and images alone, for a while.
+        deadline = time.monotonic() + 2.0
+        while time.monotonic() < deadline:
             self.info_pub.publish(info)
+            time.sleep(0.1)
+        with self.cond:
+            self.assertFalse(controller_ready(), "ready before the detector was heard")
+        deadline = time.monotonic() + 20.0
+        while True:  # the detector says "ready" (stamp 0) until its first frame
+            self.info_pub.publish(info)
+            self.detector_ack(rospy.Time(0), 0)
             with self.cond:
-                if any(a.stamp.is_zero() and a.frame_id == "/controller" for a in self.frame_acks):
+                if controller_ready():
                     break
             self.assertLess(time.monotonic(), deadline, "no 'ready' on /lockstep/frame_ack")
             time.sleep(0.1)

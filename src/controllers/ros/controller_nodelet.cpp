@@ -381,6 +381,8 @@ class ControllerNodelet : public nodelet::Nodelet {
   uint64_t detections_announced_ = 0;  // its latest ack's seq
   uint64_t detections_received_ = 0;
   std::atomic<uint64_t> detection_wait_timeouts_{0};
+  // a message of the detector on /lockstep/frame_ack arrived: its acks will reach this node
+  std::atomic<bool> heard_detector_{false};
 
   // Joint-state history for the image thread (camera pose at the image time); not tick data.
   std::mutex history_mutex_;
@@ -753,7 +755,9 @@ void ControllerNodelet::onBalls(const BallDetections::ConstPtr& msg) {
 }
 
 void ControllerNodelet::onFrameAck(const std_msgs::Header::ConstPtr& msg) {
-  if (msg->stamp.isZero() || msg->frame_id != config_.lockstep_detections_from) return;
+  if (msg->frame_id != config_.lockstep_detections_from) return;
+  heard_detector_ = true;
+  if (msg->stamp.isZero()) return;  // its "ready"
   std::lock_guard<std::mutex> lock(frame_ack_mutex_);
   detector_acked_ = std::max(detector_acked_, msg->stamp);
   // A restarted detector counts from zero again: take its count as received (a set of it still
@@ -948,10 +952,10 @@ void ControllerNodelet::announceFrameReady(const ros::WallTimerEvent&) {
   }
   if (color_sub_.getNumPublishers() == 0 || depth_sub_.getNumPublishers() == 0 || !camera_.get())
     return;
-  // the detections of the first frame must not be published before they can arrive here
-  if (waitsForDetections() &&
-      (balls_sub_.getNumPublishers() == 0 || frame_ack_sub_.getNumPublishers() == 0))
-    return;
+  // The detections of the first frame, and the detector's ack of it, must not be published
+  // before they can arrive here: connected to its detections, and heard on /lockstep/frame_ack
+  // (it says "ready" there until its first frame; the frame ack publishers include this node).
+  if (waitsForDetections() && (balls_sub_.getNumPublishers() == 0 || !heard_detector_)) return;
   std_msgs::Header ready;
   ready.frame_id = getName();
   frame_ack_pub_.publish(ready);
