@@ -155,6 +155,36 @@ class LockstepHarness(unittest.TestCase):
         self.clock_pub.publish(Clock(clock=rospy.Time.from_sec(self.sim_time)))
         time.sleep(0.5)  # let the other subscriptions connect as well
 
+    def start_stepping(self):
+        """Connected, an impedance controller running, a few steps taken."""
+        self.wait_connected()
+        self.start_impedance()
+        for _ in range(5):
+            self.step(Q_WORKING)
+
+    @staticmethod
+    def camera_info():
+        info = CameraInfo(width=WIDTH, height=HEIGHT)
+        info.K = [50.0, 0.0, 32.0, 0.0, 50.0, 24.0, 0.0, 0.0, 1.0]
+        return info
+
+    def controller_ready(self):
+        return any(a.stamp.is_zero() and a.frame_id == "/controller" for a in self.frame_acks)
+
+    def wait_ready(self, each_round=lambda: None):
+        """Publish camera_info (and whatever each_round sends) until the controller says
+        "ready" (stamp 0 on /lockstep/frame_ack)."""
+        info = self.camera_info()
+        deadline = time.monotonic() + 20.0
+        while True:
+            self.info_pub.publish(info)
+            each_round()
+            with self.cond:
+                if self.controller_ready():
+                    return
+            self.assertLess(time.monotonic(), deadline, "no 'ready' on /lockstep/frame_ack")
+            time.sleep(0.1)
+
 
 class LockstepTest(LockstepHarness):
     def test_one_command_and_ack_per_joint_state(self):
@@ -206,20 +236,8 @@ class LockstepTest(LockstepHarness):
         self.assertFalse(self.state.holding, self.state.hold_reason)
 
     def test_frame_ready_and_frame_acks(self):
-        self.wait_connected()
-        self.start_impedance()
-        for _ in range(5):
-            self.step(Q_WORKING)
-        info = CameraInfo(width=WIDTH, height=HEIGHT)
-        info.K = [50.0, 0.0, 32.0, 0.0, 50.0, 24.0, 0.0, 0.0, 1.0]
-        deadline = time.monotonic() + 20.0
-        while True:  # ready = connected to both image topics and camera_info received
-            self.info_pub.publish(info)
-            with self.cond:
-                if any(a.stamp.is_zero() and a.frame_id == "/controller" for a in self.frame_acks):
-                    break
-            self.assertLess(time.monotonic(), deadline, "no 'ready' on /lockstep/frame_ack")
-            time.sleep(0.1)
+        self.start_stepping()
+        self.wait_ready()  # ready = connected to both image topics and camera_info received
 
         # A good frame (no IBVS running: acked at once) and a rejected one are both acked.
         for encoding, channels in (("rgb8", 3), ("mono8", 1)):
@@ -293,33 +311,17 @@ class DetectionWaitTest(LockstepHarness):
         self.balls_pub.publish(BallDetections(header=Header(stamp=stamp)))
 
     def test_frame_acks_wait_for_the_detections(self):
-        self.wait_connected()
-        self.start_impedance()
-        for _ in range(5):
-            self.step(Q_WORKING)
-        info = CameraInfo(width=WIDTH, height=HEIGHT)
-        info.K = [50.0, 0.0, 32.0, 0.0, 50.0, 24.0, 0.0, 0.0, 1.0]
-
-        def controller_ready():
-            return any(a.stamp.is_zero() and a.frame_id == "/controller" for a in self.frame_acks)
-
+        self.start_stepping()
         # Not ready before the detector has been heard on /lockstep/frame_ack (its acks could be
         # missed): camera_info and images alone, for a while.
         deadline = time.monotonic() + 2.0
         while time.monotonic() < deadline:
-            self.info_pub.publish(info)
+            self.info_pub.publish(self.camera_info())
             time.sleep(0.1)
         with self.cond:
-            self.assertFalse(controller_ready(), "ready before the detector was heard")
-        deadline = time.monotonic() + 20.0
-        while True:  # the detector says "ready" (stamp 0) until its first frame
-            self.info_pub.publish(info)
-            self.detector_ack(rospy.Time(0), 0)
-            with self.cond:
-                if controller_ready():
-                    break
-            self.assertLess(time.monotonic(), deadline, "no 'ready' on /lockstep/frame_ack")
-            time.sleep(0.1)
+            self.assertFalse(self.controller_ready(), "ready before the detector was heard")
+        # the detector says "ready" (stamp 0) until its first frame
+        self.wait_ready(lambda: self.detector_ack(rospy.Time(0), 0))
 
         # Frame 1: the detector's ack (one set announced) arrives before its detections.
         stamp = self.frame()
