@@ -246,6 +246,9 @@ def _monitor(task, launch, sim_timeout, record):
     record["safety_worst"] = rospy.get_param("/safety_monitor/worst", None)
     record["safety_peak"] = rospy.get_param("/safety_monitor/peak", None)
     record["safety_events"] = rospy.get_param("/safety_monitor/events", None)  # [[t, kind]]
+    # waits the simulator gave up (timeouts) or re-based (resyncs; one at start-up is normal):
+    # None outside lockstep
+    record["lockstep_counts"] = rospy.get_param("/wam_sim/lockstep_counts", None)
     rospy.signal_shutdown("episode finished")
     return m
 

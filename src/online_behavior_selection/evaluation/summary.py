@@ -59,6 +59,15 @@ def _safety_fields(finished) -> dict:
     }
 
 
+def _lockstep_give_ups(finished):
+    counts = [r.get("lockstep_counts") for r in finished if "lockstep_counts" in r]
+    if not counts:
+        return None
+    return sum(
+        1 for c in counts if c and (c.get("lockstep_timeouts", 0) or c.get("frame_ack_timeouts", 0))
+    )
+
+
 def summarize(records) -> list:
     cells = {}
     for r in records:
@@ -85,6 +94,9 @@ def summarize(records) -> list:
             "safety_violations": sum(r.get("safety_violations") or 0 for r in finished),
             "safety_unmonitored": sum(1 for r in finished if r.get("safety_violations") is None),
             **_safety_fields(finished),
+            # trials in which the simulator gave up waiting for an ack (load got into the
+            # outcome); None when no record says (records from before lockstep_counts)
+            "lockstep_give_ups": _lockstep_give_ups(finished),
         }
         # Drawer: open; grasping: all balls out. Failed trials have no time and are left out.
         times = [r["outcome"].get("success_time_s") for r in finished]
@@ -121,8 +133,8 @@ def markdown_table(entries) -> str:
     lines = [
         "| task | method | condition | trials | successes | success rate | balls removed | "
         "≥ 1 ball | median time to done (open; all balls out) | paper (n = 10) | "
-        "safety violations |",
-        "|---|---|---|---|---|---|---|---|---|---|---|",
+        "safety violations | trials with a lockstep give-up |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for e in entries:
         paper = "figure 7 only"
@@ -133,7 +145,8 @@ def markdown_table(entries) -> str:
             f"| {e['task']} | {e['method']} | {e['condition']} | {e['trials']} | "
             f"{e['successes']} | {_pct(e['success_rate'])} | "
             f"{_pct(e.get('balls_removed_fraction'))} | {_pct(e.get('at_least_one_fraction'))} | "
-            f"{_seconds(e.get('median_success_time_s'))} | {paper} | {_violations(e)} |"
+            f"{_seconds(e.get('median_success_time_s'))} | {paper} | {_violations(e)} | "
+            f"{'–' if e.get('lockstep_give_ups') is None else e['lockstep_give_ups']} |"
         )
     return "\n".join(lines) + "\n"
 

@@ -229,6 +229,7 @@ class WamSim:
         self.ack_cond = threading.Condition()
         self.bad_inflation = 0
         self.lockstep_timeouts = 0
+        self._noted_counts = None  # the ~lockstep_counts last set
         self.throttle = WallThrottle(2.0)
         self.startup_timeout = float(_number_param("~lockstep_startup_timeout", 30.0, 0.0, 600.0))
 
@@ -518,6 +519,20 @@ class WamSim:
         self.pub_drawer_pose.publish(dp)
         self.tf.sendTransform(self._transform("world", "drawer", dpos, dquat, stamp))
 
+    def _note_lockstep_counts(self):
+        """~lockstep_counts (parameter): every wait the simulator gave up or re-based, set as
+        it changes (rare), so an episode's record can say whether lockstep held throughout (a
+        give-up lets the machine's load into the outcome). Outside the ack lock."""
+        counts = {
+            "lockstep_timeouts": self.lockstep_timeouts,
+            "frame_ack_timeouts": self.frame_ack_timeouts,
+            "command_resyncs": self.command_resyncs,
+        }
+        if counts == self._noted_counts:
+            return
+        self._noted_counts = counts
+        rospy.set_param("~lockstep_counts", counts)
+
     def _publish_counts(self, stamp, rtf):
         counts = dict(self.rules.counts)
         counts.update(
@@ -733,6 +748,7 @@ class WamSim:
                     self._publish_frame(*frame)
                     if self.frame_nodes:
                         self._wait_for_frame_acks(frame[0])
+                self._note_lockstep_counts()
             if t >= next_diag - 1e-9:
                 self._publish_counts(stamp, last_rtf)
                 next_diag += DIAGNOSTICS_PERIOD

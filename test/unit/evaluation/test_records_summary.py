@@ -203,3 +203,20 @@ def test_a_run_is_not_resumed_on_another_tree_unless_asked(tmp_path, monkeypatch
     # nothing left to run: the summary of the records present is written, whoever wrote them
     assert evaluate.main(args + ["--trials", "1", "--out", str(tmp_path)]) == 0
     assert (tmp_path / "summary.json").is_file()
+
+
+def test_the_summary_counts_trials_in_which_lockstep_gave_up():
+    held = record("drawer_opening", "reactive", "none", 1, True)
+    held["lockstep_counts"] = {
+        "lockstep_timeouts": 0,
+        "frame_ack_timeouts": 0,
+        "command_resyncs": 1,
+    }
+    timed_out = record("drawer_opening", "reactive", "none", 2, True)
+    timed_out["lockstep_counts"] = {"lockstep_timeouts": 0, "frame_ack_timeouts": 2}
+    realtime = record("drawer_opening", "reactive", "none", 3, True)
+    realtime["lockstep_counts"] = None  # not in lockstep: no counts
+    old = record("drawer_opening", "reactive", "light", 1, True)  # before lockstep_counts
+    entries = {e["condition"]: e for e in summarize([held, timed_out, realtime, old])}
+    assert entries["none"]["lockstep_give_ups"] == 1  # the start-up resync is not a give-up
+    assert entries["light"]["lockstep_give_ups"] is None
