@@ -184,11 +184,10 @@ class SupervisorNode:
                 self._poses.append((msg.header.stamp, R))
                 self._pose_absent = False
                 self._pose_cond.notify_all()
-        self._last["pose"] = rospy.get_time()
+        self._last["pose"] = self._sample_time(msg.header.stamp)
         self._received["pose"] += 1
 
     def _on_wrench(self, msg):
-        now = rospy.get_time()
         # Header stamps are kept as rospy.Time: a float round trip truncates nanoseconds, and
         # the simulator's lockstep compares ack stamps exactly.
         if self.params.wrench_type == "stamped" and not msg.header.stamp.is_zero():
@@ -204,7 +203,7 @@ class SupervisorNode:
                 self._ack(self._wrench_done_stamp)
                 return
         raw = [w.force.x, w.force.y, w.force.z, w.torque.x, w.torque.y, w.torque.z]
-        self._last["wrench"] = now
+        self._last["wrench"] = self._sample_time(stamp_ros)
         self._received["wrench"] += 1
         t_start = time.perf_counter()
         R = self._pose_at(stamp_ros) if self.params.lockstep else self._R_base_tool
@@ -255,7 +254,7 @@ class SupervisorNode:
         if problem is not None:
             self._reject("image", f"{self.params.image_topic}: {problem}")
         else:
-            self._last["image"] = rospy.get_time()
+            self._last["image"] = self._sample_time(msg.header.stamp)
         with self._lock:
             self.core.add_vision_evidence(log_proba)
         self._image_pending_stamp = None
@@ -325,6 +324,17 @@ class SupervisorNode:
         )
 
     # -- outputs ------------------------------------------------------------------------------
+    def _sample_time(self, stamp):
+        """When an input was last fresh, for stale_inputs. Lockstep: the sample's stamp (sim
+        time). The clock at receipt is not: /clock travels on its own connection and lags under
+        load, so a sample received while it lagged looked older than it was, and a timer tick
+        after the clock caught up declared the FT stream stale and held for a tick (drawer
+        linear seed 1, session 18: a 2 ms HOLD at 41.57 s in one run and not in another).
+        Otherwise the receipt time (the stamps of a real robot come from other clocks)."""
+        if self.params.lockstep and not stamp.is_zero():
+            return stamp.to_sec()
+        return rospy.get_time()
+
     def stale_inputs(self):
         now = rospy.get_time()
         p = self.params
