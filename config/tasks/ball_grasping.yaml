@@ -75,10 +75,11 @@ states:
       desired_wrench: [-12, 0, -3, 0, 0, 0]   # paper -5; see description
       servo_axes: [fx, fz]
       stiffness: [300, 300, 300, 15, 15, 15]
-      # The pushed ball can drift sideways of the fingers (light seed 6, session 17: 2 cm during
-      # the slide, then squeezed out as they closed); the pick-up tolerates about 1 cm
-      # (benchmarks/ball_pickup_reach.py --lateral). Tool y follows the detected ball instead.
-      center_on_ball: true
+      # center_on_ball (tool y follows the detected ball during the slide) stays off: on with
+      # the rest of a80d342 it took 12 of 18 balls over grasping seeds 1-2 of the three
+      # conditions against 17 of 18 at 8182232, and the linear baseline none in seed 2, though
+      # it helped light seeds 6 and 7 (session 18, doc/experiment_log.md).
+      center_on_ball: false
       hand_inflation: 0.21        # paper: half inflated; the pre-curl of the descent
   - name: pushing_front_plate
     ft:

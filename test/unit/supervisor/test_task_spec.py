@@ -103,9 +103,13 @@ def test_target_offset_only_for_the_ball_servo(tmp_path):
     )
 
 
-def test_grasp_task_slide_follows_the_pushed_ball():
-    task = load_task(TASKS / "ball_grasping.yaml")
-    by = {s.name: s.controller for s in task.states}
+def test_center_on_ball_is_read_for_impedance_controllers(tmp_path):
+    data = yaml.safe_load((TASKS / "ball_grasping.yaml").read_text())
+    slide = next(s for s in data["states"] if s["name"] == "pushing_down")["controller"]
+    slide["center_on_ball"] = True
+    path = tmp_path / "centred.yaml"
+    path.write_text(yaml.safe_dump(data))
+    by = {s.name: s.controller for s in load_task(path).states}
     assert by["pushing_down"].type == "impedance" and by["pushing_down"].center_on_ball
     assert not by["pushing_front_plate"].center_on_ball  # default off
 
