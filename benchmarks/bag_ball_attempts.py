@@ -86,12 +86,17 @@ def at(rows, t):
     return rows[max(i, 0)][1]
 
 
+def add_time_window(ap):
+    """--from / --to: the stretch of the bag to print, s of simulated time from its start."""
+    ap.add_argument("--from", dest="start", type=float, default=0.0, help="s from the start")
+    ap.add_argument("--to", dest="stop", type=float, default=None, help="s from the start")
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("bag")
     ap.add_argument("--step", type=float, default=0.5, help="s of simulated time")
-    ap.add_argument("--from", dest="start", type=float, default=0.0, help="s from the start")
-    ap.add_argument("--to", dest="stop", type=float, default=None, help="s from the start")
+    add_time_window(ap)
     ap.add_argument(
         "--base", action="store_true", help="ball centres in the base frame, not the tool frame"
     )

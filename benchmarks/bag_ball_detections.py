@@ -24,7 +24,7 @@ from rosbags.typesys import Stores, get_typestore
 from scipy.spatial.transform import Rotation
 
 sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent))
-from bag_ball_attempts import _register, at  # noqa: E402
+from bag_ball_attempts import _register, add_time_window, at  # noqa: E402
 from bag_wrench_map import _stamp  # noqa: E402
 
 from online_behavior_selection.simulation.world_params import load_world_params  # noqa: E402
@@ -96,8 +96,7 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("bag")
     ap.add_argument("--every", type=float, default=0.25, help="s of simulated time between rows")
-    ap.add_argument("--from", dest="start", type=float, default=0.0, help="s from the start")
-    ap.add_argument("--to", dest="stop", type=float, default=None, help="s from the start")
+    add_time_window(ap)
     a = ap.parse_args()
     edges, poses, truth, detections = read(a.bag)
     T_tool_camera = static_transform(edges, TOOL, CAMERA)

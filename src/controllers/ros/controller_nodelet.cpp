@@ -315,6 +315,7 @@ class ControllerNodelet : public nodelet::Nodelet {
   // Acks the frames whose detections have all arrived, and (timed_out) those waited for longer
   // than detection_wait_timeout. Caller holds frame_ack_mutex_.
   void releaseFrameAcksLocked(bool timed_out);
+  void publishFrameAck(const ros::Time& stamp);  // stamp 0: "ready"
   void onFrameAck(const std_msgs::Header::ConstPtr& msg);
   void checkDetectionWait(const ros::WallTimerEvent&);
   void announceFrameReady(const ros::WallTimerEvent&);
@@ -790,10 +791,7 @@ void ControllerNodelet::releaseFrameAcksLocked(bool timed_out) {
                             config_.detection_wait_timeout,
                             static_cast<unsigned long>(detection_wait_timeouts_.load()));
     }
-    std_msgs::Header ack;
-    ack.stamp = stamp;
-    ack.frame_id = getName();
-    frame_ack_pub_.publish(ack);
+    publishFrameAck(stamp);
     unacked_frames_.pop_front();
   }
 }
@@ -938,6 +936,10 @@ void ControllerNodelet::ackFrame(const ros::Time& stamp) {
     releaseFrameAcksLocked(false);
     return;
   }
+  publishFrameAck(stamp);
+}
+
+void ControllerNodelet::publishFrameAck(const ros::Time& stamp) {
   std_msgs::Header ack;
   ack.stamp = stamp;
   ack.frame_id = getName();
@@ -956,9 +958,7 @@ void ControllerNodelet::announceFrameReady(const ros::WallTimerEvent&) {
   // before they can arrive here: connected to its detections, and heard on /lockstep/frame_ack
   // (it says "ready" there until its first frame; the frame ack publishers include this node).
   if (waitsForDetections() && (balls_sub_.getNumPublishers() == 0 || !heard_detector_)) return;
-  std_msgs::Header ready;
-  ready.frame_id = getName();
-  frame_ack_pub_.publish(ready);
+  publishFrameAck(ros::Time(0));
 }
 
 void ControllerNodelet::publishDiagnostics(const ros::WallTimerEvent&) {
