@@ -3,7 +3,7 @@
 still be picked up (no ROS).
 
   benchmarks/ball_pickup_reach.py [--distances 0.04,0.06,...] [--lateral 0,0.01,...]
-                                  [--seeds 10] [--world FILE]
+                                  [--center-on-contact] [--seeds 10] [--world FILE]
 
 For each distance (ball centre to the plate's inner face, metres), each lateral offset (the
 hand's approach moved that far sideways of the ball, along the plate; default 0) and each
@@ -14,7 +14,9 @@ squeeze, lift). Prints per distance and offset how many pick-ups lifted the ball
 it, and what the others reached ('lifted' without the ball: it stayed behind; 'no IK': the
 approach pose is out of reach). The distances are what `balls.max_distance_from_plate` in
 config/sim/world.yaml rests on; the offsets measure how centred on the ball the hand must
-arrive at the plate. Run with the package's interpreter (`source tools/env.sh`, MUJOCO_GL=egl).
+arrive at the plate; --center-on-contact adds the task's centring at the plate (the hand slides
+sideways by the torque of the pressed ball, config/controller.yaml). Run with the package's
+interpreter (`source tools/env.sh`, MUJOCO_GL=egl).
 """
 
 import argparse
@@ -22,34 +24,23 @@ import collections
 import pathlib
 import sys
 
-import mujoco
-
 sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[1] / "test/unit/simulation"))
-from test_sim_ball_pickup import scripted_ball_pickup  # noqa: E402
+from test_sim_ball_pickup import place_ball, scripted_ball_pickup  # noqa: E402
 
 from online_behavior_selection.simulation import ground_truth  # noqa: E402
 from online_behavior_selection.simulation.world import Drawer, World  # noqa: E402
 from online_behavior_selection.simulation.world_params import load_world_params  # noqa: E402
 
 
-def place_ball(world, index, distance):
-    """Move ball `index` along the drawer axis to `distance` (m) from the plate's inner face."""
-    m, d = world.model, world.data
-    position = world.ball_positions()[index]
-    now = -world.drawer_front_distance(position) - Drawer.PLATE_THICKNESS
-    joint = m.body_jntadr[world.ball_bodies[index]]
-    qadr = m.jnt_qposadr[joint]
-    d.qpos[qadr : qadr + 3] = position - world.drawer_axis_world() * (distance - now)
-    mujoco.mj_forward(m, d)
-
-
-def pickup_outcome(params, seed, distance, lateral=0.0):
+def pickup_outcome(params, seed, distance, lateral=0.0, center_on_contact=False):
     world = World(params, "balls", seed=seed)
     for other in range(1, params.balls.count):
         world.set_ball_aside(other)
     place_ball(world, 0, distance)
     try:
-        stage, height = scripted_ball_pickup(world, 0, lateral_offset=lateral)
+        stage, height = scripted_ball_pickup(
+            world, 0, lateral_offset=lateral, center_on_contact=center_on_contact
+        )
     except AssertionError:  # the scripted pick-up asserts an IK solution for its approach
         return "no IK"
     rim = Drawer.WALL_TOP_Z - Drawer.FLOOR_Z
@@ -74,6 +65,11 @@ def main():
     ap.add_argument(
         "--lateral", type=metres_list, default="0", help="approach offsets sideways of the ball (m)"
     )
+    ap.add_argument(
+        "--center-on-contact",
+        action="store_true",
+        help="centre on the pressed ball's torque at the plate, as the task's controllers do",
+    )
     ap.add_argument("--seeds", type=int, default=10, help="worlds 1..N per distance")
     ap.add_argument("--world", default=None, help="world parameters (default: the shipped ones)")
     args = ap.parse_args()
@@ -83,7 +79,8 @@ def main():
     for distance in args.distances:
         for lateral in args.lateral:
             outcomes = collections.Counter(
-                pickup_outcome(params, seed, distance, lateral) for seed in range(1, args.seeds + 1)
+                pickup_outcome(params, seed, distance, lateral, args.center_on_contact)
+                for seed in range(1, args.seeds + 1)
             )
             picked = outcomes.pop("picked up", 0)
             others = ", ".join(f"{k} {n}" for k, n in sorted(outcomes.items())) or "-"

@@ -71,6 +71,13 @@ impedance:
   # tool y of where the hand is held
   center_reach: 0.30
   center_window: 0.05
+  # center_on_contact commands (the ball task at the front plate): while -Fx >= min_force (N) and
+  # before the command's motion, tool y moves at gain (m/s per N m) times Tz past deadband (N m),
+  # at most max_speed (m/s). benchmarks/ball_pickup_reach.py --center-on-contact measured them.
+  contact_center_gain: 0.5
+  contact_center_min_force: 6.0
+  contact_center_deadband: 0.01
+  contact_center_max_speed: 0.05
 
 ball_servo:
   xy_gain: 1.0               # 1/s, horizontal servo of the tool over the ball

@@ -34,6 +34,13 @@ geometry_msgs/Vector3 target_offset
 # the last one left the hand.
 bool center_on_ball
 
+# IMPEDANCE: while something ahead presses back along tool x (-Fx at least the controller's
+# impedance/contact_center_min_force) and before the motion along motion_direction starts, the
+# lateral rest place (tool y) moves at impedance/contact_center_gain times the torque about tool z:
+# a contact off the hand's axis twists the hand, so the hand slides sideways until the contact
+# (a ball pressed against the drawer's front plate) is centred between the fingers.
+bool center_on_contact
+
 # force servoing (IMPEDANCE, BALL_SERVO): desired wrench of the environment on the tool
 # (Fx Fy Fz Tx Ty Tz, N and N·m, tool frame) on the axes flagged in wrench_servo_axes
 float64[6] desired_wrench

@@ -80,6 +80,11 @@ states:
       # conditions against 17 of 18 at 8182232, and the linear baseline none in seed 2, though
       # it helped light seeds 6 and 7 (session 18, doc/experiment_log.md).
       center_on_ball: false
+      # Once the ball presses on the plate (-Fx >= 6 N), its torque about tool z says how far off
+      # the hand's axis it is, and the hand slides sideways onto it: the grasp at the plate
+      # tolerates about 1 cm without this and about 2 cm with it (benchmarks/ball_pickup_reach.py
+      # --center-on-contact, session 19).
+      center_on_contact: true
       hand_inflation: 0.21        # paper: half inflated; the pre-curl of the descent
   - name: pushing_front_plate
     ft:
@@ -95,6 +100,7 @@ states:
       # bag, session 5), and at 3 cm/s it rose at 5 mm/s. 5.5 cm/s leaves the recipe's 3 cm/s.
       speed: 0.055
       motion_delay: 1.5           # recipe: squeeze, then rise once the fingers have closed
+      center_on_contact: true     # during the squeeze (the delay), as on the slide
       desired_wrench: [-8, 0, 0, 0, 0, 0]   # paper -5; see description
       servo_axes: [fx]
       stiffness: [300, 300, 300, 15, 15, 15]

@@ -29,6 +29,7 @@ void ImpedanceController::activate(const CommandSpec& cmd, const RobotState& sta
   cmd_ = cmd;
   anchor_ = state.tool;
   activated_at_ = now;
+  last_compute_ = now;
   for (int i = 0; i < 6; ++i)
     stiffness_[i] = cmd.stiffness[i] > 0.0 ? cmd.stiffness[i] : params_.default_stiffness[i];
 }
@@ -85,6 +86,16 @@ ControlResult ImpedanceController::compute(const RobotState& state, const Vector
       }
     }
     if (std::isfinite(best)) anchor_.translation() += R.col(1) * (best_y - held_y);
+  }
+  // A tick's step, bounded so that a late tick (a pause in the stream) does not jump.
+  const double dt = std::clamp(now - last_compute_, 0.0, 0.05);
+  last_compute_ = now;
+  const bool moving = cmd_.speed > 0.0 && now - activated_at_ >= cmd_.motion_delay;
+  if (cmd_.center_on_contact && !moving && -wrench[0] >= params_.contact_center_min_force) {
+    const double v = std::clamp(
+        params_.contact_center_gain * deadband(wrench[5], params_.contact_center_deadband),
+        -params_.contact_center_max_speed, params_.contact_center_max_speed);
+    anchor_.translation() += state.tool.linear().col(1) * (v * dt);
   }
   ControlResult out;
   out.twist = toBaseAxes(state.tool.linear(), toolFrameTwist(state, wrench, now));

@@ -22,6 +22,12 @@ struct ControlResult {
 // With center_on_ball, each set of ball centres given (base frame, fresh detections) moves the
 // spring's lateral (tool y) rest place onto the ball ahead of the hand (ImpedanceParams), so the
 // hand follows a pushed ball that drifts sideways; with none given it holds the last place.
+// With center_on_contact, while the environment presses back along tool x (-Fx at least
+// contact_center_min_force) and the motion has not started (speed 0, or within motion_delay),
+// the lateral rest place moves at contact_center_gain * Tz: a ball pressed against the front plate
+// off the hand's axis twists the hand about tool z (Tz > 0 for a contact at tool +y), and the hand
+// slides toward it until the torque vanishes, the ball between the middle fingers. Once the
+// motion starts the hand carries the contact, and its torque no longer tells an offset.
 // Times (activate's and compute's now) are seconds on the caller's clock.
 class ImpedanceController {
  public:
@@ -39,6 +45,7 @@ class ImpedanceController {
   ImpedanceParams params_;
   CommandSpec cmd_;
   double activated_at_ = 0.0;
+  double last_compute_ = 0.0;  // the previous compute's now: integrates center_on_contact
   Vector6d stiffness_ = Vector6d::Zero();
   Eigen::Isometry3d anchor_ = Eigen::Isometry3d::Identity();
 };

@@ -28,7 +28,8 @@ struct CommandSpec {
   double speed = 0.0;
   double motion_delay = 0.0;  // IMPEDANCE: s after activation before the motion starts
   Eigen::Vector3d target_offset = Eigen::Vector3d::Zero();  // BALL_SERVO, tool frame
-  bool center_on_ball = false;  // IMPEDANCE: tool y follows the detected ball ahead
+  bool center_on_ball = false;     // IMPEDANCE: tool y follows the detected ball ahead
+  bool center_on_contact = false;  // IMPEDANCE: tool y centres a contact pressing back on tool x
   Vector6d desired_wrench = Vector6d::Zero();
   std::array<bool, 6> wrench_servo_axes{};
   Vector6d stiffness = Vector6d::Zero();
@@ -55,6 +56,13 @@ struct ImpedanceParams {
   // (0 < x <= center_reach) nearest the held lateral place, and within center_window of it.
   double center_reach = 0.30;   // m
   double center_window = 0.05;  // m
+  // center_on_contact: while -Fx >= contact_center_min_force (and before the command's motion),
+  // the lateral rest place moves at contact_center_gain * Tz (past contact_center_deadband),
+  // capped at contact_center_max_speed.
+  double contact_center_gain = 0.5;        // m/s per N m
+  double contact_center_min_force = 6.0;   // N
+  double contact_center_deadband = 0.01;   // N m
+  double contact_center_max_speed = 0.05;  // m/s
 };
 
 struct BallServoParams {

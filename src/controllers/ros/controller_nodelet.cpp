@@ -223,6 +223,10 @@ NodeConfig readConfig(const ros::NodeHandle& pnh) {
   p.get("impedance/torque_deadband", &k.impedance.torque_deadband);
   p.get("impedance/center_reach", &k.impedance.center_reach);
   p.get("impedance/center_window", &k.impedance.center_window);
+  p.get("impedance/contact_center_gain", &k.impedance.contact_center_gain);
+  p.get("impedance/contact_center_min_force", &k.impedance.contact_center_min_force);
+  p.get("impedance/contact_center_deadband", &k.impedance.contact_center_deadband);
+  p.get("impedance/contact_center_max_speed", &k.impedance.contact_center_max_speed);
   p.get("ball_servo/xy_gain", &k.ball.xy_gain);
   p.get("ball_servo/orientation_gain", &k.ball.orientation_gain);
   p.get("ball_servo/max_xy_speed", &k.ball.max_xy_speed);
@@ -719,6 +723,7 @@ void ControllerNodelet::onCommand(const ControllerCommand::ConstPtr& msg) {
   c.motion_delay = msg->motion_delay;
   c.target_offset << msg->target_offset.x, msg->target_offset.y, msg->target_offset.z;
   c.center_on_ball = msg->center_on_ball;
+  c.center_on_contact = msg->center_on_contact;
   for (int i = 0; i < 6; ++i) {
     c.desired_wrench[i] = msg->desired_wrench[i];
     c.wrench_servo_axes[i] = msg->wrench_servo_axes[i];

@@ -34,6 +34,7 @@ _CONTROLLER_KEYS = {
         "servo_axes",
         "stiffness",
         "center_on_ball",
+        "center_on_contact",
     },
 }
 _REQUIRED_CONTROLLER_KEYS = {
@@ -74,6 +75,8 @@ class ControllerSpec:
     target_offset: tuple = (0.0, 0.0, 0.0)
     # impedance: tool y follows the detected ball ahead of the hand (msg/ControllerCommand.msg)
     center_on_ball: bool = False
+    # impedance: tool y centres a contact pressing back along tool x, by its torque about tool z
+    center_on_contact: bool = False
     desired_wrench: tuple = (0.0,) * DIM
     servo_axes: tuple = (False,) * DIM
     stiffness: tuple = (0.0,) * DIM
@@ -345,10 +348,11 @@ def parse_controller(raw, key, ctx) -> ControllerSpec:
         # beyond 0.5 m the hand would not reach the ball it servos on
         offset = ctx.vector(f"{key}.target_offset", raw["target_offset"], 3, -0.5, 0.5)
         fields["target_offset"] = tuple(offset)
-    if "center_on_ball" in raw:
-        if not isinstance(raw["center_on_ball"], bool):
-            ctx.fail(f"{key}.center_on_ball", raw["center_on_ball"], "must be true or false")
-        fields["center_on_ball"] = raw["center_on_ball"]
+    for flag in ("center_on_ball", "center_on_contact"):
+        if flag in raw:
+            if not isinstance(raw[flag], bool):
+                ctx.fail(f"{key}.{flag}", raw[flag], "must be true or false")
+            fields[flag] = raw[flag]
     if "desired_wrench" in raw:
         fields["desired_wrench"] = ctx.vector(
             f"{key}.desired_wrench", raw["desired_wrench"], DIM, -50, 50

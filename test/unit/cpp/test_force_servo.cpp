@@ -133,3 +133,76 @@ TEST(Impedance, MotionStartsOnlyAfterTheDelayOfEachActivation) {
   EXPECT_NE(oc::validateCommand(pull, [](const std::string&) { return true; }).find("motion_delay"),
             std::string::npos);
 }
+
+namespace {
+
+// A ball pressed against the front plate ahead of the hand (base frame, fixed): the hand feels the
+// plate's push through it, -press_n along tool x, and the torque of that push about tool z, which
+// grows with the ball's lateral offset from the hand's axis (Tz = press_n * ball tool y).
+// Returns the ball's final lateral offset (tool y) and the tool's travel along its start y.
+struct PressRun {
+  double ball_y = NAN;
+  double tool_y = NAN;
+};
+
+PressRun pressBall(bool center_on_contact, double press_n, double ball_y, double seconds,
+                   double speed = 0.0, double motion_delay = 0.0) {
+  auto kin = loadKinematics();
+  oc::ControllerCore core(*kin, oc::CoreParams(), {});
+  Inputs in;
+  in.q = workingConfiguration();
+  // a lift (tool -z) after the delay, or no motion; the push on the plate force-servoed
+  in.command = impedanceCommand(1, -Eigen::Vector3d::UnitZ(), speed);
+  in.command.motion_delay = motion_delay;
+  in.command.center_on_contact = center_on_contact;
+  in.command.wrench_servo_axes[0] = true;
+  in.command.desired_wrench[0] = -press_n;
+  in.have_command = true;
+  const Eigen::Isometry3d start = kin->toolPose(in.q);
+  const Eigen::Vector3d ball = start * Eigen::Vector3d(0.1, ball_y, 0.0);
+  const double dt = 0.002;
+  PressRun r;
+  auto travel = [&] {
+    const Eigen::Isometry3d now = kin->toolPose(in.q);
+    return (start.linear().transpose() * (now.translation() - start.translation())).y();
+  };
+  for (int k = 0; k * dt < seconds; ++k) {
+    const Eigen::Isometry3d tool = kin->toolPose(in.q);
+    in.wrench = oc::Vector6d::Zero();
+    in.wrench[0] = -press_n;
+    in.wrench[5] = press_n * (tool.inverse() * ball).y();
+    const oc::TickOutput out = core.tick(in.at(k * dt));
+    in.q += out.qdot * dt;
+  }
+  r.ball_y = (kin->toolPose(in.q).inverse() * ball).y();
+  r.tool_y = travel();
+  return r;
+}
+
+}  // namespace
+
+// The ball task's grasp at the plate tolerates about 1 cm of lateral offset, and a ball 2 cm off
+// squirts out as the fingers close (benchmarks/ball_pickup_reach.py --lateral).
+TEST(CenterOnContact, TheHandCentresABallPressedOffItsAxis) {
+  for (double off : {0.02, -0.02}) {
+    const PressRun centred = pressBall(true, 8.0, off, 2.0);
+    EXPECT_LT(std::abs(centred.ball_y), 3e-3) << off;
+    EXPECT_NEAR(centred.tool_y, off, 3e-3) << off;
+    const PressRun sprung = pressBall(false, 8.0, off, 2.0);  // the spring holds the start's y
+    EXPECT_LT(std::abs(sprung.tool_y), 2e-3) << off;
+  }
+}
+
+TEST(CenterOnContact, NotWithoutAPushFromAhead) {
+  // 3 N: the fingertips' friction on the drawer floor during the slide, below min_force (6 N)
+  EXPECT_LT(std::abs(pressBall(true, 3.0, 0.02, 2.0).tool_y), 2e-3);
+}
+
+TEST(CenterOnContact, StopsOnceTheMotionStarts) {
+  // lifting after a 0.3 s delay: the hand centres only during the delay, then carries the contact
+  // (at most contact_center_max_speed 0.05 m/s for 0.3 s: 15 mm of the 30 mm off)
+  const PressRun r = pressBall(true, 8.0, 0.03, 2.0, 0.03, 0.3);
+  EXPECT_GT(r.tool_y, 5e-3);  // it did move during the delay
+  EXPECT_LT(r.tool_y, 0.015 + 1e-3);
+  EXPECT_GT(r.ball_y, 0.014);
+}

@@ -48,7 +48,8 @@ struct Fuzzer {
       c.stiffness[i] = value(500.0);
     }
     c.hand_inflation = value(1.5);
-    c.center_on_ball = chance(0.5);  // impedance: follows the random detections
+    c.center_on_ball = chance(0.5);     // impedance: follows the random detections
+    c.center_on_contact = chance(0.5);  // impedance: centres on the random wrench's torque
     return c;
   }
 };

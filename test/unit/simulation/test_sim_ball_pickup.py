@@ -8,8 +8,11 @@ plate into the hand, which carries it out above the rim. Where the hand goes dow
 ball's true position here (the episode servos on the ball detector instead).
 """
 
+import pathlib
+
 import mujoco
 import numpy as np
+import yaml
 from sim_helpers import frame, set_hand_curl
 
 from online_behavior_selection.simulation import ground_truth
@@ -29,16 +32,45 @@ PUSH_DOWN = 2.0  # N on the drawer floor while sliding toward the plate
 AT_PLATE = 6.0  # N of -Fx: the ball (or the fingers) pressed against the plate
 PUSH_PLATE = 8.0  # N of -Fx kept while lifting (5 N: the hand backs off as the fingers close)
 LIFT_TO = 0.30  # m above the drawer floor
+# center_on_contact (the task's slide and squeeze): the controller's own parameters
+CONTACT_CENTRING = yaml.safe_load(
+    (pathlib.Path(__file__).resolve().parents[3] / "config/controller.yaml").read_text()
+)["impedance"]
+
+
+def contact_centring_speed(wrench):
+    """Tool-y speed of center_on_contact for a tared wrench (ImpedanceController, tool frame)."""
+    c = CONTACT_CENTRING
+    if -wrench[0] < c["contact_center_min_force"]:
+        return 0.0
+    tz = wrench[5]
+    band = c["contact_center_deadband"]
+    tz = 0.0 if abs(tz) <= band else tz - np.copysign(band, tz)
+    cap = c["contact_center_max_speed"]
+    return float(np.clip(c["contact_center_gain"] * tz, -cap, cap))
 
 
 def ball_nearest_the_plate(world):
     return int(np.argmax([world.drawer_front_distance(b) for b in world.ball_positions()]))
 
 
-def scripted_ball_pickup(world, ball, lateral_offset=0.0):
+def place_ball(world, index, distance):
+    """Move ball `index` along the drawer axis to `distance` (m) from the plate's inner face."""
+    m, d = world.model, world.data
+    position = world.ball_positions()[index]
+    now = -world.drawer_front_distance(position) - Drawer.PLATE_THICKNESS
+    joint = m.body_jntadr[world.ball_bodies[index]]
+    qadr = m.jnt_qposadr[joint]
+    d.qpos[qadr : qadr + 3] = position - world.drawer_axis_world() * (distance - now)
+    mujoco.mj_forward(m, d)
+
+
+def scripted_ball_pickup(world, ball, lateral_offset=0.0, center_on_contact=False):
     """Returns (stage reached, ball centre height above the drawer floor at the end).
     lateral_offset (m): the approach is moved this far sideways of the ball, along the plate
-    (benchmarks/ball_pickup_reach.py --lateral)."""
+    (benchmarks/ball_pickup_reach.py --lateral). center_on_contact: the hand slides sideways by
+    the torque of the ball pressed on the plate while squeezing and before it rises, as the
+    task's controllers do."""
     params = world.params
     m, d = world.model, world.data
     toward_plate = world.drawer_axis_world()
@@ -75,7 +107,8 @@ def scripted_ball_pickup(world, ball, lateral_offset=0.0):
     for k in range(int(20.0 / m.opt.timestep)):
         if k % 5 == 0:  # 100 Hz controller on the tared wrench (sensor axes = tool axes)
             t = k * m.opt.timestep
-            force = (np.concatenate(world.ft_load()) - tare)[:3]
+            wrench = np.concatenate(world.ft_load()) - tare
+            force = wrench[:3]
             v = np.zeros(3)  # tool frame
             if stage == "descend":
                 v[2] = 0.05
@@ -96,6 +129,9 @@ def scripted_ball_pickup(world, ball, lateral_offset=0.0):
                     stage = "lifted"
             else:
                 break
+            before_rise = stage in ("push", "squeeze") or (stage == "lift" and t - since <= 1.0)
+            if center_on_contact and before_rise:
+                v[1] = contact_centring_speed(wrench)
             target = target + R @ v * dt
             q_new = solve_tool_pose(world, target, R, q_start=q, iterations=30, tol=1e-5)
             q_new = q if q_new is None else q_new
@@ -120,3 +156,25 @@ def test_hand_picks_balls_up_from_the_drawer_floor(params):
         held = ground_truth.ball_grasped(world, contacts, ball)
         lifted.append(stage == "lifted" and out and held and height > rim + params.balls.radius)
     assert sum(lifted) >= 8, lifted
+
+
+def test_centring_on_the_pressed_ball_takes_balls_2_cm_off_the_hands_axis(params):
+    """A ball reaching the plate 2 cm off the hand's axis squirts out sideways as the fingers
+    close, unless the hand first slides onto it by the ball's torque (center_on_contact)."""
+
+    def picked(seed, lateral, centring):
+        world = World(params, "balls", seed=seed)
+        for other in range(1, params.balls.count):
+            world.set_ball_aside(other)
+        place_ball(world, 0, 0.05)
+        stage, height = scripted_ball_pickup(world, 0, lateral, centring)
+        rim = Drawer.WALL_TOP_Z - Drawer.FLOOR_Z
+        out = 0 in ground_truth.balls_removed(world)
+        held = ground_truth.ball_grasped(world, ground_truth.ContactSummary(world), 0)
+        return stage == "lifted" and out and held and height > rim + params.balls.radius
+
+    trials = [(seed, lateral) for seed in range(1, 5) for lateral in (0.02, -0.02)]
+    centred = [picked(seed, lateral, True) for seed, lateral in trials]
+    assert sum(centred) >= 6, centred
+    uncentred = [picked(seed, lateral, False) for seed, lateral in trials]
+    assert sum(uncentred) <= 2, uncentred

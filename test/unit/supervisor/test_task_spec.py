@@ -103,33 +103,37 @@ def test_target_offset_only_for_the_ball_servo(tmp_path):
     )
 
 
-def test_center_on_ball_is_read_for_impedance_controllers(tmp_path):
+@pytest.mark.parametrize("flag", ["center_on_ball", "center_on_contact"])
+def test_centring_flags_are_read_for_impedance_controllers(tmp_path, flag):
     data = yaml.safe_load((TASKS / "ball_grasping.yaml").read_text())
-    slide = next(s for s in data["states"] if s["name"] == "pushing_down")["controller"]
-    slide["center_on_ball"] = True
+    by_name = {s["name"]: s["controller"] for s in data["states"]}
+    by_name["pushing_down"][flag] = True
+    by_name["pushing_front_plate"].pop(flag, None)
     path = tmp_path / "centred.yaml"
     path.write_text(yaml.safe_dump(data))
     by = {s.name: s.controller for s in load_task(path).states}
-    assert by["pushing_down"].type == "impedance" and by["pushing_down"].center_on_ball
-    assert not by["pushing_front_plate"].center_on_ball  # default off
+    assert by["pushing_down"].type == "impedance" and getattr(by["pushing_down"], flag)
+    assert not getattr(by["pushing_front_plate"], flag)  # default off
 
 
-def test_center_on_ball_must_be_a_bool(tmp_path):
+@pytest.mark.parametrize("flag", ["center_on_ball", "center_on_contact"])
+def test_centring_flags_must_be_bools(tmp_path, flag):
     _refused(
         tmp_path,
-        _set(["states", 1, "controller", "center_on_ball"], "yes"),
+        _set(["states", 1, "controller", flag], "yes"),
         "states.",
-        "center_on_ball",
+        flag,
         "yes",
         "must be true or false",
     )
 
 
-def test_center_on_ball_only_for_impedance(tmp_path):
+@pytest.mark.parametrize("flag", ["center_on_ball", "center_on_contact"])
+def test_centring_flags_only_for_impedance(tmp_path, flag):
     _refused(
         tmp_path,
-        _set(["states", 0, "controller", "center_on_ball"], True),
-        "center_on_ball",
+        _set(["states", 0, "controller", flag], True),
+        flag,
         "unknown key",
     )
 
