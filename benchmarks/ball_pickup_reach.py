@@ -25,30 +25,20 @@ import pathlib
 import sys
 
 sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[1] / "test/unit/simulation"))
-from test_sim_ball_pickup import place_ball, scripted_ball_pickup  # noqa: E402
+from test_sim_ball_pickup import lone_ball_world, picked_up, scripted_ball_pickup  # noqa: E402
 
-from online_behavior_selection.simulation import ground_truth  # noqa: E402
-from online_behavior_selection.simulation.world import Drawer, World  # noqa: E402
 from online_behavior_selection.simulation.world_params import load_world_params  # noqa: E402
 
 
 def pickup_outcome(params, seed, distance, lateral=0.0, center_on_contact=False):
-    world = World(params, "balls", seed=seed)
-    for other in range(1, params.balls.count):
-        world.set_ball_aside(other)
-    place_ball(world, 0, distance)
+    world = lone_ball_world(params, seed, distance)
     try:
         stage, height = scripted_ball_pickup(
             world, 0, lateral_offset=lateral, center_on_contact=center_on_contact
         )
     except AssertionError:  # the scripted pick-up asserts an IK solution for its approach
         return "no IK"
-    rim = Drawer.WALL_TOP_Z - Drawer.FLOOR_Z
-    out = 0 in ground_truth.balls_removed(world)
-    held = ground_truth.ball_grasped(world, ground_truth.ContactSummary(world), 0)
-    if stage == "lifted" and out and held and height > rim + params.balls.radius:
-        return "picked up"
-    return stage
+    return "picked up" if picked_up(world, 0, stage, height) else stage
 
 
 def main():

@@ -90,8 +90,8 @@ ControlResult ImpedanceController::compute(const RobotState& state, const Vector
   // A tick's step, bounded so that a late tick (a pause in the stream) does not jump.
   const double dt = std::clamp(now - last_compute_, 0.0, 0.05);
   last_compute_ = now;
-  const bool moving = cmd_.speed > 0.0 && now - activated_at_ >= cmd_.motion_delay;
-  if (cmd_.center_on_contact && !moving && -wrench[0] >= params_.contact_center_min_force) {
+  if (cmd_.center_on_contact && speedAt(now) == 0.0 &&
+      -wrench[0] >= params_.contact_center_min_force) {
     const double v = std::clamp(
         params_.contact_center_gain * deadband(wrench[5], params_.contact_center_deadband),
         -params_.contact_center_max_speed, params_.contact_center_max_speed);

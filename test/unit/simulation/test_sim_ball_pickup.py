@@ -65,6 +65,23 @@ def place_ball(world, index, distance):
     mujoco.mj_forward(m, d)
 
 
+def lone_ball_world(params, seed, distance):
+    """The seed's ball-task world with ball 0 `distance` (m) from the plate, the others aside."""
+    world = World(params, "balls", seed=seed)
+    for other in range(1, params.balls.count):
+        world.set_ball_aside(other)
+    place_ball(world, 0, distance)
+    return world
+
+
+def picked_up(world, ball, stage, height):
+    """The pick-up lifted `ball` out above the rim and the hand still holds it."""
+    rim = Drawer.WALL_TOP_Z - Drawer.FLOOR_Z
+    out = ball in ground_truth.balls_removed(world)
+    held = ground_truth.ball_grasped(world, ground_truth.ContactSummary(world), ball)
+    return stage == "lifted" and out and held and height > rim + world.params.balls.radius
+
+
 def scripted_ball_pickup(world, ball, lateral_offset=0.0, center_on_contact=False):
     """Returns (stage reached, ball centre height above the drawer floor at the end).
     lateral_offset (m): the approach is moved this far sideways of the ball, along the plate
@@ -144,17 +161,12 @@ def scripted_ball_pickup(world, ball, lateral_offset=0.0, center_on_contact=Fals
 
 
 def test_hand_picks_balls_up_from_the_drawer_floor(params):
-    rim = Drawer.WALL_TOP_Z - Drawer.FLOOR_Z
     lifted = []
     for seed in range(1, 11):
         world = World(params, "balls", seed=seed)
         assert world.model.neq == 0  # nothing attaches the ball to the hand
         ball = ball_nearest_the_plate(world)
-        stage, height = scripted_ball_pickup(world, ball)
-        contacts = ground_truth.ContactSummary(world)
-        out = ball in ground_truth.balls_removed(world)
-        held = ground_truth.ball_grasped(world, contacts, ball)
-        lifted.append(stage == "lifted" and out and held and height > rim + params.balls.radius)
+        lifted.append(picked_up(world, ball, *scripted_ball_pickup(world, ball)))
     assert sum(lifted) >= 8, lifted
 
 
@@ -163,15 +175,8 @@ def test_centring_on_the_pressed_ball_takes_balls_2_cm_off_the_hands_axis(params
     close, unless the hand first slides onto it by the ball's torque (center_on_contact)."""
 
     def picked(seed, lateral, centring):
-        world = World(params, "balls", seed=seed)
-        for other in range(1, params.balls.count):
-            world.set_ball_aside(other)
-        place_ball(world, 0, 0.05)
-        stage, height = scripted_ball_pickup(world, 0, lateral, centring)
-        rim = Drawer.WALL_TOP_Z - Drawer.FLOOR_Z
-        out = 0 in ground_truth.balls_removed(world)
-        held = ground_truth.ball_grasped(world, ground_truth.ContactSummary(world), 0)
-        return stage == "lifted" and out and held and height > rim + params.balls.radius
+        world = lone_ball_world(params, seed, 0.05)
+        return picked_up(world, 0, *scripted_ball_pickup(world, 0, lateral, centring))
 
     trials = [(seed, lateral) for seed in range(1, 5) for lateral in (0.02, -0.02)]
     centred = [picked(seed, lateral, True) for seed, lateral in trials]
