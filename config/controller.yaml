@@ -74,10 +74,15 @@ impedance:
   # center_on_contact commands (the ball task at the front plate): while -Fx >= min_force (N) and
   # before the command's motion, tool y moves at gain (m/s per N m) times Tz past deadband (N m),
   # at most max_speed (m/s). benchmarks/ball_pickup_reach.py --center-on-contact measured them.
+  # The rest place leads the tool sideways by at most max_lead (m): against the drawer's side
+  # wall the hand presses with at most stiffness x max_lead (6 N), not a spring wound up while
+  # the torque lasts (13-18 N, whose friction held the lift: ball seed 5, session 20). 0.02 m is
+  # the lag of the free hand centring at max_speed (max_speed x damping / stiffness, 1.7 cm).
   contact_center_gain: 0.5
   contact_center_min_force: 6.0
   contact_center_deadband: 0.01
   contact_center_max_speed: 0.05
+  contact_center_max_lead: 0.02
 
 ball_servo:
   xy_gain: 1.0               # 1/s, horizontal servo of the tool over the ball

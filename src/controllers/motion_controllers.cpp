@@ -95,7 +95,18 @@ ControlResult ImpedanceController::compute(const RobotState& state, const Vector
     const double v = std::clamp(
         params_.contact_center_gain * deadband(wrench[5], params_.contact_center_deadband),
         -params_.contact_center_max_speed, params_.contact_center_max_speed);
-    anchor_.translation() += state.tool.linear().col(1) * (v * dt);
+    // The rest place leads the hand sideways by at most contact_center_max_lead: a hand against
+    // something beside it (the drawer's side wall) then presses on it with at most the stiffness
+    // times that, instead of a spring wound up for as long as the torque lasts, whose friction
+    // on the wall holds the lift (ball seed 5, session 20). A lead the hand already has (a push)
+    // is kept, only not grown.
+    const Eigen::Vector3d lateral = state.tool.linear().col(1);
+    const double lead = lateral.dot(anchor_.translation() - state.tool.translation());
+    const double cap = params_.contact_center_max_lead;
+    double step = v * dt;
+    step = step > 0.0 ? std::max(0.0, std::min(step, cap - lead))
+                      : std::min(0.0, std::max(step, -cap - lead));
+    anchor_.translation() += lateral * step;
   }
   ControlResult out;
   out.twist = toBaseAxes(state.tool.linear(), toolFrameTwist(state, wrench, now));

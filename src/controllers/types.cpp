@@ -106,6 +106,7 @@ std::string validateParams(const CoreParams& p) {
       positive("impedance/contact_center_min_force", p.impedance.contact_center_min_force),
       non_negative("impedance/contact_center_deadband", p.impedance.contact_center_deadband),
       positive("impedance/contact_center_max_speed", p.impedance.contact_center_max_speed),
+      positive("impedance/contact_center_max_lead", p.impedance.contact_center_max_lead),
       non_negative("ball_servo/xy_gain", p.ball.xy_gain),
       non_negative("ball_servo/orientation_gain", p.ball.orientation_gain),
       positive("ball_servo/max_xy_speed", p.ball.max_xy_speed),

@@ -27,7 +27,9 @@ struct ControlResult {
 // the lateral rest place moves at contact_center_gain * Tz: a ball pressed against the front plate
 // off the hand's axis twists the hand about tool z (Tz > 0 for a contact at tool +y), and the hand
 // slides toward it until the torque vanishes, the ball between the middle fingers. Once the
-// motion starts the hand carries the contact, and its torque no longer tells an offset.
+// motion starts the hand carries the contact, and its torque no longer tells an offset. The rest
+// place never leads the tool sideways by more than contact_center_max_lead, so a hand blocked
+// beside it (a side wall) presses there with a bounded force.
 // Times (activate's and compute's now) are seconds on the caller's clock.
 class ImpedanceController {
  public:

@@ -58,11 +58,13 @@ struct ImpedanceParams {
   double center_window = 0.05;  // m
   // center_on_contact: while -Fx >= contact_center_min_force (and before the command's motion),
   // the lateral rest place moves at contact_center_gain * Tz (past contact_center_deadband),
-  // capped at contact_center_max_speed.
+  // capped at contact_center_max_speed, and leads the tool sideways by at most
+  // contact_center_max_lead.
   double contact_center_gain = 0.5;        // m/s per N m
   double contact_center_min_force = 6.0;   // N
   double contact_center_deadband = 0.01;   // N m
   double contact_center_max_speed = 0.05;  // m/s
+  double contact_center_max_lead = 0.02;   // m
 };
 
 struct BallServoParams {

@@ -227,6 +227,7 @@ NodeConfig readConfig(const ros::NodeHandle& pnh) {
   p.get("impedance/contact_center_min_force", &k.impedance.contact_center_min_force);
   p.get("impedance/contact_center_deadband", &k.impedance.contact_center_deadband);
   p.get("impedance/contact_center_max_speed", &k.impedance.contact_center_max_speed);
+  p.get("impedance/contact_center_max_lead", &k.impedance.contact_center_max_lead);
   p.get("ball_servo/xy_gain", &k.ball.xy_gain);
   p.get("ball_servo/orientation_gain", &k.ball.orientation_gain);
   p.get("ball_servo/max_xy_speed", &k.ball.max_xy_speed);

@@ -139,14 +139,18 @@ namespace {
 // A ball pressed against the front plate ahead of the hand (base frame, fixed): the hand feels the
 // plate's push through it, -press_n along tool x, and the torque of that push about tool z, which
 // grows with the ball's lateral offset from the hand's axis (Tz = press_n * ball tool y).
-// Returns the ball's final lateral offset (tool y) and the tool's travel along its start y.
+// With a wall (travel along the start's tool y at which a stiff wall stops the hand; NAN: none)
+// the wall pushes back on the hand along tool y.
+// Returns the ball's final lateral offset (tool y), the tool's travel along its start y and the
+// wall's last push (tool y, N).
 struct PressRun {
   double ball_y = NAN;
   double tool_y = NAN;
+  double wall_force = 0.0;
 };
 
 PressRun pressBall(bool center_on_contact, double press_n, double ball_y, double seconds,
-                   double speed = 0.0, double motion_delay = 0.0) {
+                   double speed = 0.0, double motion_delay = 0.0, double wall_y = NAN) {
   auto kin = loadKinematics();
   oc::ControllerCore core(*kin, oc::CoreParams(), {});
   Inputs in;
@@ -171,6 +175,10 @@ PressRun pressBall(bool center_on_contact, double press_n, double ball_y, double
     in.wrench = oc::Vector6d::Zero();
     in.wrench[0] = -press_n;
     in.wrench[5] = press_n * (tool.inverse() * ball).y();
+    const double into_wall =
+        std::isnan(wall_y) ? 0.0 : std::copysign(1.0, wall_y) * (travel() - wall_y);
+    r.wall_force = into_wall > 0.0 ? -std::copysign(2e4 * into_wall, wall_y) : 0.0;  // 20 kN/m
+    in.wrench[1] = r.wall_force;
     const oc::TickOutput out = core.tick(in.at(k * dt));
     in.q += out.qdot * dt;
   }
@@ -205,4 +213,18 @@ TEST(CenterOnContact, StopsOnceTheMotionStarts) {
   EXPECT_GT(r.tool_y, 5e-3);  // it did move during the delay
   EXPECT_LT(r.tool_y, 0.015 + 1e-3);
   EXPECT_GT(r.ball_y, 0.014);
+}
+
+TEST(CenterOnContact, PressesABoundedForceOnAWallBesideTheHand) {
+  // The ball 3 cm off keeps the torque on, the wall stops the hand after 5 mm: the rest place
+  // leads the hand by at most contact_center_max_lead, so the wall takes at most about
+  // stiffness x lead (300 N/m x 0.02 m = 6 N) plus the compliance's deadband (1 N), however long
+  // the push lasts (unbounded, 0.05 m/s for 5 s would wind the spring up by 25 cm: 75 N).
+  for (double side : {1.0, -1.0}) {
+    const PressRun r = pressBall(true, 8.0, side * 0.03, 5.0, 0.0, 0.0, side * 0.005);
+    EXPECT_NEAR(r.tool_y, side * 0.005, 1e-3) << side;
+    EXPECT_GT(std::abs(r.wall_force), 4.0) << side;  // it does press: the centring acted
+    EXPECT_LT(std::abs(r.wall_force), 0.02 * 300.0 + 1.0 + 0.5) << side;
+    EXPECT_LT(r.wall_force * side, 0.0) << side;  // the wall pushes the hand back
+  }
 }
