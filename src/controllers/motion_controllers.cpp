@@ -30,6 +30,8 @@ void ImpedanceController::activate(const CommandSpec& cmd, const RobotState& sta
   anchor_ = state.tool;
   activated_at_ = now;
   last_compute_ = now;
+  centred_ = 0.0;
+  centring_released_ = false;
   for (int i = 0; i < 6; ++i)
     stiffness_[i] = cmd.stiffness[i] > 0.0 ? cmd.stiffness[i] : params_.default_stiffness[i];
 }
@@ -107,6 +109,18 @@ ControlResult ImpedanceController::compute(const RobotState& state, const Vector
     step = step > 0.0 ? std::max(0.0, std::min(step, cap - lead))
                       : std::min(0.0, std::max(step, -cap - lead));
     anchor_.translation() += lateral * step;
+    centred_ += step;
+  }
+  // Once the motion starts the centring is over: the rest place gives back the lead it still has
+  // from the centring (at most what the centring added), so the lift does not carry a spring
+  // pressing sideways on what the hand could not enter; a wall's friction would hold the lift.
+  if (cmd_.center_on_contact && !centring_released_ && speedAt(now) > 0.0) {
+    centring_released_ = true;
+    const Eigen::Vector3d lateral = state.tool.linear().col(1);
+    const double lead = lateral.dot(anchor_.translation() - state.tool.translation());
+    const double back =
+        centred_ > 0.0 ? std::clamp(lead, 0.0, centred_) : std::clamp(lead, centred_, 0.0);
+    anchor_.translation() -= lateral * back;
   }
   ControlResult out;
   out.twist = toBaseAxes(state.tool.linear(), toolFrameTwist(state, wrench, now));

@@ -29,7 +29,8 @@ struct ControlResult {
 // slides toward it until the torque vanishes, the ball between the middle fingers. Once the
 // motion starts the hand carries the contact, and its torque no longer tells an offset. The rest
 // place never leads the tool sideways by more than contact_center_max_lead, so a hand blocked
-// beside it (a side wall) presses there with a bounded force.
+// beside it (a side wall) presses there with a bounded force, and when the motion starts it gives
+// back what lead the centring left, so the lift carries no sideways spring.
 // Times (activate's and compute's now) are seconds on the caller's clock.
 class ImpedanceController {
  public:
@@ -47,7 +48,9 @@ class ImpedanceController {
   ImpedanceParams params_;
   CommandSpec cmd_;
   double activated_at_ = 0.0;
-  double last_compute_ = 0.0;  // the previous compute's now: integrates center_on_contact
+  double last_compute_ = 0.0;       // the previous compute's now: integrates center_on_contact
+  double centred_ = 0.0;            // m, center_on_contact's lateral moves of the rest place so far
+  bool centring_released_ = false;  // the motion has started and the centring's lead is given back
   Vector6d stiffness_ = Vector6d::Zero();
   Eigen::Isometry3d anchor_ = Eigen::Isometry3d::Identity();
 };

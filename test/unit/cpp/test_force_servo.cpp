@@ -228,3 +228,15 @@ TEST(CenterOnContact, PressesABoundedForceOnAWallBesideTheHand) {
     EXPECT_LT(r.wall_force * side, 0.0) << side;  // the wall pushes the hand back
   }
 }
+
+TEST(CenterOnContact, TheLiftCarriesNoSidewaysSpringIntoAWall) {
+  // As above with a lift (0.03 m/s along tool -z) after a 1.5 s squeeze: once it rises, the rest
+  // place gives back the centring's lead, and the wall keeps at most what the compliance's 1 N
+  // deadband leaves (kept, the lead would press 6-7 N, whose friction held the lift of ball
+  // seed 5, session 20)
+  for (double side : {1.0, -1.0}) {
+    const PressRun r = pressBall(true, 8.0, side * 0.03, 3.0, 0.03, 1.5, side * 0.005);
+    EXPECT_LT(std::abs(r.wall_force), 1.0 + 0.25) << side;
+    EXPECT_LT(std::abs(r.tool_y), 0.005 + 1e-3) << side;
+  }
+}
