@@ -40,6 +40,10 @@ double ImpedanceController::speedAt(double now) const {
   return now - activated_at_ >= cmd_.motion_delay ? cmd_.speed : 0.0;
 }
 
+double ImpedanceController::lateralLead(const RobotState& state) const {
+  return state.tool.linear().col(1).dot(anchor_.translation() - state.tool.translation());
+}
+
 Vector6d ImpedanceController::toolFrameTwist(const RobotState& state, const Vector6d& wrench,
                                              double now) const {
   const Eigen::Matrix3d R = state.tool.linear();
@@ -102,13 +106,12 @@ ControlResult ImpedanceController::compute(const RobotState& state, const Vector
     // times that, instead of a spring wound up for as long as the torque lasts, whose friction
     // on the wall holds the lift (ball seed 5, session 20). A lead the hand already has (a push)
     // is kept, only not grown.
-    const Eigen::Vector3d lateral = state.tool.linear().col(1);
-    const double lead = lateral.dot(anchor_.translation() - state.tool.translation());
+    const double lead = lateralLead(state);
     const double cap = params_.contact_center_max_lead;
     double step = v * dt;
     step = step > 0.0 ? std::max(0.0, std::min(step, cap - lead))
                       : std::min(0.0, std::max(step, -cap - lead));
-    anchor_.translation() += lateral * step;
+    anchor_.translation() += state.tool.linear().col(1) * step;
     centred_ += step;
   }
   // Once the motion starts the centring is over: the rest place gives back the lead it still has
@@ -116,11 +119,10 @@ ControlResult ImpedanceController::compute(const RobotState& state, const Vector
   // pressing sideways on what the hand could not enter; a wall's friction would hold the lift.
   if (cmd_.center_on_contact && !centring_released_ && speedAt(now) > 0.0) {
     centring_released_ = true;
-    const Eigen::Vector3d lateral = state.tool.linear().col(1);
-    const double lead = lateral.dot(anchor_.translation() - state.tool.translation());
+    const double lead = lateralLead(state);
     const double back =
         centred_ > 0.0 ? std::clamp(lead, 0.0, centred_) : std::clamp(lead, centred_, 0.0);
-    anchor_.translation() -= lateral * back;
+    anchor_.translation() -= state.tool.linear().col(1) * back;
   }
   ControlResult out;
   out.twist = toBaseAxes(state.tool.linear(), toolFrameTwist(state, wrench, now));

@@ -45,6 +45,8 @@ class ImpedanceController {
   double speedAt(double now) const;
 
  private:
+  // How far the rest place is ahead of the tool along tool y (m).
+  double lateralLead(const RobotState& state) const;
   ImpedanceParams params_;
   CommandSpec cmd_;
   double activated_at_ = 0.0;
