@@ -165,6 +165,24 @@ def test_controller_workspace_box(master):
     )
 
 
+def test_controller_detector_name(master):
+    # A relative name never equals the detector's resolved name on its acks: every lockstep
+    # frame would wait out detection_wait_timeout instead of starting.
+    rosrun = shutil.which("rosrun")
+    refuses(
+        master,
+        [
+            rosrun,
+            "online_behavior_selection",
+            "controller_node",
+            "__name:=controller_detector",
+            "_lockstep_detections_from:=ball_detector",
+        ],
+        "/controller_detector/lockstep_detections_from",
+        "= ball_detector",
+    )
+
+
 def test_safety_envelope_file(master, tmp_path):
     envelope = yaml.safe_load((ROOT / "config" / "safety.yaml").read_text())
     envelope["max_contact_force"] = -3.0
@@ -186,10 +204,6 @@ def test_the_helper_fails_when_a_node_starts(master):
         refuses(master, [sys.executable, "-c", "print('fine')"], "fine")
 
 
-if __name__ == "__main__":
-    sys.exit(pytest.main([__file__, "-q"] + os.sys.argv[1:]))
-
-
 def test_simulator_parameter(master):
     line = refuses(
         master,
@@ -199,3 +213,7 @@ def test_simulator_parameter(master):
         "'soon'",
     )
     assert "must be a number" in line
+
+
+if __name__ == "__main__":
+    sys.exit(pytest.main([__file__, "-q"] + os.sys.argv[1:]))

@@ -18,6 +18,7 @@
 #include <diagnostic_msgs/DiagnosticArray.h>
 #include <geometry_msgs/WrenchStamped.h>
 #include <nodelet/nodelet.h>
+#include <ros/names.h>
 #include <ros/ros.h>
 #include <sensor_msgs/CameraInfo.h>
 #include <sensor_msgs/Image.h>
@@ -280,6 +281,14 @@ NodeConfig readConfig(const ros::NodeHandle& pnh) {
   if (!(c.detection_wait_timeout > 0.0 && c.detection_wait_timeout <= 10.0))
     throw bad("detection_wait_timeout", std::to_string(c.detection_wait_timeout),
               "must be in (0, 10] s");
+  // Compared with the frame_id of the detector's acks, which is its resolved node name: a
+  // relative or malformed name would never match, and every frame would wait out the timeout.
+  std::string name_error;
+  if (!c.lockstep_detections_from.empty() &&
+      (c.lockstep_detections_from.front() != '/' ||
+       !ros::names::validate(c.lockstep_detections_from, name_error)))
+    throw bad("lockstep_detections_from", c.lockstep_detections_from,
+              "must be the detector's global node name (e.g. /ball_detector) or empty");
   const std::string core_error = oc::validateParams(c.core);
   if (!core_error.empty()) throw ParamError("parameter " + pnh.getNamespace() + "/" + core_error);
   return c;
