@@ -30,6 +30,19 @@ robot:
   start_jitter: 0.04
   joint_move_speed: 0.5    # rad/s of /wam/joint_move and /wam/go_home (largest joint)
   velocity_limit: 1.5      # rad/s, commands are clamped to it (counted)
+  # What a /wam/jnt_vel_cmd stream drives (doc/simulation.md, Arm servo). position: the
+  # commanded velocity integrated into a position reference that kp/kd above track (every
+  # committed run so far). velocity_loop: the real driver's, wam_node -> Wam::trackReferenceSignal
+  # -> jvController1 (a PD on the low-passed joint velocity) -> jvController2 (a first-order
+  # low-pass on its torque), plus gravity compensation; it has no position term, so a pushed arm
+  # gives way and stays where it was pushed. Holding and joint moves use kp/kd in both.
+  stream_servo: position
+  velocity_loop:           # libbarrett config/wam7w.conf, joint_velocity_control/_filter
+    kp: [42.0, 42.0, 18.0, 18.0, 3.0, 3.0, 3.0]        # N·m·s/rad (ki is 0 there)
+    kd: [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.1]            # N·m·s²/rad
+    torque_limit: [25.0, 20.0, 15.0, 15.0, 5.0, 5.0, 5.0]       # N·m, control_signal_limit
+    torque_filter_omega: [180.0, 180.0, 56.0, 56.0, 10.0, 30.0, 3.0]  # rad/s, jvController2
+    velocity_filter_omega: 180.0                        # rad/s, joint_velocity_filter
 hand:
   finger_count: 4
   finger_spacing: 0.0225

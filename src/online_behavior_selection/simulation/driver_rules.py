@@ -7,7 +7,8 @@
 - joint_move / go_home move at a bounded speed to a target and hold it; hold_joint_pos(false)
   releases the arm to gravity compensation only.
 
-The world asks `reference(t, q)` every physics step for (q_ref, qd_ref, free).
+The world asks `reference(t, q)` every physics step for (q_ref, qd_ref, free), and `streaming`
+for which of the driver's servos tracks it.
 """
 
 import math
@@ -110,3 +111,8 @@ class DriverRules:
     @property
     def moving(self):
         return self.mode == "move"
+
+    @property
+    def streaming(self):
+        """A velocity stream drives the arm (the real driver's velocity loop, not its hold)."""
+        return self.mode == "stream"

@@ -697,7 +697,7 @@ class WamSim:
             t = w.time
             self._apply_pending(t)
             q_ref, qd_ref, free = self.rules.reference(t, w.arm_q(), self.dt)
-            w.set_arm_reference(q_ref, qd_ref, free)
+            w.set_arm_reference(q_ref, qd_ref, free, self.rules.streaming)
             effects = self.scenario.step(t, contacts) if self.scenario else None
             w.step(effects.external if effects else ())
             t = w.time

@@ -466,6 +466,11 @@ class World:
         self.q_ref = np.zeros(ARM_JOINTS)
         self.qd_ref = np.zeros(ARM_JOINTS)
         self.arm_free = False
+        self.arm_streaming = False
+        # the position servo's gains, switched off while the velocity loop drives the arm
+        self.servo_gain = m.actuator_gainprm[self.arm_act].copy()
+        self.servo_bias = m.actuator_biasprm[self.arm_act].copy()
+        self.velocity_loop = params.robot.velocity_loop
         self.reset()
 
     # -- state ---------------------------------------------------------------------------
@@ -478,17 +483,47 @@ class World:
         self.q_ref = q.copy()
         self.qd_ref[:] = 0.0
         d.ctrl[self.arm_act] = q
+        self._use_position_servo(True)
+        self.loop_velocity = np.zeros(ARM_JOINTS)  # libbarrett's jvFilter output
+        self.loop_error = None  # last velocity error (for the D term), None: loop not running
+        self.loop_torque = np.zeros(ARM_JOINTS)  # jvController2's output
         mujoco.mj_forward(m, d)
 
     @property
     def time(self):
         return self.data.time
 
-    def set_arm_reference(self, q_ref, qd_ref, free=False):
-        """Joint position/velocity the servo tracks; free=True: gravity compensation only."""
+    def set_arm_reference(self, q_ref, qd_ref, free=False, streaming=False):
+        """Joint position/velocity the servo tracks; free=True: gravity compensation only.
+
+        streaming: a velocity stream drives the arm. With robot.stream_servo velocity_loop the
+        driver's velocity loop then tracks qd_ref alone (q_ref is not used); otherwise, and when
+        not streaming, the position servo tracks q_ref with the feed-forward of qd_ref.
+        """
         self.q_ref = np.clip(np.asarray(q_ref, float), self.arm_range[:, 0], self.arm_range[:, 1])
         self.qd_ref = np.asarray(qd_ref, float)
         self.arm_free = free
+        self.arm_streaming = streaming and self.params.robot.stream_servo == "velocity_loop"
+
+    def _use_position_servo(self, on):
+        m = self.model
+        m.actuator_gainprm[self.arm_act] = self.servo_gain if on else 0.0
+        m.actuator_biasprm[self.arm_act] = self.servo_bias if on else 0.0
+
+    def _velocity_loop_torque(self, dt):
+        """libbarrett's jvController1 (PD on the filtered velocity) and jvController2 (low-pass)."""
+        c = self.velocity_loop
+        error = self.qd_ref - self.loop_velocity
+        rate = np.zeros(ARM_JOINTS) if self.loop_error is None else (error - self.loop_error) / dt
+        self.loop_error = error
+        command = np.clip(
+            np.asarray(c.kp) * error + np.asarray(c.kd) * rate,
+            -np.asarray(c.torque_limit),
+            np.asarray(c.torque_limit),
+        )
+        alpha = np.asarray(c.torque_filter_omega) * dt
+        self.loop_torque += alpha * (command - self.loop_torque)
+        return self.loop_torque
 
     def set_inflation(self, value):
         self.inflation_target = float(np.clip(value, 0.0, 1.0))
@@ -504,14 +539,28 @@ class World:
         """Advance one timestep. external: (body id, force[3], torque[3]) in world, this step."""
         m, d = self.model, self.data
         dt = m.opt.timestep
-        if self.arm_free:
+        # the driver filters the measured joint velocity in every mode (Wam's jvFilter)
+        self.loop_velocity += (
+            self.velocity_loop.velocity_filter_omega * dt * (self.arm_qd() - self.loop_velocity)
+        )
+        if self.arm_streaming:
+            if self.loop_error is None:  # the stream starts: the position servo lets go
+                self._use_position_servo(False)
+                self.loop_torque[:] = 0.0
             d.ctrl[self.arm_act] = d.qpos[self.arm_qpos]
-            qd_ff = np.zeros(ARM_JOINTS)
+            servo_torque = self._velocity_loop_torque(dt)
         else:
-            d.ctrl[self.arm_act] = self.q_ref
-            qd_ff = self.qd_ref
+            if self.loop_error is not None:  # back to holding / moving on the position servo
+                self._use_position_servo(True)
+                self.loop_error = None
+            if self.arm_free:
+                d.ctrl[self.arm_act] = d.qpos[self.arm_qpos]
+                servo_torque = 0.0
+            else:
+                d.ctrl[self.arm_act] = self.q_ref
+                servo_torque = self.arm_kd * self.qd_ref  # velocity feed-forward
         d.qfrc_applied[:] = 0.0
-        d.qfrc_applied[self.arm_dof] = self.gravity_torque() + self.arm_kd * qd_ff
+        d.qfrc_applied[self.arm_dof] = self.gravity_torque() + servo_torque
         step = self.params.hand.inflation_rate * dt
         self.inflation += float(np.clip(self.inflation_target - self.inflation, -step, step))
         d.ctrl[self.finger_act] = self.inflation * self.params.hand.curl_at_full_inflation

@@ -43,7 +43,18 @@ def load_world_params(path=DEFAULT_WORLD_FILE):
         start_jitter=s.number("start_jitter", 0.0, 0.5),
         joint_move_speed=s.number("joint_move_speed", 0.01, 3.0),
         velocity_limit=s.number("velocity_limit", 0.01, 10.0),
+        stream_servo=s.choice("stream_servo", {"position", "velocity_loop"}),
     )
+    v = s.section("velocity_loop")
+    p.robot.velocity_loop = SimpleNamespace(
+        kp=v.vector("kp", n, 0.0, 1e4),
+        kd=v.vector("kd", n, 0.0, 100.0),
+        torque_limit=v.vector("torque_limit", n, 0.0, 1e3),
+        # the filters are integrated explicitly at the physics step: omega * timestep < 1
+        torque_filter_omega=v.vector("torque_filter_omega", n, 0.1, 0.5 / p.physics.timestep),
+        velocity_filter_omega=v.number("velocity_filter_omega", 0.1, 0.5 / p.physics.timestep),
+    )
+    v.finish()
     s.finish()
 
     s = root.section("hand")

@@ -29,6 +29,7 @@ def write_variant(tmp_path, section, key, value):
         ("physics", "timestep", 0.5, "0.5"),
         ("physics", "timestep", "fast", "'fast'"),
         ("robot", "kp", [1.0, 2.0], "[1.0, 2.0]"),
+        ("robot", "stream_servo", "torque", "'torque'"),
         ("hand", "finger_count", 2.5, "2.5"),
         ("camera", "width", 0, "0"),
         ("balls", "colour", "green", "'green'"),
@@ -91,3 +92,12 @@ def test_each_task_places_its_balls_within_its_own_distance_of_the_plate():
             for xy in WorldLayout(params, task, seed).balls_xy
         )
         assert reach - 0.02 < farthest <= reach + 1e-9, (task, farthest)
+
+
+def test_a_velocity_loop_filter_too_fast_for_the_timestep_is_refused(tmp_path):
+    data = yaml.safe_load(pathlib.Path(DEFAULT_WORLD_FILE).read_text())
+    data["robot"]["velocity_loop"]["velocity_filter_omega"] = 400.0  # x 2 ms > 0.5
+    path = tmp_path / "world.yaml"
+    path.write_text(yaml.safe_dump(data))
+    with pytest.raises(ParamError, match=r"'robot\.velocity_loop\.velocity_filter_omega' = 400"):
+        load_world_params(path)
