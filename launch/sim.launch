@@ -9,6 +9,7 @@
   <arg name="realtime" default="false" doc="false: lockstep (tests, evaluation); true: wall clock"/>
   <arg name="rviz" default="false"/>
   <arg name="record" default="" doc="bag file to record to ('' = none)"/>
+  <arg name="world" default="$(find online_behavior_selection)/config/sim/world.yaml" doc="the simulator's world parameter file"/>
   <arg name="vision_model" default=""/>
   <arg name="restartable" default="false" doc="true: the supervisor respawns and the controller is a nodelet in /nodelet_manager whose loader respawns (process-fault scenarios)"/>
   <arg name="safety" default="$(find online_behavior_selection)/config/safety.yaml"/>
@@ -32,6 +33,7 @@
     <arg name="seed" value="$(arg seed)"/>
     <arg name="realtime" value="$(arg realtime)"/>
     <arg name="record" value="$(arg record)"/>
+    <arg name="world" value="$(arg world)"/>
   </include>
 
   <!-- the package's nodes, as on the real WAM (wam.launch) -->

@@ -9,6 +9,7 @@
   <arg name="lockstep_nodes" default="[]"/>      <!-- YAML list of node names that ack -->
   <arg name="duration" default="0.0"/>           <!-- s of sim time, 0: until shutdown -->
   <arg name="record" default=""/>                <!-- bag file to record to, empty: none -->
+  <arg name="world" default="$(find online_behavior_selection)/config/sim/world.yaml"/>  <!-- world parameter file -->
 
   <param name="/use_sim_time" value="true"/>
   <param name="robot_description" textfile="$(find online_behavior_selection)/urdf/wam7_softhand.urdf"/>
@@ -22,6 +23,7 @@
     <param name="realtime" value="$(arg realtime)"/>
     <param name="camera_rate" value="$(arg camera_rate)"/>
     <param name="duration" value="$(arg duration)"/>
+    <param name="world_file" value="$(arg world)"/>
     <rosparam param="lockstep_nodes" subst_value="true">$(arg lockstep_nodes)</rosparam>
   </node>
 

@@ -90,7 +90,7 @@ def _wait_for_param(name, timeout):
     raise TimeoutError(f"ROS parameter {name} not set within {timeout:.0f} s")
 
 
-def _launch_args(task, method, condition, seed, bag):
+def _launch_args(task, method, condition, seed, bag, world=None):
     from ..simulation.scenario import launch_requirements, load_scenario
 
     needs = launch_requirements(load_scenario(scenario_file(task, condition)))
@@ -104,11 +104,17 @@ def _launch_args(task, method, condition, seed, bag):
     ]
     if bag:
         args.append(f"record:={bag}")
+    if world:
+        args.append(f"world:={world}")
     return args
 
 
-def run_episode(task, method, condition, seed, sim_timeout=None, bag=None, log_dir=None):
-    """Run one episode in this process; returns the record (dict)."""
+def run_episode(
+    task, method, condition, seed, sim_timeout=None, bag=None, log_dir=None, world=None
+):
+    """Run one episode in this process; returns the record (dict).
+
+    world: a world parameter file instead of config/sim/world.yaml (an experiment's variant)."""
     sim_timeout = sim_timeout or DEFAULT_SIM_TIMEOUT[task]
     port = free_port()
     os.environ["ROS_MASTER_URI"] = f"http://127.0.0.1:{port}"
@@ -116,7 +122,7 @@ def run_episode(task, method, condition, seed, sim_timeout=None, bag=None, log_d
     log_dir.mkdir(parents=True, exist_ok=True)
     os.environ["ROS_LOG_DIR"] = str(log_dir)
     cmd = ["roslaunch", "-p", str(port), "--screen", "online_behavior_selection", "sim.launch"]
-    cmd += _launch_args(task, method, condition, seed, bag)
+    cmd += _launch_args(task, method, condition, seed, bag, world)
     started = time.time()
     log_file = open(log_dir / "roslaunch.log", "wb")
     launch = subprocess.Popen(
@@ -132,6 +138,7 @@ def run_episode(task, method, condition, seed, sim_timeout=None, bag=None, log_d
         "started": datetime.datetime.now(datetime.UTC).isoformat(timespec="seconds"),
         "host": platform.node(),
         "source_revision": source_revision(),
+        "world_file": str(world) if world else None,  # None: config/sim/world.yaml
         "log_dir": str(log_dir),
     }
     try:
@@ -340,6 +347,9 @@ def main(argv=None):
     ap.add_argument("--bag", action="store_true", help="record a bag next to the record")
     ap.add_argument("--plot", action="store_true", help="write a belief-over-time PNG")
     ap.add_argument("--print-timeline", action="store_true")
+    ap.add_argument(
+        "--world", default=None, help="world parameter file (default config/sim/world.yaml)"
+    )
     a = ap.parse_args(argv)
 
     def _terminate(signum, _frame):
@@ -352,12 +362,23 @@ def main(argv=None):
             f"episode: error: --condition {a.condition}: no scenario file {scen}", file=sys.stderr
         )
         return 2
+    world = None
+    if a.world:
+        from ..simulation.params import ParamError
+        from ..simulation.world_params import load_world_params
+
+        world = pathlib.Path(a.world).resolve()
+        try:
+            load_world_params(world)  # refused here in one line, not in the simulator's log
+        except ParamError as exc:
+            print(f"episode: error: --world: {exc}", file=sys.stderr)
+            return 2
     path = trial_path(a.out, a.task, a.method, a.condition, a.seed)
     bag = str(path.with_suffix(".bag")) if a.bag else None
     log_dir = path.parent / f"logs_seed_{a.seed:05d}"
     if log_dir.exists():
         shutil.rmtree(log_dir)
-    record = run_episode(a.task, a.method, a.condition, a.seed, a.sim_timeout, bag, log_dir)
+    record = run_episode(a.task, a.method, a.condition, a.seed, a.sim_timeout, bag, log_dir, world)
     if a.plot and record["status"] == "finished":
         png = plot_belief(record, path.with_name(path.stem + "_belief.png"))
         record["belief_plot"] = str(png) if png else None
