@@ -139,48 +139,27 @@ def test_world_file(master, tmp_path):
     )
 
 
-def test_controller_parameter(master):
-    rosrun = shutil.which("rosrun")
-    refuses(
-        master,
-        [rosrun, "online_behavior_selection", "controller_node", "__name:=controller", "_rate:=-5"],
-        "/controller/rate",
-        "-5",
-    )
-
-
-def test_controller_workspace_box(master):
-    rosrun = shutil.which("rosrun")
-    refuses(
-        master,
-        [
-            rosrun,
-            "online_behavior_selection",
-            "controller_node",
-            "__name:=controller_box",
+@pytest.mark.parametrize(
+    "node_name, assignment, must_contain",
+    [
+        ("controller", "_rate:=-5", ["/controller/rate", "-5"]),
+        (
+            "controller_box",
             "_workspace/max:=[1.0, 2.0]",
-        ],
-        "/controller_box/workspace/max",
-        "must be a list of 3 numbers",
-    )
-
-
-def test_controller_detector_name(master):
-    # A relative name never equals the detector's resolved name on its acks: every lockstep
-    # frame would wait out detection_wait_timeout instead of starting.
-    rosrun = shutil.which("rosrun")
-    refuses(
-        master,
-        [
-            rosrun,
-            "online_behavior_selection",
-            "controller_node",
-            "__name:=controller_detector",
+            ["/controller_box/workspace/max", "must be a list of 3 numbers"],
+        ),
+        # A relative name never equals the detector's resolved name on its acks: every
+        # lockstep frame would wait out detection_wait_timeout instead of starting.
+        (
+            "controller_detector",
             "_lockstep_detections_from:=ball_detector",
-        ],
-        "/controller_detector/lockstep_detections_from",
-        "= ball_detector",
-    )
+            ["/controller_detector/lockstep_detections_from", "= ball_detector"],
+        ),
+    ],
+)
+def test_controller_parameter(master, node_name, assignment, must_contain):
+    cmd = [shutil.which("rosrun"), "online_behavior_selection", "controller_node"]
+    refuses(master, cmd + [f"__name:={node_name}", assignment], *must_contain)
 
 
 def test_safety_envelope_file(master, tmp_path):
