@@ -13,6 +13,7 @@ any); the drawer slides along x.
 """
 
 import math
+import types
 import xml.etree.ElementTree as ET
 
 import mujoco
@@ -470,7 +471,18 @@ class World:
         # the position servo's gains, switched off while the velocity loop drives the arm
         self.servo_gain = m.actuator_gainprm[self.arm_act].copy()
         self.servo_bias = m.actuator_biasprm[self.arm_act].copy()
-        self.velocity_loop = params.robot.velocity_loop
+        # libbarrett's velocity loop (robot.stream_servo velocity_loop), as per-joint arrays
+        # and per-step filter factors; None: streams drive the position servo
+        self.velocity_loop = None
+        if params.robot.stream_servo == "velocity_loop":
+            c, dt = params.robot.velocity_loop, m.opt.timestep
+            self.velocity_loop = types.SimpleNamespace(
+                kp=np.array(c.kp),
+                kd=np.array(c.kd),
+                torque_limit=np.array(c.torque_limit),
+                torque_alpha=np.array(c.torque_filter_omega) * dt,
+                velocity_alpha=c.velocity_filter_omega * dt,
+            )
         self.reset()
 
     # -- state ---------------------------------------------------------------------------
@@ -503,7 +515,7 @@ class World:
         self.q_ref = np.clip(np.asarray(q_ref, float), self.arm_range[:, 0], self.arm_range[:, 1])
         self.qd_ref = np.asarray(qd_ref, float)
         self.arm_free = free
-        self.arm_streaming = streaming and self.params.robot.stream_servo == "velocity_loop"
+        self.arm_streaming = streaming and self.velocity_loop is not None
 
     def _use_position_servo(self, on):
         m = self.model
@@ -516,13 +528,8 @@ class World:
         error = self.qd_ref - self.loop_velocity
         rate = np.zeros(ARM_JOINTS) if self.loop_error is None else (error - self.loop_error) / dt
         self.loop_error = error
-        command = np.clip(
-            np.asarray(c.kp) * error + np.asarray(c.kd) * rate,
-            -np.asarray(c.torque_limit),
-            np.asarray(c.torque_limit),
-        )
-        alpha = np.asarray(c.torque_filter_omega) * dt
-        self.loop_torque += alpha * (command - self.loop_torque)
+        command = np.clip(c.kp * error + c.kd * rate, -c.torque_limit, c.torque_limit)
+        self.loop_torque += c.torque_alpha * (command - self.loop_torque)
         return self.loop_torque
 
     def set_inflation(self, value):
@@ -539,10 +546,10 @@ class World:
         """Advance one timestep. external: (body id, force[3], torque[3]) in world, this step."""
         m, d = self.model, self.data
         dt = m.opt.timestep
-        # the driver filters the measured joint velocity in every mode (Wam's jvFilter)
-        self.loop_velocity += (
-            self.velocity_loop.velocity_filter_omega * dt * (self.arm_qd() - self.loop_velocity)
-        )
+        if self.velocity_loop is not None:  # the driver filters it in every mode (Wam's jvFilter)
+            self.loop_velocity += self.velocity_loop.velocity_alpha * (
+                self.arm_qd() - self.loop_velocity
+            )
         if self.arm_streaming:
             if self.loop_error is None:  # the stream starts: the position servo lets go
                 self._use_position_servo(False)

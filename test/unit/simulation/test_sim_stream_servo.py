@@ -14,7 +14,9 @@ PUSH_S = 0.6
 
 
 def streamed(params, servo, velocity, seconds, push_until=0.0):
-    """Stream `velocity` for `seconds` (after its ignored first message); the tool positions."""
+    """Stream `velocity` for `seconds` (after its ignored first message).
+
+    Returns the tool positions and joint velocities per step, the world and the driver rules."""
     params.robot.stream_servo = servo
     world = World(params, "drawer", seed=1)
     rules = DriverRules(
