@@ -45,8 +45,8 @@ def test_a_stream_of_zeros_holds_the_arm_still(params, servo):
 @pytest.mark.parametrize("servo", ["position", "velocity_loop"])
 def test_a_streamed_joint_velocity_is_tracked(params, servo):
     velocity = np.array([0.2, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0])
-    _, qd, _, _ = streamed(params, servo, velocity, 1.5)
-    settled = qd[-250:]  # the last 0.5 s
+    _, qd, world, _ = streamed(params, servo, velocity, 1.5)
+    settled = qd[-round(0.5 / world.model.opt.timestep) :]  # the last 0.5 s
     assert abs(settled[:, 0].mean() - 0.2) < 0.02
     assert np.max(np.abs(settled[:, 1:].mean(axis=0))) < 0.02
 
@@ -60,11 +60,12 @@ def test_the_position_servo_pulls_a_pushed_arm_back(params):
 def test_the_velocity_loop_gives_way_to_a_push_and_stays(params):
     # No position term: the pushed arm moves on and is not pulled back (libbarrett's jvController1
     # has ki = 0 on the WAM 7-DOF); what brings it back is the controller's next commands.
-    tool, qd, _, _ = streamed(params, "velocity_loop", np.zeros(ARM_JOINTS), 3.0, PUSH_S)
+    tool, qd, world, _ = streamed(params, "velocity_loop", np.zeros(ARM_JOINTS), 3.0, PUSH_S)
+    per_second = round(1.0 / world.model.opt.timestep)  # samples are one per physics step
     moved = np.linalg.norm(tool - tool[0], axis=1)
     assert moved[-1] > 0.1
-    assert abs(moved[-1] - moved[int(2.0 / 0.002)]) < 0.01  # still for the last second
-    assert np.max(np.abs(qd[-100:])) < 0.02
+    assert abs(moved[-1] - moved[2 * per_second]) < 0.01  # still for the last second
+    assert np.max(np.abs(qd[-per_second // 5 :])) < 0.02  # and at rest for the last 0.2 s
 
 
 def test_the_velocity_loop_hands_back_to_the_hold_when_the_stream_stops(params):
