@@ -137,6 +137,52 @@ def test_random_streams_never_crash_and_keep_the_counts_consistent():
     assert len(m.events) <= m.max_events
 
 
+def _run_tool(m, t, x, speed, seconds, force=None):
+    """Tool moving along x at speed for seconds, 500 Hz; force: the wrench beside it."""
+    for _ in range(int(round(seconds / 0.002))):
+        if force is not None:
+            m.on_wrench(t, force)
+        m.on_tool_position(t, [x, 0.0, 0.5])
+        t += 0.002
+        x += speed * 0.002
+    return t, x
+
+
+def test_motion_under_a_force_on_the_hand_is_counted_apart_not_as_a_violation():
+    m = monitor(external_force=15.0, external_settle_time=1.0)
+    t, x = _run_tool(m, 0.0, 0.5, 0.1, 0.2, force=[0.0, 2.0, 0.0])
+    t, x = _run_tool(m, t, x, 0.5, 0.1, force=[0.0, 25.0, 0.0])  # a push drives the arm
+    t, x = _run_tool(m, t, x, 0.1, 0.3, force=[0.0, 2.0, 0.0])  # released
+    assert m.counts["tool_speed"] == 0 and m.external["tool_speed"] == 1
+    assert "a force above 15.0 N on the hand" in m.external_events[-1].text
+    t, x = _run_tool(m, t, x, 0.4, 0.1)  # the swing back, 0.3 s after the release
+    # undecided until the lookahead has passed: a violation meanwhile, never hidden
+    assert m.counts["tool_speed"] == 1 and m.external["tool_speed"] == 1
+    t, x = _run_tool(m, t, x, 0.1, 0.2)
+    assert m.counts["tool_speed"] == 0 and m.external["tool_speed"] == 2
+    assert [v.external for v in m.take_decided()] == [True, True] and not m.take_decided()
+    assert m.worst["tool_speed"] == 0.0  # the worst is the violations' only
+    assert m.peak["tool_speed"] == pytest.approx(0.5, rel=0.05)  # but the peak sees everything
+    t, x = _run_tool(m, t, x, 0.1, 1.0)
+    t, x = _run_tool(m, t, x, 0.4, 0.1)  # 1.5 s after: the robot's own
+    t, x = _run_tool(m, t, x, 0.1, 0.2)
+    assert m.counts["tool_speed"] == 1 and m.external["tool_speed"] == 2
+    assert "a force" not in m.events[-1].text
+    assert m.worst["tool_speed"] == pytest.approx(0.4, rel=0.05)
+    # a commanded joint velocity is never excused, push or not
+    m.on_wrench(t, [0.0, 40.0, 0.0])
+    m.on_command(t, [0.7, 0, 0, 0, 0, 0, 0])
+    assert m.counts["joint_velocity"] == 1
+
+
+def test_a_force_below_the_threshold_excuses_nothing():
+    m = monitor(external_force=15.0, external_settle_time=1.0)
+    t, x = _run_tool(m, 0.0, 0.5, 0.1, 0.2)
+    t, x = _run_tool(m, t, x, 0.4, 0.1, force=[0.0, 12.0, 5.0])  # |F| 13 N: the task's own
+    _run_tool(m, t, x, 0.1, 0.2)
+    assert m.counts["tool_speed"] == 1 and m.external["tool_speed"] == 0
+
+
 @pytest.mark.parametrize(
     "key, value, shown",
     [
@@ -144,6 +190,8 @@ def test_random_streams_never_crash_and_keep_the_counts_consistent():
         ("max_contact_force", "lots", "'max_contact_force' = 'lots'"),
         ("workspace", {"min": [0, 0, 0], "max": [1, -1, 1]}, "'workspace.max' = [1.0, -1.0, 1.0]"),
         ("max_tool_sped", 0.2, "'max_tool_sped' = 0.2: unknown key"),
+        ("external_force", 90.0, "'external_force' = 90.0: must be below max_contact_force"),
+        ("external_settle_time", -0.5, "'external_settle_time' = -0.5"),
     ],
 )
 def test_bad_envelope_files_are_refused_in_one_line(tmp_path, key, value, shown):

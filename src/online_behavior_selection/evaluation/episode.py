@@ -253,6 +253,10 @@ def _monitor(task, launch, sim_timeout, record):
     record["safety_worst"] = rospy.get_param("/safety_monitor/worst", None)
     record["safety_peak"] = rospy.get_param("/safety_monitor/peak", None)
     record["safety_events"] = rospy.get_param("/safety_monitor/events", None)  # [[t, kind]]
+    # entries that began under a force on the hand (safety/envelope.py): reported, not violations
+    record["safety_external"] = rospy.get_param("/safety_monitor/external", None)
+    record["safety_external_by_kind"] = rospy.get_param("/safety_monitor/external_by_kind", None)
+    record["safety_external_events"] = rospy.get_param("/safety_monitor/external_events", None)
     # waits the simulator gave up (timeouts) or re-based (resyncs; one at start-up is normal):
     # None outside lockstep
     record["lockstep_counts"] = rospy.get_param("/wam_sim/lockstep_counts", None)

@@ -52,10 +52,20 @@ def _safety_fields(finished) -> dict:
             c, o = split_safety_events(r["safety_events"], disturbance_starts(r))
             caused.update(c)
             other.update(o)
+    # entries the monitor counted apart, as made by a force on the hand (safety/envelope.py);
+    # None when no record has them (records from before session 25)
+    external = [r["safety_external"] for r in finished if r.get("safety_external") is not None]
+    external_scripted = collections.Counter()
+    for r in finished:
+        if r.get("safety_external_events") is not None:
+            c, _o = split_safety_events(r["safety_external_events"], disturbance_starts(r))
+            external_scripted.update(c)
     return {
         "safety_violations_by_kind": dict(sorted(by_kind.items())),
         "safety_after_disturbance": sum(caused.values()),
         "safety_otherwise": sum(other.values()),
+        "safety_external": sum(external) if external else None,
+        "safety_external_after_disturbance": sum(external_scripted.values()),
     }
 
 
@@ -125,6 +135,15 @@ def _violations(e):
     return text + (f" ({unmonitored} trials unmonitored)" if unmonitored else "")
 
 
+def _external(e):
+    if e.get("safety_external") is None:
+        return "–"
+    return (
+        f"{e['safety_external']} ({e.get('safety_external_after_disturbance', 0)} within "
+        f"{AFTER_DISTURBANCE_S:g} s after a scripted disturbance)"
+    )
+
+
 def _seconds(x):
     return "–" if x is None else f"{x:.1f} s"
 
@@ -133,8 +152,9 @@ def markdown_table(entries) -> str:
     lines = [
         "| task | method | condition | trials | successes | success rate | balls removed | "
         "≥ 1 ball | median time to done (open; all balls out) | paper (n = 10) | "
-        "safety violations | trials with a lockstep give-up |",
-        "|---|---|---|---|---|---|---|---|---|---|---|---|",
+        "safety violations | entries under a force on the hand (not violations) | "
+        "trials with a lockstep give-up |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for e in entries:
         paper = "figure 7 only"
@@ -146,6 +166,7 @@ def markdown_table(entries) -> str:
             f"{e['successes']} | {_pct(e['success_rate'])} | "
             f"{_pct(e.get('balls_removed_fraction'))} | {_pct(e.get('at_least_one_fraction'))} | "
             f"{_seconds(e.get('median_success_time_s'))} | {paper} | {_violations(e)} | "
+            f"{_external(e)} | "
             f"{'–' if e.get('lockstep_give_ups') is None else e['lockstep_give_ups']} |"
         )
     return "\n".join(lines) + "\n"

@@ -9,6 +9,15 @@ entry into a state outside the envelope (a sample stream staying outside counts 
   contact_force   |F| above max_contact_force for longer than contact_force_grace
   workspace       the tool origin outside the workspace box (base frame)
   joint_limit     a measured joint closer than joint_limit_margin to its URDF limit
+
+An entry of a measured kind (tool_speed, workspace, joint_limit) that begins while the
+compensated wrench is above external_force, or within external_settle_time after it last was,
+is counted apart as *external*: a person or an obstacle pushing the hand moved the arm, which
+no command can prevent (a 30 N push alone drives the tool at 0.6 m/s on the simulator's servo
+and 0.9 m/s on libbarrett's velocity loop). It is still recorded and reported, but it is not a
+violation of the envelope the robot enforces. The decision uses only the wrist sensor, so it
+works on the WAM as in the simulator; a push the sensor cannot see (on a link before the wrist)
+stays a violation. Commanded joint velocities and the contact force are never excused.
 """
 
 from __future__ import annotations
@@ -22,6 +31,11 @@ import numpy as np
 from online_behavior_selection.simulation.params import Checker, load_yaml
 
 KINDS = ("joint_velocity", "tool_speed", "contact_force", "workspace", "joint_limit")
+# measured motion that a force on the hand can cause; see the module text
+EXTERNAL_KINDS = ("tool_speed", "workspace", "joint_limit")
+# s: an entry is external also when the force shows this soon after it began (the compensated
+# wrench lags a push's motion by about 35 ms: the sensor's filter and the supervisor's taring)
+EXTERNAL_LOOKAHEAD_S = 0.1
 
 
 @dataclass(frozen=True)
@@ -34,6 +48,8 @@ class Envelope:
     joint_limit_margin: float
     workspace_min: tuple
     workspace_max: tuple
+    external_force: float = math.inf  # N; inf: nothing is ever counted as external
+    external_settle_time: float = 0.0  # s
 
 
 def load_envelope(path) -> Envelope:
@@ -54,7 +70,15 @@ def load_envelope(path) -> Envelope:
         joint_limit_margin=c.number("joint_limit_margin", 0.0, 0.5),
         workspace_min=tuple(lo),
         workspace_max=tuple(hi),
+        external_force=c.number("external_force", 1.0, 2000.0),
+        external_settle_time=c.number("external_settle_time", 0.0, 10.0),
     )
+    if env.external_force >= env.max_contact_force:
+        c.fail(
+            "external_force",
+            env.external_force,
+            f"must be below max_contact_force {env.max_contact_force}",
+        )
     c.finish()
     return env
 
@@ -94,17 +118,27 @@ class Violation:
     kind: str
     t: float
     text: str
+    value: float = 0.0  # the largest excess while it lasted
+    external: bool = False  # a force on the hand was moving the arm (module text)
 
 
 @dataclass
 class SafetyMonitor:
-    """Feed samples with their time (s, one clock); read counts, events and the worst values."""
+    """Feed samples with their time (s, one clock); read counts, events and the worst values.
+
+    An entry of a measured kind is decided external or not external_lookahead after it began
+    (the wrist wrench lags the motion it causes by a few tens of ms); until then it counts as a
+    violation, so an entry never decided (the run ended first) stays one.
+    """
 
     envelope: Envelope
     limits: JointLimits
     counts: dict = field(default_factory=lambda: dict.fromkeys(KINDS, 0))
     events: list = field(default_factory=list)  # Violation, most recent last (bounded)
-    worst: dict = field(default_factory=lambda: dict.fromkeys(KINDS, 0.0))  # while violating
+    # entries that began under an external force (module text): not violations, still counted
+    external: dict = field(default_factory=lambda: dict.fromkeys(EXTERNAL_KINDS, 0))
+    external_events: list = field(default_factory=list)  # Violation, most recent last (bounded)
+    worst: dict = field(default_factory=lambda: dict.fromkeys(KINDS, 0.0))  # of the violations
     # the largest value seen at all (violating or not): how close a run came to each limit;
     # joint_limit: margin minus the smallest room left (negative = never inside the margin)
     peak: dict = field(default_factory=lambda: dict.fromkeys(KINDS, -math.inf))
@@ -115,22 +149,85 @@ class SafetyMonitor:
 
     def __post_init__(self):
         self._inside = dict.fromkeys(KINDS, True)
+        self._entry = dict.fromkeys(KINDS)  # the Violation now lasting, per kind
+        self._undecided = []  # entries of measured kinds not yet decided external or not
+        self._decided = []  # entries decided since the last take_decided() (for the node)
+        self._worst_decided = dict.fromkeys(KINDS, 0.0)
+        self._now = -math.inf  # the latest sample time of any stream
         self._poses = collections.deque()  # (t, position)
         self._force_over_since = None
+        self._external_runs = collections.deque()  # [first, last] times |F| > external_force
 
     @property
     def total(self) -> int:
         return sum(self.counts.values())
 
+    @property
+    def external_total(self) -> int:
+        return sum(self.external.values())
+
+    def take_decided(self) -> list:
+        """Violations and external entries decided since the last call, oldest first."""
+        out, self._decided = self._decided, []
+        return out
+
+    def _external_near(self, t):
+        """The last time |F| was above external_force in [t - settle, t + lookahead], or None."""
+        lo = t - self.envelope.external_settle_time
+        hi = t + EXTERNAL_LOOKAHEAD_S
+        hits = [min(last, hi) for first, last in self._external_runs if first <= hi and last >= lo]
+        return max(hits) if hits else None
+
+    def _advance(self, t):
+        """Decide the entries whose lookahead has passed by t (any stream's sample time)."""
+        if t < self._now - 1.0:  # time went back (a new episode or a bag loop): decide all now
+            t = math.inf
+        self._now = max(self._now, t)
+        while self._undecided and self._now - self._undecided[0].t >= EXTERNAL_LOOKAHEAD_S:
+            v = self._undecided.pop(0)
+            near = self._external_near(v.t)
+            if near is not None:
+                self.counts[v.kind] -= 1
+                self.events = [e for e in self.events if e is not v]
+                self.external[v.kind] += 1
+                v.external = True
+                when = (
+                    f"{v.t - near:.2f} s before"
+                    if near <= v.t
+                    else f"{near - v.t:.2f} s after it began"
+                )
+                v.text += f"; a force above {self.envelope.external_force} N on the hand {when}"
+                self.external_events.append(v)
+                del self.external_events[: -self.max_events]
+                self.worst[v.kind] = max(
+                    [self._worst_decided[v.kind]]
+                    + [u.value for u in self._undecided if u.kind == v.kind]
+                )
+            else:
+                self._worst_decided[v.kind] = max(self._worst_decided[v.kind], v.value)
+            self._decided.append(v)
+
     def _set(self, kind, ok, t, text, value):
         self.peak[kind] = max(self.peak[kind], value)
         if not ok:
-            self.worst[kind] = max(self.worst[kind], value)
+            entry = self._entry[kind]
             if self._inside[kind]:
-                self.counts[kind] += 1
-                self.events.append(Violation(kind, t, text))
+                entry = Violation(kind, t, text, value)
+                self._entry[kind] = entry
+                self.counts[kind] += 1  # a violation until decided external
+                self.events.append(entry)
                 del self.events[: -self.max_events]
+                if kind in EXTERNAL_KINDS:
+                    self._undecided.append(entry)
+                else:
+                    self._decided.append(entry)
+            entry.value = max(entry.value, value)
+            if not entry.external:  # one decided external while it lasts is no violation's
+                self.worst[kind] = max(self.worst[kind], value)
+                if not any(u is entry for u in self._undecided):
+                    self._worst_decided[kind] = max(self._worst_decided[kind], value)
         self._inside[kind] = ok
+        self._advance(t)
 
     def on_command(self, t, velocities) -> None:
         v = np.asarray(velocities, dtype=float)
@@ -215,6 +312,16 @@ class SafetyMonitor:
             self.rejected["wrench"] += 1
             return
         magnitude = float(np.linalg.norm(f))
+        if magnitude > self.envelope.external_force:
+            runs = self._external_runs
+            if runs and runs[-1][0] - 1.0 <= t <= runs[-1][1] + 0.05:  # one run, 500 Hz samples
+                runs[-1][1] = max(runs[-1][1], t)
+            else:
+                if runs and t < runs[-1][0] - 1.0:
+                    runs.clear()  # time went back
+                runs.append([t, t])
+            while len(runs) > 50:
+                runs.popleft()
         if magnitude <= self.envelope.max_contact_force:
             self._force_over_since = None
             self._set("contact_force", True, t, "", magnitude)

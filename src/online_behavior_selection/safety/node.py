@@ -3,8 +3,10 @@
 Subscribes: /wam/jnt_vel_cmd (commanded), /wam/joint_states, /wam/pose (measured),
 ~wrench (compensated contact wrench, default /supervisor/wrench).
 Publishes: /diagnostics (one status, a count per kind), ~events (one line per violation).
-Parameters it sets: ~violations (total), ~violations_by_kind, ~worst (largest excess per kind) -
-the episode runner copies them into every trial record.
+Parameters it sets: ~violations (total), ~violations_by_kind, ~worst (largest excess per kind),
+~events ([t, kind] of each), and the same for the entries under an external force on the hand
+(envelope.py): ~external, ~external_by_kind, ~external_events - the episode runner copies them
+into every trial record.
 Parameters it reads: ~config (config/safety.yaml), ~joints (names, default wam_j1..wam_j7),
 ~robot_description_param (default robot_description).
 """
@@ -57,6 +59,7 @@ class SafetyMonitorNode:
         self.monitor = SafetyMonitor(envelope, limits)
         self.lock = threading.Lock()
         self.reported_total = -1
+        self.reported_external = -1
         self.pub_events = rospy.Publisher("~events", String, queue_size=50)
         self._report()
         self.updater = diagnostic_updater.Updater()
@@ -70,24 +73,32 @@ class SafetyMonitorNode:
         rospy.loginfo(f"safety_monitor: envelope {config}")
 
     def _after(self):
-        """Publish new violations and refresh the parameters (only when the count changed)."""
+        """Publish the entries decided since the last call; refresh the parameters on a change."""
         m = self.monitor
-        if m.total == self.reported_total:
-            return
-        for v in m.events[-(m.total - self.reported_total) :]:
-            self.pub_events.publish(String(f"{v.kind} at t={v.t:.3f} s: {v.text}"))
-            rospy.logwarn_throttle(1.0, f"safety_monitor: {v.kind}: {v.text}")
-        self._report()
+        decided = m.take_decided()
+        for v in decided:
+            prefix = "external " if v.external else ""
+            self.pub_events.publish(String(f"{prefix}{v.kind} at t={v.t:.3f} s: {v.text}"))
+            if not v.external:
+                rospy.logwarn_throttle(1.0, f"safety_monitor: {v.kind}: {v.text}")
+        if decided or (m.total, m.external_total) != (self.reported_total, self.reported_external):
+            self._report()
 
     def _report(self):
         m = self.monitor
         self.reported_total = m.total
+        self.reported_external = m.external_total
         rospy.set_param("~violations", m.total)
         rospy.set_param("~violations_by_kind", dict(m.counts))
         rospy.set_param("~worst", {k: round(float(v), 4) for k, v in m.worst.items()})
         # when each violation began (the last max_events): lets an evaluation tell violations
         # during a scripted push from the controllers' own
         rospy.set_param("~events", [[round(float(v.t), 3), v.kind] for v in m.events])
+        rospy.set_param("~external", m.external_total)
+        rospy.set_param("~external_by_kind", dict(m.external))
+        rospy.set_param(
+            "~external_events", [[round(float(v.t), 3), v.kind] for v in m.external_events]
+        )
 
     def _on_command(self, msg):
         with self.lock:
@@ -119,6 +130,7 @@ class SafetyMonitorNode:
             m = self.monitor
             level = DiagnosticStatus.ERROR if m.total else DiagnosticStatus.OK
             stat.summary(level, f"{m.total} violations" if m.total else "inside the envelope")
+            stat.add("external entries (a force on the hand moved the arm)", str(m.external_total))
             for k in KINDS:
                 stat.add(f"{k} violations", str(m.counts[k]))
                 stat.add(f"{k} worst", f"{m.worst[k]:.4f}")
