@@ -154,3 +154,6 @@ ibvs:
   law_timeout: 0.02          # s, timer mode: a servo-law result (own thread) older than this holds
   twist_time_constant: 0.15  # s, low-pass on the IBVS twist (each frame steps the law; 0 = off)
   law_damping: 0.1           # mu of the law's damped inverse (L^T L + mu^2 I)^-1 L^T (0 = pinv)
+  # rad/s^2, ramp on the joint commands while an IBVS runs (0 = only max_joint_acceleration
+  # above); contact controllers switched to from it are not ramped by it
+  max_joint_acceleration: 0.0

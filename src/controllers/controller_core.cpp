@@ -178,8 +178,13 @@ TickOutput ControllerCore::tick(const TickInputs& in) {
           state_.q, jacobian, result.twist, &out.saturation,
           safety_.forceGuardEnabled() ? &force_base : nullptr, &tool_position);
       if (last_qdot_.size() != wanted.size()) last_qdot_.setZero(wanted.size());
-      out.qdot =
-          safety_.limitAcceleration(last_qdot_, wanted, in.now - last_tick_time_, &out.saturation);
+      // The IBVS has a ramp of its own (IbvsParams::max_joint_acceleration); a switch away from
+      // it is not ramped by it, since the new controller's limit applies.
+      const double ramp = selected_type_ == kIbvs && params_.ibvs.max_joint_acceleration > 0.0
+                              ? params_.ibvs.max_joint_acceleration
+                              : params_.safety.max_joint_acceleration;
+      out.qdot = safety_.limitAcceleration(last_qdot_, wanted, in.now - last_tick_time_, ramp,
+                                           &out.saturation);
       // A ramped command can keep a joint moving toward its limit for a few ticks, so the
       // joint-limit margin and the workspace box are applied again after the ramp (only when it
       // acted: otherwise the command is the one toJointVelocities already limited). They win

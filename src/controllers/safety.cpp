@@ -231,10 +231,11 @@ Eigen::VectorXd SafetyLimiter::resolveWithLimits(const Eigen::VectorXd& q,
 
 Eigen::VectorXd SafetyLimiter::limitAcceleration(const Eigen::VectorXd& previous,
                                                  const Eigen::VectorXd& qdot, double dt,
+                                                 double max_acceleration,
                                                  SaturationFlags* flags) const {
-  if (params_.max_joint_acceleration <= 0.0 || previous.size() != qdot.size()) return qdot;
+  if (max_acceleration <= 0.0 || previous.size() != qdot.size()) return qdot;
   if (!previous.allFinite() || !qdot.allFinite()) return Eigen::VectorXd::Zero(qdot.size());
-  const double allowed = params_.max_joint_acceleration * std::clamp(dt, 0.0, kMaxAccelerationStep);
+  const double allowed = max_acceleration * std::clamp(dt, 0.0, kMaxAccelerationStep);
   const Eigen::VectorXd step = qdot - previous;
   const double largest = step.cwiseAbs().maxCoeff();
   if (largest <= allowed) return qdot;

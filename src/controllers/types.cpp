@@ -134,6 +134,7 @@ std::string validateParams(const CoreParams& p) {
       positive("ibvs/law_timeout", p.ibvs.law_timeout),
       non_negative("ibvs/twist_time_constant", p.ibvs.twist_time_constant),
       non_negative("ibvs/law_damping", p.ibvs.law_damping),
+      non_negative("ibvs/max_joint_acceleration", p.ibvs.max_joint_acceleration),
   };
   for (const auto& c : checks)
     if (!c.empty()) return c;

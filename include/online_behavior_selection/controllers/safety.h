@@ -128,7 +128,13 @@ class SafetyLimiter {
   // its direction) to at most max_joint_acceleration * dt on every joint; dt is clamped to
   // [0, kMaxAccelerationStep] so that a late tick cannot jump. Off: qdot unchanged.
   Eigen::VectorXd limitAcceleration(const Eigen::VectorXd& previous, const Eigen::VectorXd& qdot,
-                                    double dt, SaturationFlags* flags) const;
+                                    double dt, SaturationFlags* flags) const {
+    return limitAcceleration(previous, qdot, dt, params_.max_joint_acceleration, flags);
+  }
+  // The same with the limit given (rad/s^2; <= 0 = off).
+  Eigen::VectorXd limitAcceleration(const Eigen::VectorXd& previous, const Eigen::VectorXd& qdot,
+                                    double dt, double max_acceleration,
+                                    SaturationFlags* flags) const;
   static constexpr double kMaxAccelerationStep = 0.01;  // s, five 500 Hz periods
   // Singular values of J below this (m or rad per rad) count as null space for limit avoidance.
   static constexpr double kNullSpaceSingularValue = 1e-3;

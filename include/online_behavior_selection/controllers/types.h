@@ -130,6 +130,13 @@ struct IbvsParams {
   // indistinguishable (a small singular value of L); undamped, image noise in that direction
   // drove the arm back and forth at 5-15 Hz.
   double law_damping = 0.1;
+  // rad/s^2, ramp on the joint commands while an IBVS controller runs (0 = only the global
+  // max_joint_acceleration). Near the wrist singularity of the drawer's reach a smooth twist
+  // still reverses J5 and J7 within a frame, and the driver's servo overshot those reversals
+  // past the tool-speed envelope. Only the IBVS is ramped, so the contact controllers the
+  // supervisor switches to after a push still take over at full speed (a global ramp lost
+  // pushed episodes, session 7).
+  double max_joint_acceleration = 0.0;
 };
 
 struct CoreParams {

@@ -264,6 +264,7 @@ NodeConfig readConfig(const ros::NodeHandle& pnh) {
   p.get("ibvs/law_timeout", &k.ibvs.law_timeout);
   p.get("ibvs/twist_time_constant", &k.ibvs.twist_time_constant);
   p.get("ibvs/law_damping", &k.ibvs.law_damping);
+  p.get("ibvs/max_joint_acceleration", &k.ibvs.max_joint_acceleration);
 
   auto bad = [&pnh](const std::string& key, const std::string& value, const std::string& why) {
     return ParamError("parameter " + pnh.resolveName(key) + " = " + value + ": " + why);

@@ -465,6 +465,56 @@ TEST(Ibvs, TheTwistLowPassDampsFrameToFrameFlipsAndFollowsASteadyLaw) {
   EXPECT_LT((raw_steady - filtered_steady).norm(), 0.01 * raw_steady.norm());
 }
 
+// The IBVS's own joint ramp (ibvs/max_joint_acceleration): a law that reverses frame to frame
+// reaches the joints at most that fast, while the controller switched to next (contact, here
+// an impedance motion) takes over in one tick, unramped.
+TEST(Ibvs, TheIbvsRampBoundsItsJointStepsButNotTheNextController) {
+  auto kin = loadKinematics();
+  const Eigen::Isometry3d T_goal = kin->cameraPose(workingConfiguration());
+  auto view = pointGoalView(pointScene(T_goal), T_goal);
+  oc::CoreParams params;
+  params.safety.max_joint_acceleration = 0.0;  // off, as shipped
+  params.ibvs.max_joint_acceleration = 3.0;
+  params.ibvs.twist_time_constant = 0.0;  // the ramp alone
+  oc::ControllerCore core(*kin, params, {view});
+  IbvsInputs in;
+  in.q = workingConfiguration();
+  in.command = ibvsCommand("goal");
+  oc::Vector6d v = oc::Vector6d::Zero();
+  v << 0.02, 0.0, 0.0, 0.0, 0.15, 0.0;
+  const double per_tick = 3.0 * 0.002 + 1e-12;
+  Eigen::VectorXd previous = Eigen::VectorXd::Zero(7);
+  double now = 1.0;
+  bool ramped = false;
+  for (int k = 0; k < 500; ++k, now += 0.002) {
+    oc::TickInputs ti = in.at(now);
+    ti.ibvs_law_external = true;
+    oc::IbvsLawResult law;
+    law.time = now;
+    law.activation_id = core.ibvsActivation() ? core.ibvsActivation()->id : 0;
+    law.v_camera = (static_cast<int>((now - 1.0) / 0.033) % 2) ? oc::Vector6d(-v) : v;
+    ti.ibvs_law = &law;
+    const oc::TickOutput out = core.tick(ti);
+    if (out.holding) continue;
+    EXPECT_LE((out.qdot - previous).cwiseAbs().maxCoeff(), per_tick) << "tick " << k;
+    ramped = ramped || out.saturation.acceleration;
+    previous = out.qdot;
+  }
+  EXPECT_TRUE(ramped);
+  ASSERT_GT(previous.norm(), 0.0);
+  // The supervisor switches to a contact motion: its first tick is its own command.
+  oc::Vector6d wrench = oc::Vector6d::Zero();
+  in.command = impedanceCommand(7, Eigen::Vector3d::UnitZ(), 0.05);
+  oc::TickInputs ti = in.at(now);
+  ti.wrench = &wrench;
+  ti.wrench_time = now;
+  const oc::TickOutput out = core.tick(ti);
+  ASSERT_FALSE(out.holding) << out.hold_reason;
+  EXPECT_FALSE(out.saturation.acceleration);
+  const Eigen::Vector3d z_tool = kin->toolPose(in.q).linear().col(2);
+  EXPECT_NEAR((kin->toolJacobian(in.q) * out.qdot).head<3>().dot(z_tool), 0.05, 2e-3);
+}
+
 // A small planar patch seen from 1 m: lateral translation and pan move its image almost alike.
 // Feature noise of a millimetre must not turn into a large velocity along that ambiguity, and a
 // real lateral offset must still shrink the image error nearly as fast as the undamped law.
