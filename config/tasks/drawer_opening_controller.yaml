@@ -12,6 +12,14 @@ resolve_clamped_joints: false
 # (24.0 s before). The contact phase was tuned on the fundamental matrix's arrival poses.
 ibvs:
   outlier_check: fundamental
+  # Joint ramp while the IBVS runs (session 25). In the first seconds of ibvs_to_pregrasp the
+  # pan reversed several times a second and, near the wrist singularity, J5 and J7 with it
+  # (-0.41 to +0.35 rad/s within 50 ms); the driver's servo overshot those reversals to a
+  # measured 0.30 m/s tool speed, the full run's undisturbed tool_speed entries. At 4 rad/s^2
+  # the undisturbed peaks were 0.19-0.21 m/s (seeds 8, 14) and strong seed 1 opened; at 3,
+  # 0.15-0.16 m/s but strong seed 1 cycled after the hold; at 6, 0.24 m/s. The contact
+  # controllers are not ramped (a ramp on them lost pushed episodes, session 7).
+  max_joint_acceleration: 4.0
 # Constant damped least squares (lambda 0.02), as until session 13. The drawer's reach to the
 # plate comes near the wrist singularity (J6 -0.09 to 0.04, J5 and J7 nearly aligned, where
 # sigma_min is lowest): undisturbed seed 7 ran at sigma_min 0.03-0.05 from 5 to 28 s, and the
