@@ -25,8 +25,9 @@ max_joint_velocity: 0.5      # rad/s (the URDF allows 1.5; the lower one applies
 max_linear_speed: 0.15       # m/s at the tool origin
 max_angular_speed: 0.5       # rad/s
 joint_limit_margin: 0.05     # rad kept free before every URDF joint limit
-joint_limit_recovery_gain: 2.0  # 1/s: a joint a load pushed inside the margin moves back out
-                             # at this times its depth (0 = off)
+joint_limit_recovery_gain: 6.0  # 1/s: a joint a load pushed inside the margin moves back out
+                             # at this times its depth (0 = off); 2 until session 25, when the
+                             # pull still took wam_j6 to 0.019 rad from its limit
 dls_damping: 0.02            # damped least squares lambda
 # Singularity-adaptive damping: where the smallest singular value of the Jacobian is below
 # dls_singular_region, lambda^2 grows by (1 - (sigma_min/region)^2) * dls_damping_max^2 (0 = off).

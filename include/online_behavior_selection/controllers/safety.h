@@ -18,7 +18,7 @@ struct SafetyParams {
   double joint_limit_margin = 0.05;  // rad kept free before each URDF limit
   // A joint found inside its margin (a load deflected it past where the command stopped it) is
   // moved back out at this rate times its depth in the margin (1/s). 0 = off.
-  double joint_limit_recovery_gain = 2.0;
+  double joint_limit_recovery_gain = 6.0;
   double dls_damping = 0.02;  // lambda of damped least squares (m, rad)
   // Singularity-adaptive damping: where the smallest singular value of J is below
   // dls_singular_region, lambda^2 grows by (1 - (sigma_min / region)^2) * dls_damping_max^2

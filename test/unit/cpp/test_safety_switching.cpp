@@ -57,7 +57,8 @@ TEST(Safety, JointVelocityScalingKeepsTheDirection) {
 
 TEST(Safety, JointInsideItsMarginMovesBackOutAndMayLeaveFaster) {
   auto kin = loadKinematics();
-  const oc::SafetyLimiter safety(kin->limits(), safetyParams());
+  const oc::SafetyParams params = safetyParams();
+  const oc::SafetyLimiter safety(kin->limits(), params);
   Eigen::VectorXd q = workingConfiguration();
   q[1] = kin->limits().upper[1] - 0.03;  // inside the 0.05 rad margin
   Eigen::VectorXd toward = Eigen::VectorXd::Zero(7), away = Eigen::VectorXd::Zero(7);
@@ -65,7 +66,8 @@ TEST(Safety, JointInsideItsMarginMovesBackOutAndMayLeaveFaster) {
   away[1] = -0.3;
   oc::SaturationFlags flags;
   // 0.02 rad deep in the margin: not further, and back out at the recovery gain times the depth
-  EXPECT_NEAR(safety.limitJoints(q, toward, &flags)[1], -2.0 * 0.02, 1e-9);
+  EXPECT_NEAR(safety.limitJoints(q, toward, &flags)[1], -params.joint_limit_recovery_gain * 0.02,
+              1e-9);
   EXPECT_TRUE(flags.joint_limit);
   oc::SaturationFlags flags_away;
   EXPECT_DOUBLE_EQ(safety.limitJoints(q, away, &flags_away)[1], -0.3);
@@ -95,7 +97,7 @@ TEST(Safety, AJointALoadDeflectsIntoTheMarginIsBroughtBackOut) {
   // 0.03 rad past the reference, into the margin. Without recovery it stays 0.03 rad inside;
   // with it, the reference backs off until the joint is at the margin again.
   auto kin = loadKinematics();
-  for (const double gain : {0.0, 2.0}) {
+  for (const double gain : {0.0, 2.0, 6.0}) {
     oc::SafetyParams p = safetyParams();
     p.joint_limit_recovery_gain = gain;
     const oc::SafetyLimiter safety(kin->limits(), p);
