@@ -65,15 +65,27 @@ class BallDetectorNodeTest(unittest.TestCase):
         self.depth.publish(image_msg(scene.depth_mm, "16UC1", self.stamp))
         return self.stamp
 
-    def wait_ack(self, stamp):
+    def wait_ack(self, stamp, expect_detections=True):
+        """The frame's detections once its ack came (None if there were none)."""
         deadline = rospy.Time.now() + rospy.Duration(10)
         while rospy.Time.now() < deadline:
             with self.lock:
-                if stamp in self.acks:
-                    rospy.sleep(0.05)  # the detections go out before the ack
-                    return self.detections.get(stamp)
+                acked = stamp in self.acks
+            if acked:
+                break
             rospy.sleep(0.01)
-        self.fail(f"no lockstep ack for the frame stamped {stamp.to_sec()}")
+        else:
+            self.fail(f"no lockstep ack for the frame stamped {stamp.to_sec()}")
+        # The node publishes the detections before the ack, but the two topics reach this test
+        # on separate connections, so under load the detections can come later (a CI run beside
+        # a full evaluation, session 25): wait for them, or a while for none to come.
+        deadline = rospy.Time.now() + rospy.Duration(5.0 if expect_detections else 0.5)
+        while rospy.Time.now() < deadline:
+            with self.lock:
+                if stamp in self.detections:
+                    return self.detections[stamp]
+            rospy.sleep(0.01)
+        return None
 
     def check_scene(self, seed, n_balls):
         scene = render_ball_scene(np.random.default_rng(seed), n_balls=n_balls, occluders=0)
@@ -92,7 +104,10 @@ class BallDetectorNodeTest(unittest.TestCase):
         self.check_scene(seed=11, n_balls=3)
         bad = render_ball_scene(np.random.default_rng(12), n_balls=2, occluders=0)
         stamp = self.send(bad, colour_encoding="16UC1")  # a depth image on the colour topic
-        self.assertIsNone(self.wait_ack(stamp), "a malformed frame must give no detections")
+        self.assertIsNone(
+            self.wait_ack(stamp, expect_detections=False),
+            "a malformed frame must give no detections",
+        )
         self.check_scene(seed=13, n_balls=2)
         empty = render_ball_scene(np.random.default_rng(14), n_balls=0)
         msg = self.wait_ack(self.send(empty))
