@@ -175,6 +175,18 @@ def test_motion_under_a_force_on_the_hand_is_counted_apart_not_as_a_violation():
     assert m.counts["joint_velocity"] == 1
 
 
+def test_time_going_back_decides_the_old_entries_and_the_lookahead_still_works_after():
+    m = monitor(external_force=15.0, external_settle_time=1.0)
+    t, x = _run_tool(m, 50.0, 0.5, 0.4, 0.06)  # an entry, undecided when the clock restarts
+    assert m.counts["tool_speed"] == 1 and m._undecided
+    t, x = _run_tool(m, 0.0, 0.5, 0.1, 0.2)  # a new episode from t = 0
+    assert not m._undecided and m.counts["tool_speed"] == 1
+    t, x = _run_tool(m, t, x, 0.5, 0.1, force=[0.0, 25.0, 0.0])  # pushed in the new episode
+    assert m.counts["tool_speed"] == 2  # undecided: a violation for now
+    _run_tool(m, t, x, 0.1, 0.2, force=[0.0, 2.0, 0.0])
+    assert m.counts["tool_speed"] == 1 and m.external["tool_speed"] == 1
+
+
 def test_a_force_below_the_threshold_excuses_nothing():
     m = monitor(external_force=15.0, external_settle_time=1.0)
     t, x = _run_tool(m, 0.0, 0.5, 0.1, 0.2)

@@ -180,10 +180,11 @@ class SafetyMonitor:
 
     def _advance(self, t):
         """Decide the entries whose lookahead has passed by t (any stream's sample time)."""
-        if t < self._now - 1.0:  # time went back (a new episode or a bag loop): decide all now
-            t = math.inf
-        self._now = max(self._now, t)
-        while self._undecided and self._now - self._undecided[0].t >= EXTERNAL_LOOKAHEAD_S:
+        restarted = t < self._now - 1.0  # time went back (a new episode, a bag loop)
+        self._now = t if restarted else max(self._now, t)
+        while self._undecided and (
+            restarted or self._now - self._undecided[0].t >= EXTERNAL_LOOKAHEAD_S
+        ):  # after a restart every entry of the old timeline is decided now
             v = self._undecided.pop(0)
             near = self._external_near(v.t)
             if near is not None:
