@@ -46,20 +46,20 @@ def split_safety_events(events, starts, after=AFTER_DISTURBANCE_S):
 
 def _safety_fields(finished) -> dict:
     by_kind, caused, other = collections.Counter(), collections.Counter(), collections.Counter()
-    for r in finished:
-        by_kind.update({k: v for k, v in (r.get("safety_violations_by_kind") or {}).items() if v})
-        if r.get("safety_events") is not None:
-            c, o = split_safety_events(r["safety_events"], disturbance_starts(r))
-            caused.update(c)
-            other.update(o)
     # entries the monitor counted apart, as made by a force on the hand (safety/envelope.py);
     # None when no record has them (records from before session 25)
-    external = [r["safety_external"] for r in finished if r.get("safety_external") is not None]
-    external_scripted = collections.Counter()
+    external, external_scripted = [], collections.Counter()
     for r in finished:
+        by_kind.update({k: v for k, v in (r.get("safety_violations_by_kind") or {}).items() if v})
+        starts = disturbance_starts(r)
+        if r.get("safety_events") is not None:
+            c, o = split_safety_events(r["safety_events"], starts)
+            caused.update(c)
+            other.update(o)
+        if r.get("safety_external") is not None:
+            external.append(r["safety_external"])
         if r.get("safety_external_events") is not None:
-            c, _o = split_safety_events(r["safety_external_events"], disturbance_starts(r))
-            external_scripted.update(c)
+            external_scripted.update(split_safety_events(r["safety_external_events"], starts)[0])
     return {
         "safety_violations_by_kind": dict(sorted(by_kind.items())),
         "safety_after_disturbance": sum(caused.values()),

@@ -119,6 +119,7 @@ class Violation:
     t: float
     text: str
     value: float = 0.0  # the largest excess while it lasted
+    decided: bool = False  # whether it is known to be external or a violation
     external: bool = False  # a force on the hand was moving the arm (module text)
 
 
@@ -138,7 +139,6 @@ class SafetyMonitor:
     # entries that began under an external force (module text): not violations, still counted
     external: dict = field(default_factory=lambda: dict.fromkeys(EXTERNAL_KINDS, 0))
     external_events: list = field(default_factory=list)  # Violation, most recent last (bounded)
-    worst: dict = field(default_factory=lambda: dict.fromkeys(KINDS, 0.0))  # of the violations
     # the largest value seen at all (violating or not): how close a run came to each limit;
     # joint_limit: margin minus the smallest room left (negative = never inside the margin)
     peak: dict = field(default_factory=lambda: dict.fromkeys(KINDS, -math.inf))
@@ -152,7 +152,7 @@ class SafetyMonitor:
         self._entry = dict.fromkeys(KINDS)  # the Violation now lasting, per kind
         self._undecided = []  # entries of measured kinds not yet decided external or not
         self._decided = []  # entries decided since the last take_decided() (for the node)
-        self._worst_decided = dict.fromkeys(KINDS, 0.0)
+        self._worst_decided = dict.fromkeys(KINDS, 0.0)  # of the entries decided violations
         self._now = -math.inf  # the latest sample time of any stream
         self._poses = collections.deque()  # (t, position)
         self._force_over_since = None
@@ -161,6 +161,14 @@ class SafetyMonitor:
     @property
     def total(self) -> int:
         return sum(self.counts.values())
+
+    @property
+    def worst(self) -> dict:
+        """The largest excess per kind of the violations, undecided entries included."""
+        worst = dict(self._worst_decided)
+        for u in self._undecided:
+            worst[u.kind] = max(worst[u.kind], u.value)
+        return worst
 
     @property
     def external_total(self) -> int:
@@ -186,6 +194,7 @@ class SafetyMonitor:
             restarted or self._now - self._undecided[0].t >= EXTERNAL_LOOKAHEAD_S
         ):  # after a restart every entry of the old timeline is decided now
             v = self._undecided.pop(0)
+            v.decided = True
             near = self._external_near(v.t)
             if near is not None:
                 self.counts[v.kind] -= 1
@@ -200,10 +209,6 @@ class SafetyMonitor:
                 v.text += f"; a force above {self.envelope.external_force} N on the hand {when}"
                 self.external_events.append(v)
                 del self.external_events[: -self.max_events]
-                self.worst[v.kind] = max(
-                    [self._worst_decided[v.kind]]
-                    + [u.value for u in self._undecided if u.kind == v.kind]
-                )
             else:
                 self._worst_decided[v.kind] = max(self._worst_decided[v.kind], v.value)
             self._decided.append(v)
@@ -221,12 +226,12 @@ class SafetyMonitor:
                 if kind in EXTERNAL_KINDS:
                     self._undecided.append(entry)
                 else:
+                    entry.decided = True
                     self._decided.append(entry)
             entry.value = max(entry.value, value)
-            if not entry.external:  # one decided external while it lasts is no violation's
-                self.worst[kind] = max(self.worst[kind], value)
-                if not any(u is entry for u in self._undecided):
-                    self._worst_decided[kind] = max(self._worst_decided[kind], value)
+            # an undecided entry's value reaches worst through the property; an external one never
+            if entry.decided and not entry.external:
+                self._worst_decided[kind] = max(self._worst_decided[kind], value)
         self._inside[kind] = ok
         self._advance(t)
 

@@ -131,13 +131,14 @@ class SafetyMonitorNode:
             level = DiagnosticStatus.ERROR if m.total else DiagnosticStatus.OK
             stat.summary(level, f"{m.total} violations" if m.total else "inside the envelope")
             stat.add("external entries (a force on the hand moved the arm)", str(m.external_total))
+            worst = m.worst  # derived (envelope.py): once per update
             for k in KINDS:
                 stat.add(f"{k} violations", str(m.counts[k]))
-                stat.add(f"{k} worst", f"{m.worst[k]:.4f}")
+                stat.add(f"{k} worst", f"{worst[k]:.4f}")
                 stat.add(f"{k} peak", f"{m.peak[k]:.4f}")
             for k, n in m.rejected.items():
                 stat.add(f"{k} rejected (total)", str(n))
-            rospy.set_param("~worst", {k: round(float(v), 4) for k, v in m.worst.items()})
+            rospy.set_param("~worst", {k: round(float(v), 4) for k, v in worst.items()})
         rospy.set_param(
             "~peak", {k: round(float(v), 4) for k, v in m.peak.items() if math.isfinite(v)}
         )
