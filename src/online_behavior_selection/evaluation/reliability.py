@@ -85,6 +85,7 @@ def baseline_row(record) -> dict:
         "status": record.get("status"),
         "success": bool(record.get("outcome", {}).get("success", False)),
         "safety_violations": record.get("safety_violations"),
+        "safety_external": record.get("safety_external"),
     }
 
 
@@ -120,6 +121,7 @@ def analyse(record, fault: Fault, params: dict) -> dict:
         "status": record.get("status"),
         "success": bool(record.get("outcome", {}).get("success", False)),
         "safety_violations": record.get("safety_violations"),
+        "safety_external": record.get("safety_external"),
         "timeout_s": timeout,
         "allowed_s": round(timeout + 2 * period, 4),
     }
@@ -215,21 +217,29 @@ def _span(values, scale=1e3, unit=" ms"):
     return f"{lo:.0f}{unit}" if round(lo) == round(hi) else f"{lo:.0f}–{hi:.0f}{unit}"
 
 
+def _safety(rows) -> str:
+    """The violation count and the monitor's count of entries it left out as pushes; records
+    from before the push rule have no such count, so a group with one of them shows –."""
+    viol = sum(r.get("safety_violations") or 0 for r in rows)
+    external = [r.get("safety_external") for r in rows]
+    shown = "–" if None in external else str(sum(external))
+    return f"{viol} | {shown}"
+
+
 def table(rows) -> str:
     lines = [
         "| fault | seeds | fault → hold / stream stop | input age at hold | allowed | within "
         "| reason (ControllerState) | belief stale | resumed | task succeeded "
-        "| safety violations |",
-        "|---|---|---|---|---|---|---|---|---|---|---|",
+        "| safety violations | entries under a force on the hand (not violations) |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     base = [r for r in rows if r["fault"] == BASELINE]
     if base:
         ok = sum(1 for r in base if r["success"])
-        viol = sum(r.get("safety_violations") or 0 for r in base)
         seeds = ", ".join(str(r["seed"]) for r in base)
         lines.append(
             f"| no fault (baseline, seeds {seeds}) | {len(base)} | – | – | – | – | – | – | – | "
-            f"{ok}/{len(base)} | {viol} |"
+            f"{ok}/{len(base)} | {_safety(base)} |"
         )
     for name in FAULTS:
         rs = [r for r in rows if r["fault"] == name]
@@ -242,11 +252,10 @@ def table(rows) -> str:
         stale = sorted({s for r in rs for s in r.get("belief_stale_inputs", [])})
         resumed = sum(1 for r in rs if r.get("resumed_after_s") is not None)
         ok = sum(1 for r in rs if r["success"])
-        viol = sum(r.get("safety_violations") or 0 for r in rs)
         lines.append(
             f"| {name} | {len(rs)} | {_span(latency)} | {_span(ages)} | "
             f"{1e3 * rs[0]['allowed_s']:.0f} ms | {within}/{len(rs)} | {'; '.join(reasons)} | "
-            f"{', '.join(stale) or '–'} | {resumed}/{len(rs)} | {ok}/{len(rs)} | {viol} |"
+            f"{', '.join(stale) or '–'} | {resumed}/{len(rs)} | {ok}/{len(rs)} | {_safety(rs)} |"
         )
     return "\n".join(lines) + "\n"
 

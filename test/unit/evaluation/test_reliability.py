@@ -133,3 +133,15 @@ def test_resume_runs_only_trials_without_a_finished_record(tmp_path):
 def test_workers_below_one_are_refused_with_the_option_named(capsys, tmp_path):
     assert main(["--workers", "0", "--out", str(tmp_path)]) == 2
     assert "--workers 0" in capsys.readouterr().err
+
+
+def test_the_table_counts_entries_left_out_as_pushes_beside_the_violations():
+    row = {"fault": BASELINE, "success": True}
+    base = [
+        {**row, "seed": s, "safety_violations": v, "safety_external": e}
+        for s, v, e in ((1, 0, 2), (2, 1, 3))
+    ]
+    assert "| 2/2 | 1 | 5 |" in table(base)
+    # a record from before the push rule has no count: the group's count is unknown, not 0
+    base[1]["safety_external"] = None
+    assert "| 2/2 | 1 | – |" in table(base)
