@@ -27,6 +27,11 @@ PAPER_DRAWER_SUCCESSES = {
 AFTER_DISTURBANCE_S = 2.0
 
 
+# The simulator's true phase of a hand closed on the handle (simulation/ground_truth.py,
+# drawer_phase). A drawer can also open with the bar hooked by the fingers and never pass it.
+TRUE_GRASP_PHASE = "handle_grasped"
+
+
 def disturbance_starts(record) -> list:
     """Simulated times at which the record's scripted disturbances began."""
     timeline = record.get("timeline") or {}
@@ -67,6 +72,17 @@ def _safety_fields(finished) -> dict:
         "safety_external": sum(external) if external else None,
         "safety_external_after_disturbance": sum(external_scripted.values()),
     }
+
+
+def _opened_without_true_grasp(finished):
+    """Drawer successes whose true-phase timeline never had the handle grasped; None when a
+    success has no such timeline."""
+    phases = [
+        (r.get("timeline") or {}).get("true_phase") for r in finished if r["outcome"]["success"]
+    ]
+    if any(p is None for p in phases):
+        return None
+    return sum(1 for p in phases if TRUE_GRASP_PHASE not in {name for _t, name in p})
 
 
 def _lockstep_give_ups(finished):
@@ -112,6 +128,8 @@ def summarize(records) -> list:
         times = [r["outcome"].get("success_time_s") for r in finished]
         times = [t for t in times if t is not None]
         e["median_success_time_s"] = statistics.median(times) if times else None
+        if task == "drawer_opening":
+            e["opened_without_true_grasp"] = _opened_without_true_grasp(finished)
         if task == "ball_grasping" and finished:
             balls = [r["outcome"]["balls_removed"] for r in finished]
             total = [r["outcome"]["balls_total"] for r in finished]
@@ -144,6 +162,13 @@ def _external(e):
     )
 
 
+def _successes(e):
+    hooked = e.get("opened_without_true_grasp")
+    return (
+        f"{e['successes']} ({hooked} without the handle grasped)" if hooked else str(e["successes"])
+    )
+
+
 def _seconds(x):
     return "–" if x is None else f"{x:.1f} s"
 
@@ -163,7 +188,7 @@ def markdown_table(entries) -> str:
             paper = "–" if p is None else f"{p}/10"
         lines.append(
             f"| {e['task']} | {e['method']} | {e['condition']} | {e['trials']} | "
-            f"{e['successes']} | {_pct(e['success_rate'])} | "
+            f"{_successes(e)} | {_pct(e['success_rate'])} | "
             f"{_pct(e.get('balls_removed_fraction'))} | {_pct(e.get('at_least_one_fraction'))} | "
             f"{_seconds(e.get('median_success_time_s'))} | {paper} | {_violations(e)} | "
             f"{_external(e)} | "

@@ -220,3 +220,23 @@ def test_the_summary_counts_trials_in_which_lockstep_gave_up():
     entries = {e["condition"]: e for e in summarize([held, timed_out, realtime, old])}
     assert entries["none"]["lockstep_give_ups"] == 1  # the start-up resync is not a give-up
     assert entries["light"]["lockstep_give_ups"] is None
+
+
+def test_the_summary_counts_drawers_opened_without_the_handle_truly_grasped():
+    def drawer(seed, success, phases):
+        r = record("drawer_opening", "reactive", "light", seed, success)
+        r["timeline"] = {"true_phase": [[float(k), p] for k, p in enumerate(phases)]}
+        return r
+
+    grasped = drawer(
+        1, True, ["free_space", "front_plate_contact", "handle_grasped", "drawer_open"]
+    )
+    hooked = drawer(2, True, ["free_space", "front_plate_contact", "drawer_open"])
+    failed = drawer(3, False, ["free_space", "front_plate_contact"])  # not a success: not counted
+    (cell,) = summarize([grasped, hooked, failed])
+    assert cell["opened_without_true_grasp"] == 1
+    assert "| 2 (1 without the handle grasped) | 67 % |" in markdown_table([cell])
+    del hooked["timeline"]  # a record without the true phases: the count is unknown, not 0
+    (cell,) = summarize([grasped, hooked])
+    assert cell["opened_without_true_grasp"] is None
+    assert "| 2 | 100 % |" in markdown_table([cell])
