@@ -78,15 +78,20 @@ BASELINE = "none"  # the undisturbed episode of the same seed
 BASELINE_SCENARIO = PACKAGE_ROOT / "config" / "scenarios" / "none.yaml"
 
 
-def baseline_row(record) -> dict:
+def trial_row(record, fault_name) -> dict:
+    """The fields every row has, with or without a fault: outcome and the monitor's counts."""
     return {
-        "fault": BASELINE,
+        "fault": fault_name,
         "seed": record.get("seed"),
         "status": record.get("status"),
         "success": bool(record.get("outcome", {}).get("success", False)),
         "safety_violations": record.get("safety_violations"),
         "safety_external": record.get("safety_external"),
     }
+
+
+def baseline_row(record) -> dict:
+    return trial_row(record, BASELINE)
 
 
 def controller_params(path=CONTROLLER_CONFIG) -> dict:
@@ -116,12 +121,7 @@ def analyse(record, fault: Fault, params: dict) -> dict:
     period = 1.0 / float(params["rate"])
     timeout = float(params[fault.timeout_param]) if fault.timeout_param else 0.0
     out = {
-        "fault": fault.name,
-        "seed": record.get("seed"),
-        "status": record.get("status"),
-        "success": bool(record.get("outcome", {}).get("success", False)),
-        "safety_violations": record.get("safety_violations"),
-        "safety_external": record.get("safety_external"),
+        **trial_row(record, fault.name),
         "timeout_s": timeout,
         "allowed_s": round(timeout + 2 * period, 4),
     }
