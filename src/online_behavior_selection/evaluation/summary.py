@@ -85,6 +85,28 @@ def _opened_without_true_grasp(finished):
     return sum(1 for p in phases if TRUE_GRASP_PHASE not in {name for _t, name in p})
 
 
+def map_changes(record):
+    """(changes of the MAP state, most changes within one second of simulated time) of a
+    record; None when it has no MAP timeline. A change in every cycle is the flicker between
+    near-equal contact states, apart from the changes the task needs."""
+    timeline = (record.get("timeline") or {}).get("map_state")
+    if timeline is None:
+        return None
+    times = [float(t) for t, _state in timeline[1:]]  # the first entry is the initial MAP
+    per_second = collections.Counter(int(t // 1.0) for t in times)
+    return len(times), max(per_second.values(), default=0)
+
+
+def _map_change_fields(finished):
+    counts = [map_changes(r) for r in finished]
+    if not counts or any(c is None for c in counts):
+        return {"median_map_changes": None, "peak_map_changes_per_s": None}
+    return {
+        "median_map_changes": statistics.median(c[0] for c in counts),
+        "peak_map_changes_per_s": max(c[1] for c in counts),
+    }
+
+
 def _lockstep_give_ups(finished):
     counts = [r.get("lockstep_counts") for r in finished if "lockstep_counts" in r]
     if not counts:
@@ -123,6 +145,7 @@ def summarize(records) -> list:
             # trials in which the simulator gave up waiting for an ack (load got into the
             # outcome); None when no record says (records from before lockstep_counts)
             "lockstep_give_ups": _lockstep_give_ups(finished),
+            **_map_change_fields(finished),
         }
         # Drawer: open; grasping: all balls out. Failed trials have no time and are left out.
         times = [r["outcome"].get("success_time_s") for r in finished]
@@ -169,6 +192,12 @@ def _successes(e):
     )
 
 
+def _map_changes(e):
+    if e.get("median_map_changes") is None:
+        return "–"
+    return f"{e['median_map_changes']:g} ({e['peak_map_changes_per_s']} in 1 s)"
+
+
 def _seconds(x):
     return "–" if x is None else f"{x:.1f} s"
 
@@ -178,8 +207,8 @@ def markdown_table(entries) -> str:
         "| task | method | condition | trials | successes | success rate | balls removed | "
         "≥ 1 ball | median time to done (open; all balls out) | paper (n = 10) | "
         "safety violations | entries under a force on the hand (not violations) | "
-        "trials with a lockstep give-up |",
-        "|---|---|---|---|---|---|---|---|---|---|---|---|---|",
+        "trials with a lockstep give-up | MAP changes per trial, median (most in 1 s) |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for e in entries:
         paper = "figure 7 only"
@@ -192,7 +221,8 @@ def markdown_table(entries) -> str:
             f"{_pct(e.get('balls_removed_fraction'))} | {_pct(e.get('at_least_one_fraction'))} | "
             f"{_seconds(e.get('median_success_time_s'))} | {paper} | {_violations(e)} | "
             f"{_external(e)} | "
-            f"{'–' if e.get('lockstep_give_ups') is None else e['lockstep_give_ups']} |"
+            f"{'–' if e.get('lockstep_give_ups') is None else e['lockstep_give_ups']} | "
+            f"{_map_changes(e)} |"
         )
     return "\n".join(lines) + "\n"
 

@@ -240,3 +240,22 @@ def test_the_summary_counts_drawers_opened_without_the_handle_truly_grasped():
     (cell,) = summarize([grasped, hooked])
     assert cell["opened_without_true_grasp"] is None
     assert "| 2 | 100 % |" in markdown_table([cell])
+
+
+def test_the_summary_counts_changes_of_the_map_state():
+    def drawer(seed, map_times):
+        r = record("drawer_opening", "reactive", "strong", seed, True)
+        states = ["free_space", "pregrasp"]
+        r["timeline"] = {"map_state": [[t, states[k % 2]] for k, t in enumerate(map_times)]}
+        return r
+
+    steady = drawer(1, [0.1, 5.5, 8.0])  # the initial MAP, then 2 changes in separate seconds
+    flicker = drawer(2, [0.1, 8.05, 8.1, 8.2, 8.9, 9.0])  # 4 changes within second 8
+    (cell,) = summarize([steady, flicker])
+    assert cell["median_map_changes"] == 3.5
+    assert cell["peak_map_changes_per_s"] == 4
+    assert "| 3.5 (4 in 1 s) |" in markdown_table([cell])
+    del flicker["timeline"]  # a record without the MAP timeline: unknown, not 0
+    (cell,) = summarize([steady, flicker])
+    assert cell["median_map_changes"] is None
+    assert markdown_table([cell]).rstrip().endswith("| – |")
