@@ -66,6 +66,7 @@ def test_joint_velocity_counts_each_excursion_once():
     assert m.worst["joint_velocity"] == pytest.approx(0.7)
     m.on_command(1.0, [0, math.nan, 0, 0, 0, 0, 0])
     assert m.counts["joint_velocity"] == 3  # a non-finite command is a violation
+    assert m.worst["joint_velocity"] == pytest.approx(0.7)  # and its value stays finite
     m.on_command(1.1, [0.0] * 3)  # wrong length: the driver ignores it, so it is not motion
     assert m.rejected["command"] == 1 and m.counts["joint_velocity"] == 3
 
@@ -135,6 +136,9 @@ def test_random_streams_never_crash_and_keep_the_counts_consistent():
     assert all(isinstance(n, int) and n >= 0 for n in m.counts.values())
     assert m.total == sum(m.counts.values())
     assert len(m.events) <= m.max_events
+    # no Inf or NaN reaches the report: a 1e308 m tool position is rejected, not measured
+    assert all(math.isfinite(v) for v in [*m.peak.values(), *m.worst.values()])
+    assert m.rejected["pose"] > 0
 
 
 def _run_tool(m, t, x, speed, seconds, force=None):

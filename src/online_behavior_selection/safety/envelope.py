@@ -37,6 +37,10 @@ EXTERNAL_KINDS = ("tool_speed", "workspace", "joint_limit")
 # wrench lags a push's motion by about 35 ms: the sensor's filter and the supervisor's taring)
 EXTERNAL_LOOKAHEAD_S = 0.1
 
+# A tool position farther than this from the base frame's origin on any axis is a bad message,
+# not a pose of a 1 m arm; kept finite so a speed or distance from it cannot overflow to inf.
+MAX_TOOL_COORDINATE_M = 100.0
+
 
 @dataclass(frozen=True)
 class Envelope:
@@ -241,7 +245,11 @@ class SafetyMonitor:
             self.rejected["command"] += 1  # the driver ignores it too; not motion
             return
         if not np.all(np.isfinite(v)):
-            self._set("joint_velocity", False, t, "non-finite joint velocity command", math.inf)
+            # a violation, counted; its value is the finite part's peak, so that worst and peak
+            # stay finite in the records (JSON without inf) and on /diagnostics
+            finite = np.abs(v[np.isfinite(v)])
+            value = float(np.max(finite)) if finite.size else 0.0
+            self._set("joint_velocity", False, t, "non-finite joint velocity command", value)
             return
         peak = float(np.max(np.abs(v)))
         joint = int(np.argmax(np.abs(v)))
@@ -280,7 +288,7 @@ class SafetyMonitor:
 
     def on_tool_position(self, t, position) -> None:
         p = np.asarray(position, dtype=float)
-        if p.shape != (3,) or not np.all(np.isfinite(p)):
+        if p.shape != (3,) or not np.all(np.abs(p) <= MAX_TOOL_COORDINATE_M):  # NaN too
             self.rejected["pose"] += 1
             return
         lo, hi = np.array(self.envelope.workspace_min), np.array(self.envelope.workspace_max)
