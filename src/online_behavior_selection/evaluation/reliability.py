@@ -90,10 +90,6 @@ def trial_row(record, fault_name) -> dict:
     }
 
 
-def baseline_row(record) -> dict:
-    return trial_row(record, BASELINE)
-
-
 def controller_params(path=CONTROLLER_CONFIG) -> dict:
     return yaml.safe_load(pathlib.Path(path).read_text())
 
@@ -302,7 +298,7 @@ def report(out_dir):
         if rec.get("condition") in FAULTS:
             rows.append(analyse(rec, FAULTS[rec["condition"]], params))
         elif rec.get("condition") == BASELINE:
-            rows.append(baseline_row(rec))
+            rows.append(trial_row(rec, BASELINE))
     order = [BASELINE, *FAULTS]
     rows.sort(key=lambda r: (order.index(r["fault"]), r["seed"] or 0))
     atomic_write_json(out_dir / "reliability.json", rows)
