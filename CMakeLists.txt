@@ -24,8 +24,8 @@ catkin_package(
   CATKIN_DEPENDS roscpp rospy std_msgs sensor_msgs geometry_msgs message_runtime nodelet
 )
 
-# --- C++ controllers (issue 4): core library, nodelet, node, gtests --------------------------
-# (owned by the controllers work; see src/controllers/ and doc/controllers.md)
+# --- C++ controllers: core library, nodelet, node, gtests ------------------------------------
+# (see src/controllers/ and doc/controllers.md)
 find_package(Eigen3 REQUIRED)
 find_package(orocos_kdl REQUIRED)
 find_package(urdfdom REQUIRED)
@@ -37,7 +37,7 @@ find_package(wam_msgs QUIET)
 add_library(obs_controllers_core
   src/controllers/kinematics.cpp src/controllers/safety.cpp src/controllers/types.cpp
   src/controllers/motion_controllers.cpp src/controllers/ibvs.cpp
-  src/controllers/controller_core.cpp)
+  src/controllers/controller_core.cpp src/controllers/reference_tracking.cpp)
 target_include_directories(obs_controllers_core PUBLIC include)
 target_include_directories(obs_controllers_core SYSTEM PUBLIC
   ${EIGEN3_INCLUDE_DIR} ${orocos_kdl_INCLUDE_DIRS} ${kdl_parser_INCLUDE_DIRS}

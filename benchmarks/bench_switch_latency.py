@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Switch latency (issue 6): from the supervisor's ControllerCommand that changes the controller
+"""Switch latency: from the supervisor's ControllerCommand that changes the controller
 to the first tick of the controller nodelet that runs it, in sim time and in wall time.
 
 The supervisor stamps a changing command with the FT sample it decided on; the nodelet publishes

@@ -14,7 +14,7 @@ joint_limit_margin: 0.02        # rad, measured joints must stay this far inside
 # is above external_force, or within external_settle_time after, is counted apart as external
 # (a push on the hand moved the arm: no command can prevent that) and reported, not a violation.
 # Above the tasks' own contact forces, below the scenarios' pushes; the settle time covers the
-# servo's swing back after a push (measured: README, Reliability and safety).
+# servo's swing back after a push (measured: doc/evaluation.md, "What the monitor counts").
 external_force: 20.0            # N
 external_settle_time: 1.5       # s
 workspace:                      # m, tool origin in wam/base_link

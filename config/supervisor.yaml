@@ -23,4 +23,7 @@ image_timeout: 0.5           # s without images -> no vision evidence (listed as
 command_rate: 10.0           # Hz, steady repeat of the current ControllerCommand
 reactive_margin: 0.0         # hysteresis, off as in the paper
 reactive_min_dwell: 0.0
-linear_confirmations: 1      # linear baseline: updates in a row before advancing (paper: 1)
+linear_confirmations: 1      # linear baseline: comparisons in a row before advancing (paper: 1)
+# linear baseline: s of sample time one comparison is made on (mean FT and mean vision
+# log-likelihood over the window); 0 = every update on its own (one 500 Hz FT sample)
+linear_window: 0.0

@@ -9,6 +9,7 @@
   <arg name="respawn" default="false" doc="nodelet only: the loader respawns (reloads it) when it exits"/>
   <arg name="config" default="$(find online_behavior_selection)/config/controller.yaml"/>
   <arg name="overrides" default="" doc="optional parameter file loaded over config, e.g. config/tasks/ball_grasping_controller.yaml"/>
+  <arg name="driver_config" default="" doc="optional parameter file for the driver's loop, loaded last: config/velocity_loop_controller.yaml for a WAM on wam_node or the simulator's velocity_loop servo"/>
 
   <param if="$(arg load_robot_description)" name="robot_description"
          textfile="$(find online_behavior_selection)/urdf/wam7_softhand.urdf"/>
@@ -29,6 +30,7 @@
         name="controller" output="screen" required="true">
     <rosparam command="load" file="$(arg config)"/>
     <rosparam if="$(eval overrides != '')" command="load" file="$(arg overrides)"/>
+    <rosparam if="$(eval driver_config != '')" command="load" file="$(arg driver_config)"/>
     <param name="views_dir" value="$(arg views_dir)"/>
     <param name="rate" value="$(arg rate)"/>
     <param name="lockstep" value="$(arg lockstep)"/>
@@ -39,6 +41,7 @@
         respawn="$(arg respawn)">
     <rosparam command="load" file="$(arg config)"/>
     <rosparam if="$(eval overrides != '')" command="load" file="$(arg overrides)"/>
+    <rosparam if="$(eval driver_config != '')" command="load" file="$(arg driver_config)"/>
     <param name="views_dir" value="$(arg views_dir)"/>
     <param name="rate" value="$(arg rate)"/>
     <param name="lockstep" value="$(arg lockstep)"/>

@@ -14,6 +14,7 @@
   <arg name="safety" default="$(find online_behavior_selection)/config/safety.yaml"/>
   <arg name="lockstep" default="false" doc="simulator only: step with the simulated world"/>
   <arg name="respawn" default="false" doc="true: supervisor and nodelet loader restart when they die (fault episodes)"/>
+  <arg name="driver_config" default="" doc="controller parameters for the driver's loop (controller.launch), e.g. config/velocity_loop_controller.yaml"/>
 
   <include file="$(find online_behavior_selection)/launch/supervisor.launch">
     <arg name="task" value="$(arg task)"/>
@@ -33,6 +34,7 @@
     <arg name="lockstep" value="$(arg lockstep)"/>
     <arg name="respawn" value="$(arg respawn)"/>
     <arg name="load_robot_description" value="false"/>  <!-- the including file loads it -->
+    <arg name="driver_config" value="$(arg driver_config)"/>
   </include>
 
   <!-- Records every envelope violation (config/safety.yaml); the controller enforces its own,

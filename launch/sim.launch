@@ -14,6 +14,8 @@
   <arg name="restartable" default="false" doc="true: the supervisor respawns and the controller is a nodelet in /nodelet_manager whose loader respawns (process-fault scenarios)"/>
   <arg name="safety" default="$(find online_behavior_selection)/config/safety.yaml"/>
   <arg name="frame_acks" default="true" doc="lockstep: wait for every frame consumer per camera frame (false: faster, outcomes depend on load)"/>
+  <arg name="driver_config" default="" doc="controller parameters for the driver's loop: config/velocity_loop_controller.yaml with a world whose robot.stream_servo is velocity_loop"/>
+  <arg name="state_publisher" default="true" doc="robot_state_publisher: TF of the arm for rviz and bags (headless evaluation episodes turn it off)"/>
   <arg name="lockstep" value="$(eval not realtime)"/>
 
   <param name="/use_sim_time" value="true"/>
@@ -34,6 +36,10 @@
     <arg name="realtime" value="$(arg realtime)"/>
     <arg name="record" value="$(arg record)"/>
     <arg name="world" value="$(arg world)"/>
+    <!-- lockstep nodes act on sample stamps; /clock every 10 ms is enough for timers and
+         receipt times (doc/interfaces.md, Lockstep) -->
+    <arg name="clock_period" value="$(eval 0.01 if lockstep else 0.002)"/>
+    <arg name="state_publisher" value="$(eval state_publisher or rviz)"/>
   </include>
 
   <!-- the package's nodes, as on the real WAM (wam.launch) -->
@@ -49,6 +55,7 @@
     <arg name="safety" value="$(arg safety)"/>
     <arg name="lockstep" value="$(arg lockstep)"/>
     <arg name="respawn" value="$(arg restartable)"/>
+    <arg name="driver_config" value="$(arg driver_config)"/>
   </include>
   <node if="$(arg restartable)" pkg="nodelet" type="nodelet" name="nodelet_manager" args="manager"
         output="screen" required="true"/>

@@ -20,6 +20,7 @@
   <arg name="manager" default="" doc="nodelet manager to load the controller into; '' = its own node"/>
   <arg name="backend" default="wam_driver" doc="wam_driver (wam_msgs/RTJointVel) | ros_control"/>
   <arg name="safety" default="$(find online_behavior_selection)/config/safety.yaml"/>
+  <arg name="driver_config" default="" doc="controller parameters for the driver's loop: config/velocity_loop_controller.yaml keeps a joint reference on wam_node's velocity loop"/>
 
   <param name="robot_description" textfile="$(find online_behavior_selection)/urdf/wam7_softhand.urdf"/>
 
@@ -33,5 +34,6 @@
     <arg name="manager" value="$(arg manager)"/>
     <arg name="backend" value="$(arg backend)"/>
     <arg name="safety" value="$(arg safety)"/>
+    <arg name="driver_config" value="$(arg driver_config)"/>
   </include>
 </launch>

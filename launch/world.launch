@@ -1,5 +1,5 @@
 <launch>
-  <!-- The simulated world (issue 3): wam_sim + robot_state_publisher. Headless; lockstep by
+  <!-- The simulated world: wam_sim + robot_state_publisher. Headless; lockstep by
        default (set use_sim_time, the simulator publishes /clock). See doc/simulation.md. -->
   <arg name="task" default="drawer"/>            <!-- drawer | balls -->
   <arg name="scenario" default="none"/>          <!-- name in config/scenarios/ or an absolute path -->
@@ -10,6 +10,8 @@
   <arg name="duration" default="0.0"/>           <!-- s of sim time, 0: until shutdown -->
   <arg name="record" default=""/>                <!-- bag file to record to, empty: none -->
   <arg name="world" default="$(find online_behavior_selection)/config/sim/world.yaml"/>  <!-- world parameter file -->
+  <arg name="clock_period" default="0.002"/>     <!-- s of sim time between /clock messages -->
+  <arg name="state_publisher" default="true"/>   <!-- robot_state_publisher (TF of the arm, for rviz) -->
 
   <param name="/use_sim_time" value="true"/>
   <param name="robot_description" textfile="$(find online_behavior_selection)/urdf/wam7_softhand.urdf"/>
@@ -24,10 +26,11 @@
     <param name="camera_rate" value="$(arg camera_rate)"/>
     <param name="duration" value="$(arg duration)"/>
     <param name="world_file" value="$(arg world)"/>
+    <param name="clock_period" value="$(arg clock_period)"/>
     <rosparam param="lockstep_nodes" subst_value="true">$(arg lockstep_nodes)</rosparam>
   </node>
 
-  <node pkg="robot_state_publisher" type="robot_state_publisher" name="robot_state_publisher">
+  <node if="$(arg state_publisher)" pkg="robot_state_publisher" type="robot_state_publisher" name="robot_state_publisher">
     <remap from="joint_states" to="/wam/joint_states"/>
   </node>
 

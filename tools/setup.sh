@@ -28,7 +28,15 @@ if [ -r /etc/os-release ]; then
 fi
 
 # 1. Debian packages --------------------------------------------------------------------------
-mapfile -t wanted < <(sed -e 's/#.*//' -e '/^[[:space:]]*$/d' "$REPO/tools/debian-packages.txt")
+# The list is written from package.xml (tools/debian_packages.py); a stale one is refused. A
+# machine without python3 yet gets it from the list.
+if [ -x "$SYS_PY" ]; then
+  "$SYS_PY" "$REPO/tools/debian_packages.py" --check ||
+    die "tools/debian-packages.txt does not match package.xml (see above)"
+fi
+# One name a line; a comment may follow it (`package  # the package.xml key it provides`).
+mapfile -t wanted < <(sed -e 's/#.*//' -e 's/^[[:space:]]*//' -e 's/[[:space:]]*$//' -e '/^$/d' \
+  "$REPO/tools/debian-packages.txt")
 missing_debs() {
   local p
   for p in "${wanted[@]}"; do
@@ -74,7 +82,7 @@ fi
 "$VENV/bin/python" - <<'PY' || die "the venv cannot import what the package needs (see above)"
 import importlib, sys
 bad = []
-for mod in ("rospy", "rosbag", "rostest", "numpy", "cv2", "sklearn", "yaml", "cv_bridge", "PyKDL",
+for mod in ("rospy", "rosbag", "rostest", "numpy", "cv2", "sklearn", "yaml", "cv_bridge",
             "matplotlib", "tqdm", "pytest", "hypothesis", "mujoco", "rosbags"):
     try:
         importlib.import_module(mod)

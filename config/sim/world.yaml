@@ -71,8 +71,8 @@ cabinet:
   # ball task the hand's fingertips go down 0.11-0.13 m behind a ball (the pick-up in
   # doc/simulation.md) and the tool pointing down reaches x <= 0.85 m at the drawer floor, so
   # the cabinet stands 0.82 m out (open plate at 0.57 m, balls at 0.59-0.67 m). The drawer
-  # cabinet stood at 1.03 until session 11: there an IBVS that stopped 20-25 deg off in yaw
-  # left the approach with the elbow straight short of the plate (undisturbed seeds 7, 9).
+  # cabinet stands at 0.99, not 1.03: at 1.03 an IBVS that stopped 20-25 deg off in yaw left
+  # the approach with the elbow straight short of the plate (undisturbed seeds 7, 9).
   front_xyz_drawer: [0.99, 0.0, 0.30]
   front_xyz_balls: [0.82, 0.0, 0.0]
   yaw: 0.0                 # extra rotation about z (0: front faces -x, toward the robot)
@@ -103,7 +103,7 @@ balls:
   friction: 1.0
   # m, rolling friction (MuJoCo: resisting torque = this x normal force; 0 = none, contact
   # dimension 4). Without it a ball nudged by the hand rolled on at a steady 1-2 cm/s until a
-  # wall stopped it (ball seed 3, session 14's tree: two balls 0.3 m into the cabinet, out of
+  # wall stopped it (ball seed 3: two balls 0.3 m into the cabinet, out of
   # view and reach). 0.001 is a rolling resistance coefficient of 0.03 (0.001 / radius), an
   # assumption for a felt ball on wood, not a measurement: a 0.1 m/s nudge now stops within
   # 0.09 m (0.3 m, at the drawer's wall, without).
@@ -112,10 +112,10 @@ balls:
   # Balls start with their centre within this of the front plate's inner face. The pick-up (tool
   # 0.13 m behind the ball, slide to the plate) lifts a ball lying 0.04-0.08 m from the plate
   # 39 of 40 times, at 0.09 m 7/10, at 0.10 m 0/10 (the back of the hand lands on the cabinet
-  # face): benchmarks/ball_pickup_reach.py, session 9. 0.11 left seed 1's three balls out of reach.
+  # face): benchmarks/ball_pickup_reach.py. 0.11 left seed 1's three balls out of reach.
   max_distance_from_plate: 0.08
   # The drawer task's balls (in the closed drawer: they roll and load it as it opens) keep the
-  # layout its committed results were measured on (sessions 4-7).
+  # wider layout, the one the drawer task's committed results were measured on.
   drawer_task_max_distance_from_plate: 0.11
   # The experimenter takes a ball the hand has lifted out of the drawer's box once it has been
   # out this long, and puts it aside out of view (behind the robot), so that the hand is empty

@@ -57,7 +57,7 @@ states:
       hand_inflation: 0.21        # pre-curled: fingertips 63 mm ahead, 87 mm below the tool
   - name: pushing_down
     # Sliding on the floor reads Fx -3.8 +- 1.0 N (fingertip friction, the ball pushed ahead),
-    # Fz -2.6 +- 1.3 N (the 3 N servo; ball seed 1 bag, session 5). Paper (0, 0, -5).
+    # Fz -2.6 +- 1.3 N (the 3 N servo; ball seed 1 bag). Paper (0, 0, -5).
     ft: {mean: [-4, 0, -3, 0, 0, 0]}
     vision_class: top_down
     controller:
@@ -66,9 +66,9 @@ states:
       # The slide is a force servo on Fx (0.004 m/s/N: 4.8 cm/s in free space, 3 cm/s against
       # the floor's 4 N of friction, like the recipe). A speed along tool x instead stops where
       # speed x damping + deadband balance (4 N at 3 cm/s): short of the plate model, so the MAP
-      # never reached it (session 5). Its target is beyond the plate model's -8 N: servoing to
+      # never reached it. Its target is beyond the plate model's -8 N: servoing to
       # -8 itself approaches it ever slower (the soft fingers are a soft contact), and the MAP
-      # took 5 s to follow the hand onto the plate (ball seed 2, session 8). The lift takes
+      # took 5 s to follow the hand onto the plate (ball seed 2). The lift takes
       # over once the MAP reads the plate.
       motion_direction: [1, 0, 0]
       speed: 0.0
@@ -78,12 +78,12 @@ states:
       # center_on_ball (tool y follows the detected ball during the slide) stays off: on with
       # the rest of a80d342 it took 12 of 18 balls over grasping seeds 1-2 of the three
       # conditions against 17 of 18 at 8182232, and the linear baseline none in seed 2, though
-      # it helped light seeds 6 and 7 (session 18, doc/experiment_log.md).
+      # it helped light seeds 6 and 7 (doc/design_notes.md, Ball grasping).
       center_on_ball: false
       # Once the ball presses on the plate (-Fx >= 6 N), its torque about tool z says how far off
       # the hand's axis it is, and the hand slides sideways onto it: the grasp at the plate
       # tolerates about 1 cm without this and about 2 cm with it (benchmarks/ball_pickup_reach.py
-      # --center-on-contact, session 19).
+      # --center-on-contact).
       center_on_contact: true
       hand_inflation: 0.21        # paper: half inflated; the pre-curl of the descent
   - name: pushing_front_plate
@@ -97,7 +97,7 @@ states:
       motion_direction: [0, 0, -1]
       # The recipe rises at 3 cm/s. The admittance yields (F - 1 N deadband) / 100 N s/m to the
       # load along the lift: the pinched ball drags the hand down with Fz +3.5 N (ball seed 1
-      # bag, session 5), and at 3 cm/s it rose at 5 mm/s. 5.5 cm/s leaves the recipe's 3 cm/s.
+      # bag), and at 3 cm/s it rose at 5 mm/s. 5.5 cm/s leaves the recipe's 3 cm/s.
       speed: 0.055
       motion_delay: 1.5           # recipe: squeeze, then rise once the fingers have closed
       center_on_contact: true     # during the squeeze (the delay), as on the slide

@@ -62,7 +62,7 @@ states:
     # on the bar while slide_down_to_handle still servoes Fz = -5, and pulling the rolling drawer
     # reads about +1. With Fz = 0 +- 0.45 the pressed-and-pushing wrench (Fx -5.5, Fz -7.5) stayed
     # front_plate_contact, and the slide pressed the bar without grasping: undisturbed seeds 3, 5,
-    # 8 failed that now succeed (doc/experiment_log.md, "Handle model").
+    # 8 failed that now succeed (doc/design_notes.md, "Handle model").
     ft: {mean: [-5, 0, -2, 0, -0.1, 0], covariance_diagonal: [0.2, 0.2, 9.0, 0.05, 0.05, 0.05]}
     vision_class: front_plate_view
     controller:

@@ -56,7 +56,7 @@ tasks:
         held_out_seed: 112
       # free space too: near the pre-grasp view but 15-40 deg off its axis. An IBVS still
       # turning toward the goal passes there, and without these views they read as pre-grasp
-      # views (session 11: undisturbed seeds 3, 7, 9 began the approach 20-30 deg off in yaw
+      # views (undisturbed seeds 3, 7, 9 began the approach 20-30 deg off in yaw
       # and met the plate askew, or not at all); the approach then starts only once aligned.
       drawer_near_off_axis:
         class: drawer_far
@@ -114,8 +114,8 @@ tasks:
       # view_high is the start view: around the camera of the nominal start pose
       # (config/sim/world.yaml start_balls; eye and floor point measured on the model), wide
       # enough for the start's +-0.04 rad joint jitter (seeds 1-12: eye within 5 cm, 42-50 deg;
-      # the ground truth calls 11 of them view_high). Until session 6 it was a view at 37 deg
-      # from (0.28, 0, 0.66) that no episode passes, and the start views read as top_down,
+      # the ground truth calls 11 of them view_high). A view at 37 deg from (0.28, 0, 0.66),
+      # which no episode passes, made the start views read as top_down,
       # view_front or view_high about equally; trained on the start as view_front instead, the
       # IBVS to the 37-deg view and the one to view_steep took turns for 60 s (seed 1).
       view_high:

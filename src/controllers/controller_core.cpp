@@ -24,7 +24,8 @@ ControllerCore::ControllerCore(const ArmKinematics& kinematics, const CoreParams
       views_(std::move(views)),
       impedance_(params.impedance),
       ball_(params.ball, params.impedance),
-      ibvs_(params.ibvs) {}
+      ibvs_(params.ibvs),
+      tracker_(params.tracking) {}
 
 int ControllerCore::viewIndex(const std::string& view_id) const {
   for (size_t i = 0; i < views_.size(); ++i)
@@ -102,6 +103,32 @@ TickOutput ControllerCore::holdOutput(const std::string& reason) {
   out.sequence = command_.sequence;
   out.controller = command_.controller;
   return out;
+}
+
+void ControllerCore::holdPose(const TickInputs& in, TickOutput* out) {
+  // Without fresh joint states there is nothing to hold against: zeros, and the next motion
+  // starts a new reference where the arm is then.
+  const bool fresh_joints = in.q && in.q->size() == kinematics_.dof() && in.q->allFinite() &&
+                            in.now - in.joint_time <= params_.joint_state_timeout;
+  if (!tracker_.enabled() || !tracker_.active() || !fresh_joints) {
+    tracker_.reset();
+    return;
+  }
+  // On a velocity loop zeros do not hold the arm: a load or a push moves it and nothing brings
+  // it back (the driver's own hold comes only after 0.3 s without commands). So a hold holds the
+  // reference, as a driver that integrates the stream does while it gets zeros: nothing of any
+  // controller is sent, only the correction toward where the commands had taken the arm.
+  const Eigen::Isometry3d tool = kinematics_.toolPose(*in.q);
+  const Matrix6Xd jacobian = kinematics_.toolJacobian(*in.q);
+  const Eigen::VectorXd zero = Eigen::VectorXd::Zero(kinematics_.dof());
+  Eigen::VectorXd qdot = tracker_.track(*in.q, zero, in.now);
+  SaturationFlags capped;
+  qdot = safety_.capToolMotion(jacobian, qdot, &capped);
+  qdot = safety_.limitJoints(*in.q, qdot, &capped);
+  if (capped.cartesian || capped.joint_velocity) tracker_.undoIntegration();
+  qdot = safety_.keepInWorkspace(tool.translation(), jacobian, qdot, &capped);
+  if (!qdot.allFinite()) qdot.setZero();
+  out->qdot = qdot;
 }
 
 TickOutput ControllerCore::tick(const TickInputs& in) {
@@ -185,18 +212,39 @@ TickOutput ControllerCore::tick(const TickInputs& in) {
                               : params_.safety.max_joint_acceleration;
       out.qdot = safety_.limitAcceleration(last_qdot_, wanted, in.now - last_tick_time_, ramp,
                                            &out.saturation);
-      // A ramped command can keep a joint moving toward its limit for a few ticks, so the
-      // joint-limit margin and the workspace box are applied again after the ramp (only when it
-      // acted: otherwise the command is the one toJointVelocities already limited). They win
-      // over the ramp.
-      if (out.saturation.acceleration) {
+      last_qdot_ = out.qdot;
+      // The joint reference for velocity-loop drivers (reference_tracking.h). Not while the
+      // contact force guard acts: its back-off must not be fought by a reference held in the
+      // contact, which starts anew where the guard leaves the arm.
+      bool corrected = false;
+      if (tracker_.enabled()) {
+        if (out.saturation.force_guard) {
+          tracker_.reset();
+        } else {
+          out.qdot = tracker_.track(state_.q, out.qdot, in.now);
+          SaturationFlags capped;
+          out.qdot = safety_.capToolMotion(jacobian, out.qdot, &capped);
+          out.qdot = safety_.limitJoints(state_.q, out.qdot, &capped);
+          if (capped.cartesian || capped.joint_velocity) tracker_.undoIntegration();
+          out.saturation.cartesian |= capped.cartesian;
+          out.saturation.joint_velocity |= capped.joint_velocity;
+          out.saturation.joint_limit |= capped.joint_limit;
+          corrected = true;
+        }
+      }
+      // A ramped command can keep a joint moving toward its limit for a few ticks, and the
+      // tracker's correction is added in joint space, so the joint-limit margin and the
+      // workspace box are applied again after them (only then: otherwise the command is the
+      // one toJointVelocities already limited). They win over the ramp and the correction.
+      if (out.saturation.acceleration || corrected) {
         out.qdot = safety_.limitJoints(state_.q, out.qdot, &out.saturation);
         out.qdot = safety_.keepInWorkspace(tool_position, jacobian, out.qdot, &out.saturation);
       }
-      last_qdot_ = out.qdot;
+      if (!out.qdot.allFinite()) out.qdot.setZero(wanted.size());
       last_twist_ = result.twist;
     }
   }
+  if (out.holding) holdPose(in, &out);
   last_tick_time_ = in.now;
   out.switched = switched;
   return out;

@@ -272,7 +272,7 @@ std::shared_ptr<const FeatureSnapshot> FeatureTracker::process(
   // RANSAC of the goal's 3-D points on the pixels matched now). A fundamental matrix accepts
   // any displacement along an epipolar line, and so kept a ball lying elsewhere than in the goal
   // view while the camera moved along it: 14 of 124 matches 140 px off, which held the IBVS 12
-  // degrees short of its goal (ball seed 2, session 14). Too few matches to tell: all are kept;
+  // degrees short of its goal (ball seed 2). Too few matches to tell: all are kept;
   // no consistent motion found: nothing from this image enters the memory.
   std::vector<uchar> inlier(goals.size(), 1);
   if (goals.size() >= kMinMatchesForRansac) {

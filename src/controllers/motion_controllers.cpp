@@ -104,7 +104,7 @@ ControlResult ImpedanceController::compute(const RobotState& state, const Vector
     // The rest place leads the hand sideways by at most contact_center_max_lead: a hand against
     // something beside it (the drawer's side wall) then presses on it with at most the stiffness
     // times that, instead of a spring wound up for as long as the torque lasts, whose friction
-    // on the wall holds the lift (ball seed 5, session 20). A lead the hand already has (a push)
+    // on the wall holds the lift (ball seed 5). A lead the hand already has (a push)
     // is kept, only not grown.
     const double lead = lateralLead(state);
     const double cap = params_.contact_center_max_lead;
@@ -260,7 +260,7 @@ ControlResult BallServoController::compute(const RobotState& state, const Vector
   }
   if (params_.hold_heading && heading_set_) {
     // The whole orientation: z down and x along the heading. Pointing down alone left the yaw
-    // to drift with every joint the limits clamped (ball seeds 1 and 3, session 12: the palm
+    // to drift with every joint the limits clamped (ball seeds 1 and 3: the palm
     // turned 90-180 degrees away from the front plate, so the slide went sideways or backward).
     Eigen::Matrix3d goal;
     goal.col(0) = heading_;
@@ -279,7 +279,7 @@ ControlResult BallServoController::compute(const RobotState& state, const Vector
             : std::vector<Eigen::Vector3d>();
   // Only looking down: during the oblique approach the MAP can flicker to top_down, and balls
   // remembered from there sent the hand to look from places the approach then had to undo (ball
-  // seed 2, session 10: the first ball out 31 s later than without the memory).
+  // seed 2: the first ball out 31 s later than without the memory).
   const bool looking_down = state.camera.linear().col(2).z() <= -std::cos(params_.seen_max_tilt);
   if (params_.seen_memory > 0.0 && looking_down) rememberSeen(seen, now);
   if (closestOf(state, seen, now, &ball) &&
@@ -365,8 +365,8 @@ ControlResult BallServoController::compute(const RobotState& state, const Vector
     } else if (sweepWaypoints() > 0) {
       // Nothing left to look at: sweep along the front plate, where the slide leaves the balls,
       // over the last ball's place and to either side (a ball the hand nudged aside, one given
-      // up and rolled off, one never in view). Before, the hand held over the last ball's place
-      // with none in view for 60-90 s (undisturbed ball seeds 2 and 3, session 14).
+      // up and rolled off, one never in view). Without it the hand holds over the last ball's place
+      // with none in view for 60-90 s (undisturbed ball seeds 2 and 3).
       if (!sweeping_) {
         sweeping_ = true;
         sweep_centre_ = last_ball_;
@@ -393,7 +393,7 @@ ControlResult BallServoController::compute(const RobotState& state, const Vector
     }
   } else if (params_.search_forward > 0.0) {
     // No ball seen yet. The supervisor can read the view as top-down before the camera looks
-    // into the drawer (ball seed 1, session 9: the approach views ended 0.25 m short of the
+    // into the drawer (ball seed 1: the approach views ended 0.25 m short of the
     // balls, which the front plate hid; turned down, the camera saw the floor in front of the
     // drawer for 115 s). Move horizontally along where the camera looked when this began, at
     // most search_forward, without descending.

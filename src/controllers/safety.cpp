@@ -192,7 +192,7 @@ Eigen::VectorXd SafetyLimiter::resolveWithLimits(const Eigen::VectorXd& q,
                                                  const Vector6d& twist) const {
   // With resolve_clamped_joints, a joint over its velocity cap or the margin ramp is fixed at its
   // clamped velocity and taken out of the Jacobian, and the rest of the twist is solved again
-  // with the other joints. Why (ball task, session 12): near J2 = 0 (J1 and J3 nearly aligned)
+  // with the other joints. Why (ball task): near J2 = 0 (J1 and J3 nearly aligned)
   // the DLS asked J1 and J3 for large opposite velocities; scaled down uniformly to the cap, the
   // whole motion became that spin, so the arm stayed near the alignment and wound J1 and J3 up
   // to their limits, where J1's share of every later twist was dropped and the pointing-down
@@ -243,6 +243,19 @@ Eigen::VectorXd SafetyLimiter::limitAcceleration(const Eigen::VectorXd& previous
   return previous + step * (allowed / largest);
 }
 
+Eigen::VectorXd SafetyLimiter::capToolMotion(const Matrix6Xd& jacobian, const Eigen::VectorXd& qdot,
+                                             SaturationFlags* flags) const {
+  const Vector6d twist = jacobian * qdot;
+  const double linear = twist.head<3>().norm(), angular = twist.tail<3>().norm();
+  double scale = 1.0;
+  if (linear > params_.max_linear_speed) scale = params_.max_linear_speed / linear;
+  if (angular > params_.max_angular_speed)
+    scale = std::min(scale, params_.max_angular_speed / angular);
+  if (scale >= 1.0) return qdot;
+  flags->cartesian = true;
+  return qdot * scale;
+}
+
 Eigen::VectorXd SafetyLimiter::toJointVelocities(const Eigen::VectorXd& q,
                                                  const Matrix6Xd& jacobian, const Vector6d& twist,
                                                  SaturationFlags* flags,
@@ -255,8 +268,8 @@ Eigen::VectorXd SafetyLimiter::toJointVelocities(const Eigen::VectorXd& q,
   const Vector6d boxed = tool_position ? limitWorkspace(*tool_position, guarded, flags) : guarded;
   const Vector6d capped = capTwist(boxed, flags);
   Eigen::VectorXd qdot = limitJoints(q, resolveWithLimits(q, jacobian, capped), flags);
-  // The joint rules can bend the motion the twist asked for (linear drawer baseline, session
-  // 17: J2, J4 and J6 at their margins while pulling, and the tool sank 6 cm through the box's
+  // The joint rules can bend the motion the twist asked for (linear drawer baseline:
+  // J2, J4 and J6 at their margins while pulling, and the tool sank 6 cm through the box's
   // floor), so the box is checked again on the motion the joints will make.
   if (tool_position) qdot = keepInWorkspace(*tool_position, jacobian, qdot, flags);
   if (!qdot.allFinite()) return Eigen::VectorXd::Zero(q.size());

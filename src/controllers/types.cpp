@@ -167,7 +167,7 @@ std::string validateParams(const CoreParams& p) {
            ": must be >= ibvs/min_features";
   if (p.ibvs.sift_features < 0)
     return "ibvs/sift_features = " + std::to_string(p.ibvs.sift_features) + ": must be >= 0";
-  return "";
+  return validateTracking(p.tracking, static_cast<int>(p.tracking.position_gain.size()));
 }
 
 std::string jointStateToChainOrder(const std::vector<std::string>& names,

@@ -8,7 +8,8 @@ Private parameters (expected values and tolerances, set in the .test file):
   signal              map_state: the filter's MAP state; selected_state: the state whose
                       controller the supervisor runs (for the linear selector: its current node)
   task_file           task file mapping controllers to states (signal selected_state)
-  min_agreement       the share of the scored time with signal == true phase must be >= this
+  min_agreement       optional: the share of the scored time with signal == true phase must
+                      be >= this
   lag                 s (default 0): the signal counts as agreeing at t when it equals the
                       true phase at some time in [t - lag, t] (it may trail the truth)
   max_delay           s; each phase of `phases` must be shown within this delay of its first
@@ -21,7 +22,16 @@ Private parameters (expected values and tolerances, set in the .test file):
   never_back          true: the signal must never return to an earlier state of the task
                       file's order (the linear selector's rule; default false)
   final_state         optional: the signal's last state must be this one
+  max_map_changes     optional: the replayed supervisor's MAP state (the Belief's map_state,
+                      whatever `signal` is) may change at most this often in the scored time
+  max_map_changes_per_window
+                      optional: ... and at most this often within any `change_window` s
+  change_window       s of simulated (bag) time (default 1.0)
   report              optional path: the measured figures are written there as JSON
+
+The MAP changes are also counted in the bag's true phase and, when the bag recorded one, in its
+own /supervisor/belief (the supervisor that ran while recording), and printed beside the
+replayed ones; only the replayed count is asserted.
 """
 
 import json
@@ -37,10 +47,16 @@ import rospy
 import rostest
 from online_behavior_selection.msg import Belief
 
-from online_behavior_selection.inspection.replay_score import agreement, backward_steps, judge
+from online_behavior_selection.inspection.replay_score import (
+    agreement,
+    backward_steps,
+    count_changes,
+    judge,
+)
 from online_behavior_selection.supervisor.task_spec import load_task
 
 PLAYED_TOPICS = ["/fts/wrench_stamped", "/wam/pose", "/camera/color/image_raw/compressed"]
+RECORDED_BELIEF = "/supervisor/belief"  # not played: the replayed supervisor publishes its own
 
 
 def truth_from_bag(path):
@@ -51,6 +67,28 @@ def truth_from_bag(path):
         ]
         n_wrench = bag.get_message_count(topic_filters=[PLAYED_TOPICS[0]])
         return truth, bag.get_start_time(), bag.get_end_time(), n_wrench
+
+
+def recorded_map_from_bag(path):
+    """[(stamp, map_state)] of the bag's own /supervisor/belief in the order recorded (the order
+    of arrival at the recorder); None if the bag did not record it."""
+    with rosbag.Bag(path) as bag:
+        if not bag.get_message_count(topic_filters=[RECORDED_BELIEF]):
+            return None
+        return [
+            (m.header.stamp.to_sec(), m.map_state)
+            for _topic, m, _t in bag.read_messages(topics=[RECORDED_BELIEF])
+        ]
+
+
+def change_figures(timeline, start, end, window):
+    c = count_changes(timeline, start, end, window)
+    return {
+        "total": c.total,
+        "per_s": round(c.per_s, 3),
+        "max_in_window": c.max_in_window,
+        "window_start_s": None if math.isnan(c.window_start) else round(c.window_start, 3),
+    }
 
 
 def _changes(timeline):
@@ -72,11 +110,15 @@ class BagReplay(unittest.TestCase):
         self.assertTrue(truth, f"{bag}: no /sim/ground_truth/phase messages")
 
         estimate, lock, received, holds = [], threading.Lock(), [0], [0]
+        # (stamp, map_state) of every Belief in the order received, as the episode monitor
+        # counts MAP changes (whatever `signal` is)
+        map_states = []
 
         def on_belief(b):
             label = b.map_state if signal == "map_state" else state_of.get(b.active_controller)
             with lock:
                 received[0] += 1
+                map_states.append((b.header.stamp.to_sec(), b.map_state))
                 if b.active_controller == "hold":
                     # stale input (a loaded machine can delay the bag's samples past the
                     # timeouts): the selection is unchanged underneath, so it is not a label
@@ -102,6 +144,7 @@ class BagReplay(unittest.TestCase):
 
         with lock:  # beliefs of the hold path carry their own stamps: order by stamp
             est = sorted(estimate, key=lambda e: e[0])
+            replayed_map = list(map_states)
         self.assertTrue(est, "no Belief received while the bag played")
         scored_from = start + float(p.get("skip_start", 1.0))
         verdict = judge(
@@ -109,7 +152,7 @@ class BagReplay(unittest.TestCase):
             est,
             scored_from,
             end,
-            float(p["min_agreement"]),
+            float(p.get("min_agreement", -math.inf)),
             float(p.get("max_delay", math.inf)),
             p.get("phases", {}),
             float(p.get("min_phase_duration", 0.3)),
@@ -132,6 +175,16 @@ class BagReplay(unittest.TestCase):
             "wrench_samples": n_wrench,
             "hold_beliefs": holds[0],
         }
+        window = float(p.get("change_window", 1.0))
+        recorded_map = recorded_map_from_bag(bag)
+        figures["map_changes"] = {
+            "window_s": window,
+            "replayed": change_figures(replayed_map, scored_from, end, window),
+            "recorded": None
+            if recorded_map is None
+            else change_figures(recorded_map, scored_from, end, window),
+            "true_phase": change_figures(truth, scored_from, end, window),
+        }
         rospy.loginfo("bag replay figures: %s", json.dumps(figures))
         print("bag replay figures:", json.dumps(figures), flush=True)
         back = backward_steps(est, order) if p.get("never_back", False) else []
@@ -140,6 +193,22 @@ class BagReplay(unittest.TestCase):
                 json.dump(dict(figures, truth=_changes(truth), estimate=est), f, indent=1)
             os.replace(p["report"] + ".tmp", p["report"])
         self.assertTrue(verdict.ok, "; ".join(verdict.failures) + f" (figures {figures})")
+        replayed = figures["map_changes"]["replayed"]
+        if "max_map_changes" in p:
+            self.assertLessEqual(
+                replayed["total"],
+                int(p["max_map_changes"]),
+                f"~max_map_changes: the MAP state changed {replayed['total']} times in "
+                f"{figures['scored_s']} s (figures {figures['map_changes']})",
+            )
+        if "max_map_changes_per_window" in p:
+            self.assertLessEqual(
+                replayed["max_in_window"],
+                int(p["max_map_changes_per_window"]),
+                f"~max_map_changes_per_window: {replayed['max_in_window']} MAP changes within "
+                f"{window} s from {replayed['window_start_s']} s "
+                f"(figures {figures['map_changes']})",
+            )
         self.assertEqual(back, [], f"went back to an earlier state: {back[:5]}")
         if p.get("final_state"):  # where the selection ends (e.g. a linear order that waits)
             self.assertEqual(est[-1][1], p["final_state"], f"~final_state (figures {figures})")

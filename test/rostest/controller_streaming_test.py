@@ -84,7 +84,7 @@ class StreamingTest(unittest.TestCase):
         rospy.loginfo("jnt_vel_cmd rate while running: %.1f Hz", measured_hz)
         # The exact rate is hztest's (controller_streaming_hz, 500 +- 10 Hz). This Python
         # subscriber only checks that the stream runs while the hold is tested: its callback
-        # times jitter, and a fresh-clone CI run (session 11) counted 459 Hz here while hztest
+        # times jitter, and a fresh-clone CI run counted 459 Hz here while hztest
         # passed.
         self.assertGreaterEqual(measured_hz, 440.0)
 
@@ -97,9 +97,9 @@ class StreamingTest(unittest.TestCase):
         first_zero = next(t for t, v in after if not any(abs(x) > 1e-6 for x in v))
         last_moving = max(moving_after) if moving_after else t_stop
         # Ticks are one period apart: the controller may still move for timeout * rate ticks
-        # (the joint state is not stale yet) plus two periods (issue 8's bound). The test times
-        # the driver's publish, not the nodelet's receipt, so TCPROS delivery on a loaded machine
-        # adds a few ticks: ~transport_slack_ticks, a test parameter.
+        # (the joint state is not stale yet) plus two periods (the bound evaluation/reliability.py
+        # checks). The test times the driver's publish, not the nodelet's receipt, so TCPROS
+        # delivery on a loaded machine adds a few ticks: ~transport_slack_ticks, a test parameter.
         slack = int(rospy.get_param("~transport_slack_ticks"))
         allowed = round(self.timeout * self.rate) + 2 + slack
         rospy.loginfo(

@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Node-level fuzzing (issue 8): a fixed-seed stream of random and malformed Wrench, PoseStamped,
+"""Node-level fuzzing: a fixed-seed stream of random and malformed Wrench, PoseStamped,
 JointState, Image, CameraInfo, WrenchStamped and ControllerCommand messages into the running
 supervisor and controller. Afterwards: both nodes are alive, no output carries NaN or Inf,
 every belief is a normalised distribution, joint velocities stay within the limit, bad

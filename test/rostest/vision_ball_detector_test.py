@@ -78,7 +78,7 @@ class BallDetectorNodeTest(unittest.TestCase):
             self.fail(f"no lockstep ack for the frame stamped {stamp.to_sec()}")
         # The node publishes the detections before the ack, but the two topics reach this test
         # on separate connections, so under load the detections can come later (a CI run beside
-        # a full evaluation, session 25): wait for them, or a while for none to come.
+        # a full evaluation): wait for them, or a while for none to come.
         deadline = rospy.Time.now() + rospy.Duration(5.0 if expect_detections else 0.5)
         while rospy.Time.now() < deadline:
             with self.lock:

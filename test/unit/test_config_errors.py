@@ -1,4 +1,4 @@
-"""Configuration errors, one test per class (issue 8): every node refuses to start with one line
+"""Configuration errors, one test per class: every node refuses to start with one line
 naming the file or parameter, the key and the value.
 
 Inventory (the loaders' own tests cover the variants of each class; these start the real

@@ -1,4 +1,4 @@
-# Fault: the wrist camera falls silent for 1.5 s during the IBVS approach (issue 8). Expected:
+# Fault: the wrist camera falls silent for 1.5 s during the IBVS approach. Expected:
 # IBVS holds "images stale" after image_timeout (0.5 s); the belief lists the image as stale
 # (the FT evidence alone carries on); the approach resumes when the frames return.
 task: drawer

@@ -1,4 +1,4 @@
-# Fault: the FT sensor falls silent for 0.5 s during the approach (issue 8). Expected: the
+# Fault: the FT sensor falls silent for 0.5 s during the approach. Expected: the
 # controller holds "wrench stale" once /supervisor/wrench is older than wrench_timeout (0.1 s;
 # the contact force guard needs it for every controller), the belief lists the wrench as
 # stale, and the task resumes when the samples return.

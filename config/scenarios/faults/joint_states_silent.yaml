@@ -1,4 +1,4 @@
-# Fault: /wam/joint_states falls silent for 0.3 s (issue 8). In lockstep the controller ticks
+# Fault: /wam/joint_states falls silent for 0.3 s. In lockstep the controller ticks
 # once per joint state, so its command stream stops at once and the driver holds (0.3 s rule);
 # with a timer (real robot) it holds "joint_states stale" after joint_state_timeout (0.05 s).
 task: drawer

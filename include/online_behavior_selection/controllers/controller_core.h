@@ -9,6 +9,7 @@
 
 #include "online_behavior_selection/controllers/ibvs.h"
 #include "online_behavior_selection/controllers/motion_controllers.h"
+#include "online_behavior_selection/controllers/reference_tracking.h"
 #include "online_behavior_selection/controllers/safety.h"
 #include "online_behavior_selection/controllers/types.h"
 
@@ -56,6 +57,8 @@ class ControllerCore {
 
   // View the image thread should track (-1: none); set when IBVS is selected.
   int activeViewIndex() const { return ibvs_activation_ ? ibvs_activation_->view_index : -1; }
+  // The joint reference kept for joint-velocity drivers (reference_tracking.h).
+  const ReferenceTracker& tracker() const { return tracker_; }
   // The running IBVS activation, null unless IBVS is active (for an external servo-law thread).
   std::shared_ptr<const IbvsActivation> ibvsActivation() const { return ibvs_activation_; }
   int viewIndex(const std::string& view_id) const;
@@ -67,6 +70,9 @@ class ControllerCore {
   void select(const CommandSpec& cmd);
   std::string staleReason(const TickInputs& in) const;
   TickOutput holdOutput(const std::string& reason);
+  // While holding with the joint reference on (reference_tracking.h): the correction toward
+  // the reference instead of zeros; off, or without fresh joint states, zeros.
+  void holdPose(const TickInputs& in, TickOutput* out);
   // Low-pass of the IBVS twist; starts from the twist commanded on the previous tick, so a
   // switch into IBVS does not step the arm's velocity.
   Vector6d smoothIbvsTwist(const Vector6d& raw, double now);
@@ -78,6 +84,7 @@ class ControllerCore {
   ImpedanceController impedance_;
   BallServoController ball_;
   IbvsController ibvs_;
+  ReferenceTracker tracker_;
 
   bool have_command_ = false;
   CommandSpec command_;              // last command received (valid or not)
@@ -89,8 +96,8 @@ class ControllerCore {
   uint64_t activation_id_ = 0;
   std::shared_ptr<const IbvsActivation> ibvs_activation_;
   Vector6d last_twist_ = Vector6d::Zero();  // tool twist commanded last tick (0 while holding)
-  // Joint velocities sent last tick (0 while holding) and that tick's time: the acceleration
-  // limit ramps from them.
+  // Joint velocities asked for last tick before the tracker's correction (0 while holding) and
+  // that tick's time: the acceleration limit ramps from them.
   Eigen::VectorXd last_qdot_;
   double last_tick_time_ = 0.0;
   Vector6d ibvs_twist_ = Vector6d::Zero();  // filter state of smoothIbvsTwist

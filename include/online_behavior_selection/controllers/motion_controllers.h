@@ -131,7 +131,7 @@ class BallServoController {
   std::vector<BlockedBall> blocked_;
   // Every ball seen while this servo ran, so that, the target gone (lifted out, say), it looks
   // where the others were instead of waiting at the search height for one to come into view
-  // (ball seed 2, session 9: two balls 0.09 and 0.28 m aside, neither in view for 66 s).
+  // (ball seed 2: two balls 0.09 and 0.28 m aside, neither in view for 66 s).
   struct SeenBall {
     Eigen::Vector3d p_base;
     double last_seen;

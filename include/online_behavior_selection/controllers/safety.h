@@ -24,21 +24,21 @@ struct SafetyParams {
   // dls_singular_region, lambda^2 grows by (1 - (sigma_min / region)^2) * dls_damping_max^2
   // (Nakamura & Hanafusa; Chiaverini). Near J2 = 0 (J1 and J3 nearly aligned) the constant
   // lambda let the DLS ask J1 and J3 for large opposite velocities that barely move the tool.
-  // 0 = off. Shipped on for every task (session 13: ball seeds 1-3 and pushed drawer episodes).
+  // 0 = off. Shipped on for every task (ball seeds 1-3 and pushed drawer episodes).
   double dls_singular_region = 0.08;
   double dls_damping_max = 0.1;
   // Joint-limit avoidance in the null space: a joint within this of a URDF limit (rad) is moved
   // away at limit_avoidance_gain times its depth in the band (1/s), projected onto the
   // Jacobian's null space, so the tool twist is kept. Clamped at a limit, a joint's share of the
-  // twist is lost (ball seeds 1 and 3, session 12: J1 and J3 wound up during the IBVS, and the
+  // twist is lost (ball seeds 1 and 3: J1 and J3 wound up during the IBVS, and the
   // pointing-down hand turned about its axis). Alone it did not stop that wind-up, where the
   // null space was mostly the wrist; the adaptive damping does. 0 = off.
   double limit_avoidance_band = 0.4;
   double limit_avoidance_gain = 1.0;
   // A joint over its velocity cap or the margin ramp is fixed there and the twist solved again
   // with the others (up to dof passes), instead of one uniform scale for all joints. Off: on,
-  // the drawer's IBVS paths changed and pushed drawer episodes were lost (session 12); the ball
-  // task used it until the adaptive damping above removed the J1/J3 wind-up (session 13).
+  // the drawer's IBVS paths changed and pushed drawer episodes were lost; for the ball task's
+  // J1/J3 wind-up the adaptive damping above is the fix.
   bool resolve_clamped_joints = false;
   // Contact force guard: above this |F| (N) the tool stops pushing into the contact and backs
   // off along the force. 0 = off. When on, every controller needs a fresh wrench to move.
@@ -97,6 +97,10 @@ class SafetyLimiter {
                                   const Eigen::VectorXd& qdot, SaturationFlags* flags) const;
   // Scales a [v; w] twist (base axes) down uniformly to the linear and angular caps.
   Vector6d capTwist(const Vector6d& twist, SaturationFlags* flags) const;
+  // The same caps on the tool motion J qdot of joint velocities: all of qdot is scaled down by
+  // one factor until neither cap is exceeded (for corrections added in joint space).
+  Eigen::VectorXd capToolMotion(const Matrix6Xd& jacobian, const Eigen::VectorXd& qdot,
+                                SaturationFlags* flags) const;
   // qdot = J^T (J J^T + lambda^2 I)^-1 twist, lambda^2 = dampingAt(J) or as given.
   Eigen::VectorXd dampedLeastSquares(const Matrix6Xd& jacobian, const Vector6d& twist) const;
   Eigen::VectorXd dampedLeastSquares(const Matrix6Xd& jacobian, const Vector6d& twist,

@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "online_behavior_selection/controllers/kinematics.h"
+#include "online_behavior_selection/controllers/reference_tracking.h"
 #include "online_behavior_selection/controllers/safety.h"
 
 namespace obs_controllers {
@@ -110,7 +111,7 @@ struct IbvsParams {
   double ratio_test = 0.6;    // Lowe ratio for SIFT matches
   // Which matches enter the feature memory: "pnp" (those one rigid camera motion from the goal
   // view explains: PnP RANSAC of the goal's 3-D points) or "fundamental" (those on the epipolar
-  // lines of a fundamental matrix, 3 px: until session 14, and still the drawer task's).
+  // lines of a fundamental matrix, 3 px: the drawer task's).
   std::string outlier_check = "pnp";
   // px (at the image's resolution), "pnp": a match whose goal-view 3-D point, moved by the camera
   // motion PnP RANSAC finds, lands farther than this from its pixel is an outlier.
@@ -135,7 +136,7 @@ struct IbvsParams {
   // still reverses J5 and J7 within a frame, and the driver's servo overshot those reversals
   // past the tool-speed envelope. Only the IBVS is ramped, so the contact controllers the
   // supervisor switches to after a push still take over at full speed (a global ramp lost
-  // pushed episodes, session 7).
+  // pushed episodes: doc/controllers.md).
   double max_joint_acceleration = 0.0;
 };
 
@@ -144,13 +145,16 @@ struct CoreParams {
   ImpedanceParams impedance;
   BallServoParams ball;
   IbvsParams ibvs;
+  ReferenceTrackingParams tracking;
   double joint_state_timeout = 0.05;  // s
   double wrench_timeout = 0.1;        // s
   double image_timeout = 0.5;         // s
   double command_timeout = 2.0;       // s, 0 = a command never expires
 };
 
-// Empty if valid; else "<key> = <value>: <why>" for the first bad entry.
+// Empty if valid; else "<key> = <value>: <why>" for the first bad entry. The tracker's lists are
+// checked against the length of reference_tracking/position_gain; validateTracking checks them
+// against the chain once it is known.
 std::string validateParams(const CoreParams& p);
 
 struct CameraIntrinsics {

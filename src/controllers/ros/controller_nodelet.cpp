@@ -265,6 +265,12 @@ NodeConfig readConfig(const ros::NodeHandle& pnh) {
   p.get("ibvs/twist_time_constant", &k.ibvs.twist_time_constant);
   p.get("ibvs/law_damping", &k.ibvs.law_damping);
   p.get("ibvs/max_joint_acceleration", &k.ibvs.max_joint_acceleration);
+  p.get("reference_tracking/position_gain", &k.tracking.position_gain);
+  p.get("reference_tracking/integral_gain", &k.tracking.integral_gain);
+  p.get("reference_tracking/max_error", &k.tracking.max_error);
+  p.get("reference_tracking/max_integral", &k.tracking.max_integral);
+  p.get("reference_tracking/leak", &k.tracking.leak);
+  p.get("reference_tracking/feedforward", &k.tracking.feedforward);
 
   auto bad = [&pnh](const std::string& key, const std::string& value, const std::string& why) {
     return ParamError("parameter " + pnh.resolveName(key) + " = " + value + ": " + why);
@@ -460,6 +466,12 @@ void ControllerNodelet::onInit() {
     throw ParamError(msg);
   }
   joint_names_ = kinematics->jointNames();
+  if (const std::string bad = oc::validateTracking(config_.core.tracking, kinematics->dof());
+      !bad.empty()) {
+    const std::string msg = "parameter " + pnh.getNamespace() + "/" + bad;
+    NODELET_FATAL("%s", msg.c_str());
+    throw ParamError(msg);
+  }
   image_kinematics_ = std::make_unique<oc::ArmKinematics>(*kinematics);
   law_kinematics_ = std::make_unique<oc::ArmKinematics>(*kinematics);
   loadViews();
@@ -627,7 +639,7 @@ void ControllerNodelet::runTick(double now, const ros::Time& stamp) {
     ++commands_published_;
     last_inflation_ = out.hand_inflation;
   }
-  // The first tick of a new command reports at once (switch latency, issue 6).
+  // The first tick of a new command reports at once (benchmarks/bench_switch_latency.py).
   const bool first_tick = command && out.sequence != last_sequence_;
   if (tick_count_ % state_every_ == 0 || log_change || first_tick) {
     ControllerState state;

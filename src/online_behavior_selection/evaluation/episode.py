@@ -18,9 +18,11 @@ import signal
 import subprocess
 import sys
 import tempfile
+import threading
 import time
 
 from ..private_master import free_port
+from .figures import plot_belief
 from .monitor import EpisodeLimits, EpisodeMonitor
 from .records import RECORD_VERSION, atomic_write_json, condition_label, trial_path
 
@@ -90,7 +92,7 @@ def _wait_for_param(name, timeout):
     raise TimeoutError(f"ROS parameter {name} not set within {timeout:.0f} s")
 
 
-def _launch_args(task, method, condition, seed, bag, world=None):
+def _launch_args(task, method, condition, seed, bag, world=None, driver_config=None):
     from ..simulation.scenario import launch_requirements, load_scenario
 
     needs = launch_requirements(load_scenario(scenario_file(task, condition)))
@@ -104,17 +106,31 @@ def _launch_args(task, method, condition, seed, bag, world=None):
     ]
     if bag:
         args.append(f"record:={bag}")
+    else:
+        # nothing in a headless episode reads the arm's TF; a bag keeps it for rviz replay
+        args.append("state_publisher:=false")
     if world:
         args.append(f"world:={world}")
+    if driver_config:
+        args.append(f"driver_config:={driver_config}")
     return args
 
 
 def run_episode(
-    task, method, condition, seed, sim_timeout=None, bag=None, log_dir=None, world=None
+    task,
+    method,
+    condition,
+    seed,
+    sim_timeout=None,
+    bag=None,
+    log_dir=None,
+    world=None,
+    driver_config=None,
 ):
     """Run one episode in this process; returns the record (dict).
 
-    world: a world parameter file instead of config/sim/world.yaml (an experiment's variant)."""
+    world: a world parameter file instead of config/sim/world.yaml (an experiment's variant).
+    driver_config: controller parameters for the driver's loop (sim.launch driver_config)."""
     sim_timeout = sim_timeout or DEFAULT_SIM_TIMEOUT[task]
     port = free_port()
     os.environ["ROS_MASTER_URI"] = f"http://127.0.0.1:{port}"
@@ -122,7 +138,7 @@ def run_episode(
     log_dir.mkdir(parents=True, exist_ok=True)
     os.environ["ROS_LOG_DIR"] = str(log_dir)
     cmd = ["roslaunch", "-p", str(port), "--screen", "online_behavior_selection", "sim.launch"]
-    cmd += _launch_args(task, method, condition, seed, bag, world)
+    cmd += _launch_args(task, method, condition, seed, bag, world, driver_config)
     started = time.time()
     log_file = open(log_dir / "roslaunch.log", "wb")
     launch = subprocess.Popen(
@@ -139,8 +155,10 @@ def run_episode(
         "host": platform.node(),
         "source_revision": source_revision(),
         "world_file": str(world) if world else None,  # None: config/sim/world.yaml
+        "driver_config": str(driver_config) if driver_config else None,
         "log_dir": str(log_dir),
     }
+    watchdog = _GraphWatchdog(launch)
     try:
         monitor = _monitor(task, launch, sim_timeout, record)
         record["status"] = "finished"
@@ -150,13 +168,72 @@ def run_episode(
         record["status"] = "error"
         record["error"] = f"{exc.__class__.__name__}: {exc}"
     finally:
+        watchdog.stop()
         _stop(launch)
         log_file.close()
     record["wall_duration_s"] = round(time.time() - started, 2)
     return record
 
 
+class GraphDiedError(RuntimeError):
+    pass
+
+
+class _GraphWatchdog:
+    """Ends the monitor when sim.launch exits while the monitor is still starting: rospy's
+    init_node and get_param retry a vanished master forever, so a graph that died at start-up
+    (a node failing to import, say) would hang the trial instead of recording the error. The
+    main thread gets SIGUSR1, whose handler raises GraphDiedError there."""
+
+    def __init__(self, launch, grace_s=5.0):
+        self.launch, self.grace_s = launch, grace_s
+        self.done = threading.Event()
+        self.lock = threading.Lock()  # stop() and the kill never interleave
+        self.active = threading.current_thread() is threading.main_thread()
+        if self.active:  # signal handlers belong to the main thread
+            self.previous = signal.signal(signal.SIGUSR1, self._raise)
+            self.thread = threading.Thread(target=self._watch, daemon=True)
+            self.thread.start()
+
+    def _raise(self, _signum, _frame):
+        raise GraphDiedError(
+            f"sim.launch exited with code {self.launch.returncode} while the monitor was "
+            "connecting (see log_dir)"
+        )
+
+    def _watch(self):
+        while not self.done.wait(0.5):
+            if self.launch.poll() is not None:
+                # the monitor's own loop reports an exit once it runs; give it the chance
+                if not self.done.wait(self.grace_s):
+                    with self.lock:
+                        if not self.done.is_set():
+                            os.kill(os.getpid(), signal.SIGUSR1)
+                return
+
+    def stop(self):
+        if not self.active:
+            return
+        with self.lock:
+            self.done.set()
+        self.thread.join()
+        signal.signal(signal.SIGUSR1, self.previous)
+
+
+def records_controller_ticks(scenario) -> bool:
+    """Whether an episode of this scenario records the controller's tick timeline: only fault
+    scenarios, where the reliability report times the command stream's stops and restarts
+    from it. Elsewhere nobody reads it, and the lockstep acks it is taken from are the most
+    frequent messages the judge would receive (two nodes at 500 Hz)."""
+    from ..simulation.scenario import FAULT_ACTIONS
+
+    return any(e["action"]["type"] in FAULT_ACTIONS for e in scenario["events"])
+
+
 def _monitor(task, launch, sim_timeout, record):
+    from ..simulation.scenario import load_scenario
+
+    ticks = records_controller_ticks(load_scenario(record["scenario"]))
     _wait_for_param("/use_sim_time", 60)
     import rospy
     from std_msgs.msg import Float64, Header, Int32, Int32MultiArray, String
@@ -224,10 +301,11 @@ def _monitor(task, launch, sim_timeout, record):
             ),
             queue_size=200,
         ),
+    ]
+    if ticks:
         # the controller acks every lockstep tick (= one velocity command) with the joint
         # state's stamp: when the command stream stops, exactly (the command has no stamp)
-        rospy.Subscriber(TOPICS["lockstep_ack"], Header, on_ack, queue_size=1000),
-    ]
+        subs.append(rospy.Subscriber(TOPICS["lockstep_ack"], Header, on_ack, queue_size=1000))
     # A stuck graph must not hang the evaluation: the wall-clock limit is generous because
     # lockstep may run slower than real time on a loaded machine.
     wall_deadline = time.monotonic() + 60.0 + 20.0 * sim_timeout
@@ -277,57 +355,6 @@ def _stop(launch):
             launch.wait(5)
 
 
-def plot_belief(record, path):
-    """Belief over time, with the active controller and the disturbances marked."""
-    import io
-
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    from .records import atomic_write_bytes
-
-    tl = record["timeline"]
-    states = tl["states"]
-    if not tl["belief"]:
-        return None
-    t = [row[0] for row in tl["belief"]]
-    t0 = t[0]
-    fig, (ax_c, ax) = plt.subplots(
-        2, 1, figsize=(8, 4.5), dpi=110, sharex=True, gridspec_kw={"height_ratios": [1, 4]}
-    )
-    for i, s in enumerate(states):
-        ax.plot([x - t0 for x in t], [row[1][i] for row in tl["belief"]], label=s, lw=1.4)
-    for td, text in tl["disturbances"]:
-        ax.axvline(td - t0, color="k", ls=":", lw=1)
-        ax.text(td - t0, 1.02, text[:28], rotation=90, fontsize=6, va="bottom")
-    ctrl = tl["controller"]
-    names = sorted({c[1] for c in ctrl})
-    end = record["outcome"]["sim_duration_s"]
-    for j, (tc, name, _seq) in enumerate(ctrl):
-        t_end = ctrl[j + 1][0] - t0 if j + 1 < len(ctrl) else end
-        ax_c.barh(names.index(name), t_end - (tc - t0), left=tc - t0, height=0.8)
-    ax_c.set_yticks(range(len(names)))
-    ax_c.set_yticklabels(names, fontsize=6)
-    ax.set_ylabel("belief")
-    ax.set_xlabel("simulated time (s)")
-    ax.set_ylim(0, 1.05)
-    ax.legend(fontsize=7, loc="center right")
-    outcome = "success" if record["outcome"]["success"] else "failure"
-    ax_c.set_title(
-        f"{record['task']} · {record['method']} · {record['condition']} · seed {record['seed']}"
-        f" · {outcome}",
-        fontsize=9,
-    )
-    fig.tight_layout()
-    buf = io.BytesIO()
-    fig.savefig(buf, format="png")
-    plt.close(fig)
-    atomic_write_bytes(path, buf.getvalue())
-    return path
-
-
 def format_timeline(record) -> str:
     tl = record.get("timeline")
     if not tl:
@@ -354,6 +381,11 @@ def main(argv=None):
     ap.add_argument(
         "--world", default=None, help="world parameter file (default config/sim/world.yaml)"
     )
+    ap.add_argument(
+        "--driver-config",
+        default=None,
+        help="controller parameters for the driver's loop (config/velocity_loop_controller.yaml)",
+    )
     a = ap.parse_args(argv)
 
     def _terminate(signum, _frame):
@@ -377,12 +409,20 @@ def main(argv=None):
         except ParamError as exc:
             print(f"episode: error: --world: {exc}", file=sys.stderr)
             return 2
+    driver_config = None
+    if a.driver_config:
+        driver_config = pathlib.Path(a.driver_config).resolve()
+        if not driver_config.is_file():
+            print(f"episode: error: --driver-config: no file {driver_config}", file=sys.stderr)
+            return 2
     path = trial_path(a.out, a.task, a.method, a.condition, a.seed)
     bag = str(path.with_suffix(".bag")) if a.bag else None
     log_dir = path.parent / f"logs_seed_{a.seed:05d}"
     if log_dir.exists():
         shutil.rmtree(log_dir)
-    record = run_episode(a.task, a.method, a.condition, a.seed, a.sim_timeout, bag, log_dir, world)
+    record = run_episode(
+        a.task, a.method, a.condition, a.seed, a.sim_timeout, bag, log_dir, world, driver_config
+    )
     if a.plot and record["status"] == "finished":
         png = plot_belief(record, path.with_name(path.stem + "_belief.png"))
         record["belief_plot"] = str(png) if png else None

@@ -1,6 +1,6 @@
 """Judging one episode from the simulator's ground truth (pure; the ROS glue is in episode.py).
 
-Success (issue 6): drawer opening - the drawer open to at least `success_fraction` (0.9) of its
+Success: drawer opening - the drawer open to at least `success_fraction` (0.9) of its
 travel; ball grasping - a ball counts as removed once lifted above the drawer's rim (the
 simulator reports which balls are out; distinct balls ever out are counted, so a ball carried
 out and then dropped back still counts, and two balls out at once count twice). The timeline

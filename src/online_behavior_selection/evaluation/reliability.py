@@ -1,7 +1,7 @@
 """Reliability report: seeded drawer episodes per injected fault, and how the graph coped.
 
   python -m online_behavior_selection.evaluation.reliability --faults all --trials 3 \
-      --out results/reliability_2026-12-13 [--workers 2]
+      --out DIR [--workers 2]
 
 Each trial is one episode (evaluation/episode.py) with a fault scenario of
 config/scenarios/faults/; finished trials are not repeated (resume). Per trial the analysis
@@ -13,7 +13,7 @@ ControllerState, the belief's stale inputs and the joint velocity stream from th
                  (joint states silent in lockstep, nodelet unloaded), fired -> last command
   requirement    input age at the hold (the "(x s old)" of the hold reason: the time since the
                  last sample actually received) <= the configured timeout + two control
-                 periods (issue 8); for a stopped stream: the last command no later than two
+                 periods; for a stopped stream: the last command no later than two
                  periods after the fault took effect (the simulator logs when the injection
                  completed, e.g. the manager's unload service returned)
   resumed        a ControllerState running again after the hold
@@ -33,7 +33,15 @@ from dataclasses import dataclass
 
 import yaml
 
-from .records import atomic_write_json, atomic_write_text, load_records, read_record, trial_path
+from .records import (
+    TRIALS_PACK,
+    atomic_write_text,
+    json_text,
+    load_records,
+    packed_only,
+    read_record,
+    trial_path,
+)
 
 PACKAGE_ROOT = pathlib.Path(__file__).resolve().parents[3]
 FAULT_DIR = PACKAGE_ROOT / "config" / "scenarios" / "faults"
@@ -290,19 +298,31 @@ def run(faults, seeds, out_dir, sim_timeout, method="reactive", workers=1):
     return report(out_dir)
 
 
-def report(out_dir):
-    out_dir = pathlib.Path(out_dir)
-    params = controller_params()
+def report_rows(records, params) -> list:
+    """One row per baseline or fault record, in the table's order; params: controller.yaml of
+    the tree that ran the episodes (its timeouts are the requirement)."""
     rows = []
-    for rec in load_records(out_dir):
+    for rec in records:
         if rec.get("condition") in FAULTS:
             rows.append(analyse(rec, FAULTS[rec["condition"]], params))
         elif rec.get("condition") == BASELINE:
             rows.append(trial_row(rec, BASELINE))
     order = [BASELINE, *FAULTS]
     rows.sort(key=lambda r: (order.index(r["fault"]), r["seed"] or 0))
-    atomic_write_json(out_dir / "reliability.json", rows)
-    atomic_write_text(out_dir / "reliability.md", table(rows))
+    return rows
+
+
+def report_texts(rows) -> dict:
+    """{file name: text} of reliability.json and reliability.md."""
+    return {"reliability.json": json_text(rows), "reliability.md": table(rows)}
+
+
+def report(out_dir, params=None):
+    """Analyse the records of out_dir (trials/ or its pack) and write the table beside them."""
+    out_dir = pathlib.Path(out_dir)
+    rows = report_rows(load_records(out_dir), controller_params() if params is None else params)
+    for name, text in report_texts(rows).items():
+        atomic_write_text(out_dir / name, text)
     return rows
 
 
@@ -331,6 +351,13 @@ def main(argv=None):
         return 2
     if a.report_only:
         rows = report(a.out)
+    elif packed_only(a.out):
+        print(
+            f"reliability: error: --out {a.out}: its records are packed in {TRIALS_PACK}; "
+            f"unpack them to resume (tar -xJf {a.out}/{TRIALS_PACK} -C {a.out})",
+            file=sys.stderr,
+        )
+        return 2
     else:
         rows = run(faults, seeds, a.out, a.sim_timeout, workers=a.workers)
     print(table(rows))

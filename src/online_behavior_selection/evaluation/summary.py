@@ -1,12 +1,17 @@
-"""Aggregate trial records into summary.json, a markdown table and the paper-style figures."""
+"""Aggregate trial records into summary.json, summary.md and the figures: success with Wilson
+95 % intervals (the paper's figures 6 and 7), and the supervisor's switching against the true
+phase (evaluation/switching.py)."""
 
 from __future__ import annotations
 
 import collections
 import json
+import math
 import statistics
 
-from .records import atomic_write_bytes, atomic_write_json, atomic_write_text
+from . import figures
+from .records import atomic_write_text, json_text
+from .switching import cell_switching, controller_states
 
 CONDITIONS = ("none", "light", "strong")
 METHODS = ("reactive", "linear")
@@ -32,6 +37,24 @@ AFTER_DISTURBANCE_S = 2.0
 TRUE_GRASP_PHASE = "handle_grasped"
 
 
+# two-sided 95 %: the normal distribution's 0.975 quantile
+Z_95 = 1.959963984540054
+
+
+def wilson_interval(successes, trials, z=Z_95):
+    """Wilson score interval [low, high] of a binomial fraction; None for no trials. Unlike
+    p +- z*sqrt(p(1-p)/n) it stays inside [0, 1] and is not empty at 0/n or n/n."""
+    if trials <= 0:
+        return None
+    p, n, z2 = successes / trials, trials, z * z
+    centre = (p + z2 / (2 * n)) / (1 + z2 / n)
+    half = z * math.sqrt(p * (1 - p) / n + z2 / (4 * n * n)) / (1 + z2 / n)
+    # at 0/n and n/n the bound is exactly 0 or 1; rounding would leave it a hair inside
+    low = 0.0 if successes <= 0 else max(0.0, centre - half)
+    high = 1.0 if successes >= trials else min(1.0, centre + half)
+    return [low, high]
+
+
 def disturbance_starts(record) -> list:
     """Simulated times at which the record's scripted disturbances began."""
     timeline = record.get("timeline") or {}
@@ -52,7 +75,7 @@ def split_safety_events(events, starts, after=AFTER_DISTURBANCE_S):
 def _safety_fields(finished) -> dict:
     by_kind, caused, other = collections.Counter(), collections.Counter(), collections.Counter()
     # entries the monitor counted apart, as made by a force on the hand (safety/envelope.py);
-    # None when no record has them (records from before session 25)
+    # None when no record has them (records written before the monitor kept them)
     external, external_scripted = [], collections.Counter()
     for r in finished:
         by_kind.update({k: v for k, v in (r.get("safety_violations_by_kind") or {}).items() if v})
@@ -116,7 +139,10 @@ def _lockstep_give_ups(finished):
     )
 
 
-def summarize(records) -> list:
+def summarize(records, states_of=None) -> list:
+    """One entry per (task, method, condition). states_of: {task: {controller: state}} for the
+    linear node (default: the task files in config/tasks)."""
+    states_of = dict(states_of or {})
     cells = {}
     for r in records:
         key = (r["task"], r["method"], r["condition"])
@@ -133,6 +159,7 @@ def summarize(records) -> list:
             "errors": len(recs) - len(finished),
             "successes": successes,
             "success_rate": successes / len(finished) if finished else None,
+            "success_rate_ci95": wilson_interval(successes, len(finished)),
             "mean_sim_duration_s": (
                 sum(r["outcome"]["sim_duration_s"] for r in finished) / len(finished)
                 if finished
@@ -156,14 +183,26 @@ def summarize(records) -> list:
         if task == "ball_grasping" and finished:
             balls = [r["outcome"]["balls_removed"] for r in finished]
             total = [r["outcome"]["balls_total"] for r in finished]
+            at_least_one = sum(1 for b in balls if b >= 1)
             e["balls_removed_fraction"] = sum(balls) / sum(total) if sum(total) else 0.0
-            e["at_least_one_fraction"] = sum(1 for b in balls if b >= 1) / len(finished)
+            # each of the cell's balls counted as a trial of its own (see markdown_notes)
+            e["balls_removed_ci95"] = wilson_interval(sum(balls), sum(total))
+            e["at_least_one_fraction"] = at_least_one / len(finished)
+            e["at_least_one_ci95"] = wilson_interval(at_least_one, len(finished))
+        if finished and task not in states_of:
+            states_of[task] = controller_states(task)
+        e["switching"] = cell_switching(finished, states_of.get(task)) if finished else None
         entries.append(e)
     return entries
 
 
-def _pct(x):
-    return "–" if x is None else f"{100.0 * x:.0f} %"
+def _pct(x, interval=None):
+    if x is None:
+        return "–"
+    text = f"{100.0 * x:.0f} %"
+    if interval is not None:
+        text += f" ({100.0 * interval[0]:.0f}–{100.0 * interval[1]:.0f})"
+    return text
 
 
 def _violations(e):
@@ -204,8 +243,9 @@ def _seconds(x):
 
 def markdown_table(entries) -> str:
     lines = [
-        "| task | method | condition | trials | successes | success rate | balls removed | "
-        "≥ 1 ball | median time to done (open; all balls out) | paper (n = 10) | "
+        "| task | method | condition | trials | successes | success rate (95 % interval) | "
+        "balls removed (95 % interval) | ≥ 1 ball (95 % interval) | "
+        "median time to done (open; all balls out) | paper (n = 10) | "
         "safety violations | entries under a force on the hand (not violations) | "
         "trials with a lockstep give-up | MAP changes per trial, median (most in 1 s) |",
         "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|",
@@ -217,8 +257,9 @@ def markdown_table(entries) -> str:
             paper = "–" if p is None else f"{p}/10"
         lines.append(
             f"| {e['task']} | {e['method']} | {e['condition']} | {e['trials']} | "
-            f"{_successes(e)} | {_pct(e['success_rate'])} | "
-            f"{_pct(e.get('balls_removed_fraction'))} | {_pct(e.get('at_least_one_fraction'))} | "
+            f"{_successes(e)} | {_pct(e['success_rate'], e.get('success_rate_ci95'))} | "
+            f"{_pct(e.get('balls_removed_fraction'), e.get('balls_removed_ci95'))} | "
+            f"{_pct(e.get('at_least_one_fraction'), e.get('at_least_one_ci95'))} | "
             f"{_seconds(e.get('median_success_time_s'))} | {paper} | {_violations(e)} | "
             f"{_external(e)} | "
             f"{'–' if e.get('lockstep_give_ups') is None else e['lockstep_give_ups']} | "
@@ -227,74 +268,113 @@ def markdown_table(entries) -> str:
     return "\n".join(lines) + "\n"
 
 
-def plot_figures(entries, out_dir) -> list:
-    """Figures 6 and 7 of the paper: success over the conditions, one line per method."""
-    import io
+INTERVAL_NOTE = (
+    "Intervals are Wilson 95 % score intervals of the fraction over the cell's trials. For "
+    "balls removed the interval is over the cell's 3n balls, each counted as a trial of its "
+    "own; the balls of one trial are not independent, so the true uncertainty is wider."
+)
 
-    import matplotlib
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+def _spread(d, pct=False):
+    if d is None:
+        return "–"
+    if pct:
+        return f"{100 * d['median']:.0f} % ({100 * d['min']:.0f}–{100 * d['max']:.0f})"
+    return f"{d['median']:g} ({d['min']:g}–{d['max']:g})"
 
-    written = []
-    by = {(e["task"], e["method"], e["condition"]): e for e in entries}
-    colours = {"reactive": "tab:blue", "linear": "tab:orange"}
-    for task, title, fname in (
-        ("drawer_opening", "Drawer opening", "fig6_drawer_success.png"),
-        ("ball_grasping", "Grasping balls from the drawer", "fig7_grasping_success.png"),
-    ):
-        if not any(k[0] == task for k in by):
-            continue
-        fig, ax = plt.subplots(figsize=(5.0, 3.4), dpi=120)
-        for method in METHODS:
-            xs, solid, dashed, ns = [], [], [], []
-            for i, cond in enumerate(CONDITIONS):
-                e = by.get((task, method, cond))
-                if e is None or not e["trials"]:
-                    continue
-                xs.append(i)
-                ns.append(e["trials"])
-                if task == "ball_grasping":
-                    solid.append(e["at_least_one_fraction"])
-                    dashed.append(e["balls_removed_fraction"])
-                else:
-                    solid.append(e["success_rate"])
-            if not xs:
-                continue
-            label = (
-                f"{method.capitalize()} (n = {min(ns)}–{max(ns)})"
-                if min(ns) != max(ns)
-                else (f"{method.capitalize()} (n = {ns[0]})")
-            )
-            ax.plot(xs, solid, "-o", color=colours[method], label=label)
-            if dashed:
-                ax.plot(xs, dashed, "--s", color=colours[method], label=f"{method}: balls / 3")
-        ax.set_xticks(range(len(CONDITIONS)))
-        ax.set_xticklabels(["No disturbance", "Light", "Strong"])
-        ax.set_ylim(-0.05, 1.05)
-        ax.set_ylabel(
-            "≥ 1 ball removed (solid), balls / 3 (dashed)"
-            if task == "ball_grasping"
-            else "Success rate"
+
+SWITCHING_NOTE = (
+    "Switching against the simulator's true phase (evaluation/switching.py), per trial, "
+    "median (min–max) over the cell's trials. The decision state is the MAP state for "
+    "reactive and the linear node (the state whose controller was commanded) for linear; the "
+    "filter's MAP is the Belief's map_state, which the linear selector does not use. Time is "
+    "weighted over the span where both are known. The true phases are the task's states by "
+    "name, but not at the same moments (e.g. drawer_open is opening ≥ 0.20 m, the task's state "
+    "is the pull at the stop; handle_grasped needs inflation ≥ 0.5): see switching.py."
+)
+
+
+def _order(known, value):
+    return (known.index(value), "") if value in known else (len(known), value)
+
+
+def switching_tables(entries) -> str:
+    """Per task: a table of the switching figures per cell, then each cell's confusion matrix."""
+    out = []
+    for task in sorted({e["task"] for e in entries}):
+        rows = sorted(
+            (e for e in entries if e["task"] == task and e.get("switching")),
+            key=lambda e: (_order(METHODS, e["method"]), _order(CONDITIONS, e["condition"])),
         )
-        ax.set_title(title)
-        ax.grid(alpha=0.3)
-        ax.legend(fontsize=8, loc="lower left")
-        fig.tight_layout()
-        buf = io.BytesIO()
-        fig.savefig(buf, format="png")
-        plt.close(fig)
-        path = f"{out_dir}/{fname}"
-        atomic_write_bytes(path, buf.getvalue())
-        written.append(path)
-    return written
+        if not rows:
+            continue
+        out += [
+            f"### {task}: switching against the true phase",
+            "",
+            "| method | condition | trials | decision state = true phase | filter's MAP = "
+            "true phase | true-phase changes | MAP changes | decision-state changes | "
+            "controller switches | median MAP changes / median true-phase changes |",
+            "|---|---|---|---|---|---|---|---|---|---|",
+        ]
+        for e in rows:
+            w = e["switching"]
+            truth, maps = w["true_phase_changes"], w["map_changes"]
+            ratio = (
+                f"{maps['median'] / truth['median']:.1f}"
+                if truth and maps and truth["median"]
+                else "–"
+            )
+            out.append(
+                f"| {e['method']} | {e['condition']} | {w['trials']} | "
+                f"{_spread(w['agreement'], pct=True)} | {_spread(w['map_agreement'], pct=True)} | "
+                f"{_spread(truth)} | {_spread(maps)} | {_spread(w['decision_changes'])} | "
+                f"{_spread(w['controller_switches'])} | {ratio} |"
+            )
+        out.append("")
+        for e in rows:
+            c = e["switching"]["confusion"]
+            out += [
+                f"{task} · {e['method']} · {e['condition']}: time in each true phase (rows, "
+                f"normalised) by {e['switching']['decision_state']} (columns); · = never",
+                "",
+                "| true phase ↓ / decided → | " + " | ".join(c["columns"]) + " | seconds |",
+                "|---" * (len(c["columns"]) + 2) + "|",
+            ]
+            for name, fractions, seconds in zip(
+                c["rows"], c["row_fractions"], c["seconds"], strict=True
+            ):
+                cells = [
+                    "–" if f is None else "·" if s == 0 else f"{100 * f:.0f} %"
+                    for f, s in zip(fractions, seconds, strict=True)
+                ]
+                out.append(f"| {name} | " + " | ".join(cells) + f" | {sum(seconds):.1f} |")
+            out.append("")
+    return "\n".join(out)
+
+
+def markdown_report(entries) -> str:
+    """summary.md: the results table, the intervals' meaning, the switching tables."""
+    parts = [markdown_table(entries), INTERVAL_NOTE + "\n"]
+    switching = switching_tables(entries)
+    if switching:
+        parts += ["## Switching against the true phase\n", SWITCHING_NOTE + "\n", switching]
+    return "\n".join(parts)
+
+
+def summary_texts(entries, meta=None) -> dict:
+    """{file name: text} of summary.json and summary.md for the summarised cells."""
+    return {
+        "summary.json": json_text({"meta": meta or {}, "cells": entries}),
+        "summary.md": markdown_report(entries),
+    }
 
 
 def write_summary(records, out_dir, meta=None) -> list:
     entries = summarize(records)
-    atomic_write_json(f"{out_dir}/summary.json", {"meta": meta or {}, "cells": entries})
-    atomic_write_text(f"{out_dir}/summary.md", markdown_table(entries))
-    plot_figures(entries, out_dir)
+    for name, text in summary_texts(entries, meta).items():
+        atomic_write_text(f"{out_dir}/{name}", text)
+    figures.plot_success_figures(entries, out_dir)
+    figures.plot_confusion_figures(entries, out_dir)
     return entries
 
 

@@ -136,3 +136,35 @@ def backward_steps(estimate, order):
             out.append((t, prev, label))
         prev = label
     return out
+
+
+@dataclass(frozen=True)
+class ChangeCount:
+    total: int  # label changes inside [start, end]
+    per_s: float  # total over the span's length
+    max_in_window: int  # the most changes inside any window of `window` s
+    window_start: float  # where that window begins (math.nan without changes)
+
+
+def count_changes(timeline, start, end, window=1.0):
+    """How often a step function's label changes inside [start, end]: in total, per second and
+    at most within any `window`-second interval [t, t + window) (so a burst of switching shows
+    even when the span's mean is low). The first entry is a start, not a change.
+
+    A change is a label that differs from the one given before it, in the order given: for
+    Beliefs, the order they arrived, as the episode monitor counts them (a repeat of the last
+    Belief carries a later stamp and its old label; sorted by stamp it would make changes that
+    the supervisor never made). Their stamps may be out of order by a few ms, so the change
+    times are sorted before they are windowed."""
+    if end <= start or window <= 0.0:
+        raise ValueError(
+            f"count_changes: need end > start and window > 0 ({start}, {end}, {window})"
+        )
+    times = sorted(t for t, _ in _changes(timeline)[1:] if start <= t <= end)
+    most, at, lo = 0, math.nan, 0
+    for hi, t in enumerate(times):  # times is sorted: slide the window's left edge
+        while times[lo] <= t - window:
+            lo += 1
+        if hi - lo + 1 > most:
+            most, at = hi - lo + 1, times[lo]
+    return ChangeCount(len(times), len(times) / (end - start), most, at)

@@ -185,6 +185,14 @@ class WamSim:
         if not isinstance(period, int | float) or not self.dt - 1e-12 <= period <= 1.0:
             raise ParamError(f"~lockstep_period = {period!r}: must be in [{self.dt}, 1.0] s")
         self.lockstep_every = max(1, round(period / self.dt))
+        # /clock every clock_period of sim time (and with every ground-truth sample). Nodes in
+        # lockstep act on the samples' stamps, not on /clock; what reads it (timers, receipt
+        # times of the ground truth) needs no 2 ms resolution, and each /clock message goes to
+        # every node of the graph, C++ and Python: the most delivered message of a step.
+        clock_period = rospy.get_param("~clock_period", self.dt)
+        if not isinstance(clock_period, int | float) or not self.dt - 1e-12 <= clock_period <= 0.1:
+            raise ParamError(f"~clock_period = {clock_period!r}: must be in [{self.dt}, 0.1] s")
+        self.clock_every = max(1, round(clock_period / self.dt))
         self.rules = DriverRules(
             7,
             self.params.robot.velocity_limit,
@@ -702,15 +710,16 @@ class WamSim:
             w.step(effects.external if effects else ())
             t = w.time
             stamp = rospy.Time.from_sec(t)
-            self.pub_clock.publish(Clock(clock=stamp))
+            gt_due = t >= next_gt - 1e-9
+            if gt_due or round(t / self.dt) % self.clock_every == 0:
+                self.pub_clock.publish(Clock(clock=stamp))
             silenced = effects.silenced if effects else set()
             for fault in effects.process_faults if effects else ():
                 self._inject_process_fault(fault)
             self._publish_robot(stamp, silenced, effects.ft_bias if effects else np.zeros(6))
-            need_contacts = self.scenario is not None or t >= next_gt - 1e-9
-            if need_contacts:
+            if self.scenario is not None or gt_due:
                 contacts = ground_truth.ContactSummary(w)
-            if t >= next_gt - 1e-9:
+            if gt_due:
                 # one look at which balls are out feeds the ground truth and the experimenter
                 removed = ground_truth.balls_removed(w)
                 self._publish_ground_truth(stamp, contacts, removed)

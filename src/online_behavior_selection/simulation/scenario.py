@@ -44,13 +44,15 @@ ACTIONS = (
     "unload_nodelet",
 )
 PROCESS_FAULTS = ("kill_node", "unload_nodelet")
+# faults of the robot graph (evaluation/reliability.py), as opposed to disturbances of the world
+FAULT_ACTIONS = ("silence_topic", *PROCESS_FAULTS)
 
 
 class GraspCounter:
     """Grasps of balls (the ball_grasped condition), debounced: a grasp counts once a ball has
     been held for hold_s, and a release shorter than regrasp_gap_s continues the same grasp.
     Counted per contact step, a closing soft hand gave three grasps of one ball within 0.16 s,
-    so the strong scenario's one push after a grasp came three times (ball pilot, session 5)."""
+    so the strong scenario's one push after a grasp came three times (ball task)."""
 
     def __init__(self, hold_s=0.2, regrasp_gap_s=0.5):
         self.hold_s = hold_s

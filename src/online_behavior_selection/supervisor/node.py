@@ -81,6 +81,7 @@ class SupervisorNode:
             margin=p.reactive_margin,
             min_dwell=p.reactive_min_dwell,
             confirmations=p.linear_confirmations,
+            window=p.linear_window,
         )
         self.wrench_proc = WrenchPreprocessor(
             p.tool_mass,
@@ -107,7 +108,9 @@ class SupervisorNode:
         # the ack is (queue_size None = synchronous publish; a queue has a thread of its own
         # per connection, and the ack could overtake the command).
         queue = {"queue_size": None} if p.lockstep else {"queue_size": 20}
-        self.pub_belief = rospy.Publisher("~belief", Belief, queue_size=20)
+        # also synchronous in lockstep: a queued publisher hands every message to a thread of
+        # its own, one more wake-up per 500 Hz sample for a topic nobody waits on
+        self.pub_belief = rospy.Publisher("~belief", Belief, **queue)
         self.pub_command = rospy.Publisher(
             "~command", ControllerCommand, latch=True, queue_size=None if p.lockstep else 5
         )
@@ -329,7 +332,7 @@ class SupervisorNode:
         time). The clock at receipt is not: /clock travels on its own connection and lags under
         load, so a sample received while it lagged looked older than it was, and a timer tick
         after the clock caught up declared the FT stream stale and held for a tick (drawer
-        linear seed 1, session 18: a 2 ms HOLD at 41.57 s in one run and not in another).
+        linear seed 1: a 2 ms HOLD at 41.57 s in one run and not in another).
         Otherwise the receipt time (the stamps of a real robot come from other clocks)."""
         if self.params.lockstep and not stamp.is_zero():
             return stamp.to_sec()
@@ -407,7 +410,7 @@ class SupervisorNode:
         if stale:
             self._publish_hold(f"stale input: {', '.join(stale)}")
             # no wrench, no belief update: repeat the last belief so its stale_inputs and
-            # active_controller show why the arm holds (issue 8)
+            # active_controller show why the arm holds
             last = getattr(self, "_last_belief", None)
             if last is not None:
                 last.header.stamp = rospy.Time.now()

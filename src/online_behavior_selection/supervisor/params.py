@@ -41,6 +41,7 @@ class SupervisorParams:
     reactive_margin: float
     reactive_min_dwell: float
     linear_confirmations: int
+    linear_window: float
     lockstep: bool
     tool_frame: str
 
@@ -127,6 +128,7 @@ def read_parameters(get, namespace: str = "~") -> SupervisorParams:
         reactive_margin=number("reactive_margin", 0.0, 0.0, 0.99),
         reactive_min_dwell=number("reactive_min_dwell", 0.0, 0.0, 60.0),
         linear_confirmations=number("linear_confirmations", 1, 1, 10000, integer=True),
+        linear_window=number("linear_window", 0.0, 0.0, 10.0),
         lockstep=flag("lockstep", False),
         tool_frame=text("tool_frame", "wam/tool"),
     )

@@ -55,26 +55,71 @@ class LinearSelector:
 
     It starts at the first node and advances to the next node when that node's combined
     (FT x vision) likelihood exceeds the current node's; it never goes back. It does not use the
-    filtered belief. `confirmations` > 1 requires that many consecutive updates to advance
+    filtered belief. `confirmations` > 1 requires that many consecutive comparisons to advance
     (1 = the paper's rule).
+
+    `window` (s): what one comparison is made on. 0 compares every update's own likelihoods:
+    one 500 Hz FT sample, with an image only in the updates that got one. A window > 0 compares,
+    once per window of sample time, the mean FT log-likelihood of its updates plus the mean
+    vision log-likelihood of its images: one FT and one vision measurement's worth of evidence,
+    as in the paper's per-step Hadamard product, over a span in which both modalities report
+    (the camera runs at 30 Hz). Windows tile time on the update stamps.
     """
 
     name = "linear"
 
-    def __init__(self, n_states: int, confirmations: int = 1):
+    def __init__(self, n_states: int, confirmations: int = 1, window: float = 0.0):
         if confirmations < 1:
             raise ValueError(f"confirmations must be >= 1, got {confirmations}")
+        if not window >= 0.0 or not np.isfinite(window):
+            raise ValueError(f"window must be >= 0, got {window}")
         self.n_states = n_states
         self.confirmations = confirmations
+        self.window = float(window)
         self.reset()
 
     def reset(self) -> None:
         self.current = 0
         self._streak = 0
+        self._clear_window()
+        self._close_at = None
+
+    def _clear_window(self) -> None:
+        self._ft_sum = np.zeros(self.n_states)
+        self._vis_sum = np.zeros(self.n_states)
+        self._n_ft = self._n_vis = 0
+
+    def _windowed(self, ft_ll, vision_ll, stamp: float):
+        """The window's (ft, vision) mean log-likelihoods when `stamp` closes it, else None."""
+        if self._close_at is None or stamp < self._close_at - 2 * self.window:
+            self._clear_window()  # the first update, or the clock went back (bag loop)
+            self._close_at = stamp + self.window
+        ft, vis = np.asarray(ft_ll, dtype=float), np.asarray(vision_ll, dtype=float)
+        if not np.all(np.isnan(ft)):
+            self._ft_sum += np.nan_to_num(ft, nan=0.0)
+            self._n_ft += 1
+        if not np.all(np.isnan(vis)):
+            self._vis_sum += np.nan_to_num(vis, nan=0.0)
+            self._n_vis += 1
+        if stamp < self._close_at - 1e-6:
+            return None
+        nan = np.full(self.n_states, np.nan)
+        ft_mean = self._ft_sum / self._n_ft if self._n_ft else nan
+        vis_mean = self._vis_sum / self._n_vis if self._n_vis else nan
+        self._clear_window()
+        self._close_at += self.window
+        if stamp >= self._close_at:  # a gap of more than a window: a new grid
+            self._close_at = stamp + self.window
+        return ft_mean, vis_mean
 
     def select(self, belief, ft_ll, vision_ll, stamp: float) -> int:
         if self.current + 1 >= self.n_states:
             return self.current
+        if self.window > 0.0:
+            evidence = self._windowed(ft_ll, vision_ll, stamp)
+            if evidence is None:
+                return self.current
+            ft_ll, vision_ll = evidence
         ll = combined_log_likelihood(ft_ll, vision_ll)
         nxt, cur = ll[self.current + 1], ll[self.current]
         has_evidence = not (np.all(np.isnan(ft_ll)) and np.all(np.isnan(vision_ll)))
@@ -94,5 +139,9 @@ def make_selector(method: str, n_states: int, **options):
             n_states, margin=options.get("margin", 0.0), min_dwell=options.get("min_dwell", 0.0)
         )
     if method == "linear":
-        return LinearSelector(n_states, confirmations=options.get("confirmations", 1))
+        return LinearSelector(
+            n_states,
+            confirmations=options.get("confirmations", 1),
+            window=options.get("window", 0.0),
+        )
     raise ValueError(f"unknown method {method!r}; known: reactive, linear")

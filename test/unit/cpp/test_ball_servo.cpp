@@ -496,7 +496,7 @@ double hiddenBallOffsetAfterTheTargetIsGone(const oc::CoreParams& params, double
 TEST(BallServo, WithNothingLeftToLookAtItSweepsAlongThePlate) {
   // Having lost every ball it saw, the servo sweeps at the search height along the plate, to
   // either side of the last ball's place, finds the one that was never in view and servoes on
-  // it; without the sweep it holds over the last ball's place (ball seeds 2 and 3, session 14:
+  // it; without the sweep it holds over the last ball's place (ball seeds 2 and 3:
   // 60-90 s with no ball in view).
   const oc::CoreParams shipped;
   for (const double along : {0.12, -0.24}) {
@@ -542,7 +542,7 @@ double worstTurn(const Eigen::VectorXd& start_q, const Eigen::Vector3d& offset,
 TEST(BallServo, HoldsTheHeadingTheToolHadWhenItStarted) {
   // The palm side (tool x) must keep facing where the IBVS left it (the drawer's front plate):
   // the slide and the lift act along it. Pointing down only, with the yaw free, the servo
-  // turned the hand 90-180 degrees within 40 s (ball seeds 1 and 3, session 12 bags).
+  // turned the hand 90-180 degrees within 40 s (ball seeds 1 and 3, bags).
   const Eigen::Vector3d beside(0.05, -0.15, -0.35), across(-0.10, 0.20, -0.35);
   const oc::CoreParams shipped;  // adaptive damping, no re-solve
   for (const Eigen::Vector3d& offset : {beside, across}) {
@@ -550,9 +550,9 @@ TEST(BallServo, HoldsTheHeadingTheToolHadWhenItStarted) {
     EXPECT_LT(worstTurn(ballStart(), offset, shipped, &aim_error), 0.05) << offset.transpose();
     EXPECT_LT(aim_error, 5e-3) << offset.transpose();
   }
-  // From the wound-up pose of seed 3 at 35 s in session 12 (J1 at its limit, J3 near it), which
-  // the adaptive damping keeps the arm out of: with J1 clamped the hold only limits the turn
-  // (0.12 rad against 0.81 free); re-solving with J1 fixed keeps it (session 12's setting).
+  // From the wound-up pose of seed 3 at 35 s with the constant lambda (J1 at its limit, J3 near
+  // it), which the adaptive damping keeps the arm out of: with J1 clamped the hold only limits
+  // the turn (0.12 rad against 0.81 free); re-solving with J1 fixed keeps it.
   Eigen::VectorXd seed3(7);
   seed3 << -2.55, -0.55, 2.75, 2.0, -0.05, 0.38, 0.12;
   double aim_error = INFINITY;
@@ -618,7 +618,7 @@ SlideRun slide(bool center_on_ball, double drift, double seconds,
 
 }  // namespace
 
-// Light grasping seed 6 at 8182232 (session 17): the pushed ball drifted 7 cm sideways of the
+// Light grasping seed 6 at 8182232: the pushed ball drifted 7 cm sideways of the
 // fingers during the slide and squirted out when they closed; the pick-up tolerates about 1 cm.
 TEST(CenterOnBall, TheSlideFollowsABallDriftingSideways) {
   const SlideRun followed = slide(true, 0.01, 4.0);

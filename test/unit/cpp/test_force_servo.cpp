@@ -233,7 +233,7 @@ TEST(CenterOnContact, TheLiftCarriesNoSidewaysSpringIntoAWall) {
   // As above with a lift (0.03 m/s along tool -z) after a 1.5 s squeeze: once it rises, the rest
   // place gives back the centring's lead, and the wall keeps at most what the compliance's 1 N
   // deadband leaves (kept, the lead would press 6-7 N, whose friction held the lift of ball
-  // seed 5, session 20)
+  // seed 5)
   for (double side : {1.0, -1.0}) {
     const PressRun r = pressBall(true, 8.0, side * 0.03, 3.0, 0.03, 1.5, side * 0.005);
     EXPECT_LT(std::abs(r.wall_force), 1.0 + 0.25) << side;

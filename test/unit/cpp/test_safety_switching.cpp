@@ -123,9 +123,9 @@ TEST(Safety, AJointALoadDeflectsIntoTheMarginIsBroughtBackOut) {
 }
 
 TEST(Safety, LimitAvoidanceTakesJointsOutOfTheBandWithoutMovingTheTool) {
-  // Seed 3 of the ball task (session 12) 8 s in: J1 and J3 wound up to 0.05 and 0.09 rad from
-  // their limits in opposite directions. Asked for no tool motion, the null-space term turns them
-  // back out of the band while the tool stays put; switched off, nothing moves.
+  // Seed 3 of the ball task with the constant lambda, 8 s in: J1 and J3 wound up to 0.05 and 0.09
+  // rad from their limits in opposite directions. Asked for no tool motion, the null-space term
+  // turns them back out of the band while the tool stays put; switched off, nothing moves.
   auto kin = loadKinematics();
   Eigen::VectorXd start(7);
   start << -2.55, -0.17, 2.71, 2.44, 0.33, -0.11, -0.14;
@@ -178,15 +178,15 @@ TEST(Safety, LimitAvoidanceKeepsTheTwist) {
 }
 
 TEST(Safety, WithResolveAJointAtItsLimitIsTakenOutAndTheOthersKeepTheTwist) {
-  // J1 at its lower margin, J3 near its upper limit (ball seed 3, session 12, 8 s in). The twist
-  // wants J1 further down; clamped alone, the tool missed the twist by 0.10 (m/s, rad/s).
+  // J1 at its lower margin, J3 near its upper limit (ball seed 3 with the constant lambda, 8 s in).
+  // The twist wants J1 further down; clamped alone, the tool missed the twist by 0.10 (m/s, rad/s).
   auto kin = loadKinematics();
   Eigen::VectorXd q(7);
   q << -2.55, -0.17, 2.71, 2.44, 0.33, -0.11, -0.14;
   oc::Vector6d twist;
   twist << 0.03, -0.02, 0.01, 0.0, 0.05, 0.0;
   oc::SafetyParams p = safetyParams();
-  p.dls_singular_region = 0.0;  // the re-solve was made for the constant lambda (session 12)
+  p.dls_singular_region = 0.0;  // the re-solve was made for the constant lambda
   p.resolve_clamped_joints = true;
   const oc::SafetyLimiter safety(kin->limits(), p);
   oc::SaturationFlags flags;
@@ -218,7 +218,7 @@ TEST(Safety, AdaptiveDampingGrowsOnlyInsideTheSingularRegion) {
 }
 
 TEST(Safety, NearTheJ1J3AlignmentAdaptiveDampingStopsTheSpinButKeepsTheRest) {
-  // Ball seed 1, 3 s in (session 12's bag): J2 = -0.11, so J1 and J3 are nearly aligned and the
+  // Ball seed 1, 3 s in (bag, constant lambda): J2 = -0.11, so J1 and J3 are nearly aligned and the
   // smallest singular value of J is 0.03. With the constant lambda the DLS turned J1 and J3
   // against each other at the cap for 4 s.
   auto kin = loadKinematics();
@@ -651,7 +651,7 @@ TEST(Workspace, OutsideTheBoxTheToolIsBroughtBackIn) {
 
 TEST(Workspace, DrivenAtTheFaceThroughTheWholeChainTheToolStopsThere) {
   // 4 s of a controller asking for 0.1 m/s through a face 5 cm ahead (the linear drawer
-  // baseline's retreat, session 16): the tool slides along the face and does not cross it.
+  // baseline's retreat): the tool slides along the face and does not cross it.
   auto kin = loadKinematics();
   Eigen::VectorXd q = workingConfiguration();
   const Eigen::Vector3d start = kin->toolPose(q).translation();
@@ -681,7 +681,7 @@ TEST(Workspace, DrivenAtTheFaceThroughTheWholeChainTheToolStopsThere) {
 }
 
 TEST(Workspace, WhenTheJointRulesBendAPullTheToolStillStopsAtTheFloor) {
-  // The linear drawer baseline, seed 1 undisturbed, 18 s in (bag, session 17): grasp and pull
+  // The linear drawer baseline, seed 1 undisturbed, 18 s in (bag): grasp and pull
   // without the handle draws the tool toward the robot. J2, J4 and J6 reach their margins, and
   // the clamped joints turn the pull downward. Limiting the twist alone let the tool sink 7 cm
   // through the box's floor; the check on the joint motion (keepInWorkspace) stops it there.
@@ -793,7 +793,7 @@ TEST(Safety, AccelerationLimitScalesTheStepKeepsItsDirectionAndClampsLateTicks) 
 TEST(CoreRamp, AReversingSwitchRampsEveryTickAndAHoldStillStopsAtOnce) {
   auto kin = loadKinematics();
   oc::CoreParams params;
-  params.safety.max_joint_acceleration = 4.0;  // off as shipped; the value session 7 tried
+  params.safety.max_joint_acceleration = 4.0;  // off as shipped; doc/controllers.md measured it
   const double per_tick = params.safety.max_joint_acceleration * 0.002 + 1e-12;
   oc::ControllerCore core(*kin, params, {});
   Inputs in;

@@ -2,10 +2,11 @@
 
 import json
 
+from record_fakes import fake_record
+
 from online_behavior_selection.evaluation.evaluate import pending_trials
 from online_behavior_selection.evaluation.monitor import EpisodeLimits, EpisodeMonitor
 from online_behavior_selection.evaluation.records import (
-    RECORD_VERSION,
     atomic_write_json,
     load_records,
     read_record,
@@ -18,15 +19,7 @@ def record(task, method, condition, seed, success, balls=0):
     outcome = {"success": success, "sim_duration_s": 10.0 + seed}
     if task == "ball_grasping":
         outcome.update(balls_removed=balls, balls_total=3)
-    return {
-        "record_version": RECORD_VERSION,
-        "status": "finished",
-        "task": task,
-        "method": method,
-        "condition": condition,
-        "seed": seed,
-        "outcome": outcome,
-    }
+    return fake_record(task, method, condition, seed, outcome)
 
 
 def test_atomic_write_leaves_no_partial_file(tmp_path, monkeypatch):
@@ -101,7 +94,7 @@ def test_summary_counts_and_grasp_fractions(tmp_path):
     assert g["balls_removed_fraction"] == 4 / 9
     assert g["at_least_one_fraction"] == 2 / 3
     table = markdown_table(summarize(recs))
-    assert "| drawer_opening | linear | light | 1 | 0 | 0 % |" in table and "0/10" in table
+    assert "| drawer_opening | linear | light | 1 | 0 | 0 % (0–79) |" in table and "0/10" in table
     for r in recs:
         atomic_write_json(
             trial_path(tmp_path, r["task"], r["method"], r["condition"], r["seed"]), r
@@ -235,11 +228,11 @@ def test_the_summary_counts_drawers_opened_without_the_handle_truly_grasped():
     failed = drawer(3, False, ["free_space", "front_plate_contact"])  # not a success: not counted
     (cell,) = summarize([grasped, hooked, failed])
     assert cell["opened_without_true_grasp"] == 1
-    assert "| 2 (1 without the handle grasped) | 67 % |" in markdown_table([cell])
+    assert "| 2 (1 without the handle grasped) | 67 % (21–94) |" in markdown_table([cell])
     del hooked["timeline"]  # a record without the true phases: the count is unknown, not 0
     (cell,) = summarize([grasped, hooked])
     assert cell["opened_without_true_grasp"] is None
-    assert "| 2 | 100 % |" in markdown_table([cell])
+    assert "| 2 | 100 % (34–100) |" in markdown_table([cell])
 
 
 def test_the_summary_counts_changes_of_the_map_state():

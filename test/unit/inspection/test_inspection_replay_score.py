@@ -1,8 +1,11 @@
 import math
 
+import pytest
+
 from online_behavior_selection.inspection.replay_score import (
     agreement,
     backward_steps,
+    count_changes,
     judge,
     label_at,
     recognition_delays,
@@ -75,3 +78,39 @@ def test_judge_takes_a_delay_per_phase():
     assert judge(TRUTH, estimate, 0.0, 10.0, 0.0, 0.0, {"pre": 2.0, "contact": 0.5}).ok
     v = judge(TRUTH, estimate, 0.0, 10.0, 0.0, 0.0, {"pre": 1.0})
     assert v.failures == ["phase 'pre' recognised after 1.50 s > 1.0 s"]
+
+
+def test_count_changes_totals_and_finds_the_densest_second():
+    # a slow start, then a burst of four changes within 0.3 s, repeats not counted
+    timeline = [(0.0, "a"), (0.0, "a"), (2.0, "b"), (5.0, "a"), (5.1, "b"), (5.2, "a")]
+    timeline += [(5.3, "b"), (5.3, "b"), (8.0, "c")]
+    c = count_changes(timeline, 0.0, 10.0)
+    assert (c.total, c.max_in_window, c.window_start) == (6, 4, 5.0)
+    assert math.isclose(c.per_s, 0.6)
+    # the window is half-open: changes exactly window s apart are not in the same one
+    spaced = count_changes([(0.0, "a"), (1.0, "b"), (2.0, "a"), (3.0, "b")], 0.0, 4.0)
+    assert (spaced.total, spaced.max_in_window) == (3, 1)
+    assert count_changes([(0.0, "a"), (1.0, "b"), (1.9, "a")], 0.0, 4.0).max_in_window == 2
+
+
+def test_count_changes_only_inside_the_span():
+    timeline = [(0.0, "a"), (0.5, "b"), (3.0, "a"), (12.0, "b")]
+    c = count_changes(timeline, 1.0, 10.0)
+    assert (c.total, c.max_in_window, c.window_start) == (1, 1, 3.0)
+    none = count_changes([(0.0, "a")], 0.0, 5.0)
+    assert (none.total, none.max_in_window) == (0, 0) and math.isnan(none.window_start)
+
+
+def test_count_changes_refuses_an_empty_span():
+    with pytest.raises(ValueError, match="end > start"):
+        count_changes([(0.0, "a")], 2.0, 2.0)
+
+
+def test_count_changes_in_the_order_given_not_by_stamp():
+    # a repeat of the last label stamped ahead of the next samples (the supervisor's stale-input
+    # repeat) is no change; sorting by stamp would have made two
+    arrived = [(0.0, "a"), (1.0, "b"), (1.5, "b"), (1.2, "b"), (1.3, "c"), (1.29, "a")]
+    c = count_changes(arrived, 0.0, 5.0)
+    assert (c.total, c.max_in_window, c.window_start) == (3, 3, 1.0)
+    by_stamp = sorted(arrived)
+    assert count_changes(by_stamp, 0.0, 5.0).total == 4

@@ -68,3 +68,41 @@ def test_make_selector_rejects_unknown_method():
     assert make_selector("linear", 3).name == "linear"
     with pytest.raises(ValueError, match="unknown method"):
         make_selector("random", 3)
+
+
+def test_linear_window_compares_means_once_per_window_not_single_samples():
+    s = LinearSelector(2, window=0.1)
+    stay, go = np.log([0.9, 0.1]), np.log([0.3, 0.7])
+    # one sample that favours the next node among nine that favour the current one: the mean
+    # decides at the window's end (t = 0.1), and it says stay
+    stamps = [0.002 * i for i in range(1, 52)]
+    for i, t in enumerate(stamps):
+        assert s.select([0.5, 0.5], go if i == 3 else stay, [np.nan] * 2, t) == 0
+    # a window of evidence for the next node advances, at its end and not before
+    for i in range(52, 101):  # up to t = 0.200; the second window closes at 0.202
+        assert s.select([0.5, 0.5], go, [np.nan] * 2, 0.002 * i) == 0
+    assert s.select([0.5, 0.5], go, [np.nan] * 2, 0.002 * 101) == 1
+
+
+def test_linear_window_weighs_one_image_like_one_ft_sample():
+    s = LinearSelector(2, window=0.1)
+    tie = np.log([0.5, 0.5])  # free space and pre-grasp: the same FT model
+    t = 0.0
+    for i in range(51):
+        t = 0.002 * (i + 1)
+        vision = np.log([0.2, 0.8]) if i == 20 else [np.nan] * 2  # one image in the window
+        selected = s.select([0.5, 0.5], tie, vision, t)
+    assert selected == 1  # the image decides once the window closes
+    r = LinearSelector(2)  # per update: the image's own update advances at once
+    assert r.select([0.5, 0.5], tie, [np.nan] * 2, 0.002) == 0
+    assert r.select([0.5, 0.5], tie, np.log([0.2, 0.8]), 0.004) == 1
+
+
+def test_linear_window_restarts_when_time_goes_back():
+    s = LinearSelector(2, window=0.1)
+    for i in range(40):
+        s.select([0.5, 0.5], np.log([0.3, 0.7]), [np.nan] * 2, 5.0 + 0.002 * i)
+    # a bag loop: time jumps back; the window starts anew instead of closing at once
+    assert s.select([0.5, 0.5], np.log([0.3, 0.7]), [np.nan] * 2, 0.002) == 0
+    with pytest.raises(ValueError, match="window"):
+        LinearSelector(2, window=-1.0)
