@@ -9,19 +9,22 @@ endif()
 
 find_package(catkin REQUIRED COMPONENTS
   roscpp rospy std_msgs std_srvs sensor_msgs geometry_msgs diagnostic_msgs message_generation
-  nodelet pluginlib cv_bridge kdl_parser)
+  nodelet pluginlib cv_bridge kdl_parser dynamic_reconfigure)
 
 catkin_python_setup()
 
 add_message_files(FILES
   Belief.msg ControllerCommand.msg ControllerState.msg BallDetection.msg BallDetections.msg
   RTJointVel.msg IbvsFeatures.msg)
-add_service_files(FILES Hold.srv JointMove.srv)
+add_service_files(FILES Hold.srv JointMove.srv StateRequest.srv OperatorRequest.srv)
 generate_messages(DEPENDENCIES std_msgs geometry_msgs)
+# parameters that may change while a node runs (cfg/*.cfg; Python and C++ config types)
+generate_dynamic_reconfigure_options(cfg/Supervisor.cfg)
 
 catkin_package(
   INCLUDE_DIRS include
   CATKIN_DEPENDS roscpp rospy std_msgs sensor_msgs geometry_msgs message_runtime nodelet
+    dynamic_reconfigure
 )
 
 # --- C++ controllers: core library, nodelet, node, gtests ------------------------------------

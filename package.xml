@@ -29,6 +29,7 @@
   <depend>sensor_msgs</depend>
   <depend>geometry_msgs</depend>
   <depend>diagnostic_msgs</depend>
+  <depend>dynamic_reconfigure</depend>
   <depend>nodelet</depend>
   <depend>pluginlib</depend>
   <depend>cv_bridge</depend>

@@ -69,6 +69,11 @@ DEBIAN = {
     # the nodelet manager executable, the C++ library, and nodelet.srv for Python
     "nodelet": ("libnodeletlib-dev", "libnodeletlib-tools", "python3-nodelet"),
     "pluginlib": ("pluginlib-dev",),
+    # the cfg generator and C++ server, and the Python server and client
+    "dynamic_reconfigure": (
+        "libdynamic-reconfigure-config-init-mutex-dev",
+        "python3-dynamic-reconfigure",
+    ),
     "cv_bridge": ("libcv-bridge-dev", "python3-cv-bridge"),
     "kdl_parser": ("libkdl-parser-dev",),
     "tf2_ros": ("libtf2-ros-dev", "python3-tf2-ros"),
