@@ -27,3 +27,10 @@ linear_confirmations: 1      # linear baseline: comparisons in a row before adva
 # linear baseline: s of sample time one comparison is made on (mean FT and mean vision
 # log-likelihood over the window); 0 = every update on its own (one 500 Hz FT sample)
 linear_window: 0.0
+# HMM A_ii for every state; 0 = the task file's transition model (live-tunable, like the
+# hysteresis, filter rate, low-pass, timeouts and command rate: cfg/Supervisor.cfg)
+self_probability: 0.0
+# the operator (doc/nodes/supervisor.md): full = the selected state's controller runs at once;
+# confirm = a change of selected state holds until ~confirm, pausing after confirm_timeout s
+autonomy: full
+confirm_timeout: 30.0

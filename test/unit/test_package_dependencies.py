@@ -53,6 +53,7 @@ OWN_MODULES = {
     "controller_fakes",
     "sim_helpers",
     "record_fakes",
+    "supervisor_ft_sequence",
     "vision_synthetic_views",
     "test_sim_ball_pickup",
     "bag_wrench_map",

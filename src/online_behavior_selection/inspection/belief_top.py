@@ -41,6 +41,7 @@ def main(argv=None):
             b.active_controller,
             b.stale_inputs,
         )
+        view.on_operator(b.autonomy, b.operator_mode, b.operator_state, b.operator_source)
 
     def on_command(c):
         view.on_command(c.header.stamp.to_sec(), c.sequence, c.state, c.controller, c.reason)

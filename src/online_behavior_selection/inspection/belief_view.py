@@ -2,7 +2,8 @@
 
 A bar per task state with its probability, the MAP and the selected state, the controller the
 supervisor selected and the one the controller node runs (or why it holds), the inputs the
-supervisor lists as stale, and the last controller switches. The node (belief_top.py) feeds it
+supervisor lists as stale, the operator's mode (pinned, paused, waiting for ~confirm, and who
+asked), and the last controller switches. The node (belief_top.py) feeds it
 messages and draws its lines on the terminal.
 """
 
@@ -11,6 +12,8 @@ from __future__ import annotations
 import collections
 import math
 from dataclasses import dataclass, field
+
+from online_behavior_selection.supervisor.operator import describe
 
 SWITCHES_KEPT = 8
 
@@ -33,6 +36,10 @@ class BeliefView:
     map_state: str = ""
     selected: str = ""  # the Belief's active_controller: the supervisor's selection
     stale_inputs: list = field(default_factory=list)
+    autonomy: str = ""
+    operator_mode: str = ""  # '' | pinned | paused | waiting
+    operator_state: str = ""
+    operator_source: str = ""
     belief_t: float | None = None
     beliefs: int = 0
     running: str = ""  # what the controller node runs, from its ControllerState
@@ -51,6 +58,11 @@ class BeliefView:
         self.belief_t = t
         self.beliefs += 1
 
+    def on_operator(self, autonomy, mode, state, source):
+        """The Belief's operator fields (the supervisor's pin / pause / confirm state)."""
+        self.autonomy, self.operator_mode = autonomy, mode
+        self.operator_state, self.operator_source = state, source
+
     def on_command(self, t, sequence, state, controller, reason=""):
         """A ControllerCommand: a new sequence is a switch (the steady repeats are not)."""
         if sequence == self._last_sequence:
@@ -60,6 +72,10 @@ class BeliefView:
 
     def on_controller_state(self, t, running, holding, reason):
         self.running, self.holding, self.hold_reason, self.state_t = running, holding, reason, t
+
+    def operator_line(self) -> str:
+        what = describe(self.operator_mode, self.operator_state, self.operator_source)
+        return f"operator: {what or 'none'}   autonomy {self.autonomy or 'full'}"
 
     def lines(self, width: int = 80, now: float | None = None) -> list[str]:
         width = max(40, width)
@@ -81,6 +97,7 @@ class BeliefView:
                 f"{mark}{name[:name_w]:<{name_w}} |{'#' * filled}{'.' * (bar_w - filled)}| {p:5.3f}"
             )
         out.append(f"MAP {self.map_state}   selected {self.selected}"[:width])
+        out.append(self.operator_line()[:width])
         if self.state_t is None:
             out.append("controller: no /controller/state yet")
         elif self.holding:

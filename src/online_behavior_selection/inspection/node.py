@@ -9,7 +9,7 @@ from visualization_msgs.msg import Marker, MarkerArray
 
 from online_behavior_selection.msg import Belief
 
-from .belief_markers import layout_bars
+from .belief_markers import layout_bars, title_text
 
 WIDTH = 0.08
 # Saturated hues that nothing else in the view has (the hand is orange, the balls yellow-green,
@@ -61,8 +61,7 @@ class BeliefMarkersNode:
         title.pose.orientation.w = 1.0
         title.scale.z = 0.045
         title.color = ColorRGBA(1, 1, 0.3, 1)
-        stale = f"  stale: {', '.join(b.stale_inputs)}" if b.stale_inputs else ""
-        title.text = f"{b.task} [{b.method}]  MAP: {b.map_state}  ->  {b.active_controller}{stale}"
+        title.text = title_text(b)
         arr.markers.append(title)
         self.pub.publish(arr)
 

@@ -75,12 +75,20 @@ class HmmFilter:
     """Forward filter over K states, holding log bel(x_t)."""
 
     def __init__(self, A: np.ndarray, initial: np.ndarray | None = None):
-        self._log_A = np.log(validate_transition_matrix(A, np.asarray(A).shape[0]))
+        self._log_A = None
+        self.set_transition(A)
         k = self._log_A.shape[0]
         self._initial = np.full(k, 1.0 / k) if initial is None else np.asarray(initial, float)
         if self._initial.shape != (k,) or np.any(self._initial < 0) or self._initial.sum() <= 0:
             raise ValueError(f"initial belief must be {k} non-negative numbers with a positive sum")
         self.reset()
+
+    def set_transition(self, A: np.ndarray) -> None:
+        """Replace A (live retuning); the belief is kept, the next predict uses the new A."""
+        A = np.asarray(A, dtype=float)
+        k = A.shape[0] if self._log_A is None else self.n_states
+        with np.errstate(divide="ignore"):  # a zero entry is a transition that cannot happen
+            self._log_A = np.log(validate_transition_matrix(A, k))
 
     @property
     def n_states(self) -> int:

@@ -3,7 +3,9 @@
 Threads: rospy runs each subscription's callback on its own thread. The wrench callback owns
 the filter (one update per filter cycle, by default per sample). The image callback classifies
 on its thread and hands the result over under `_lock`, which is held only for the hand-over
-and the filter update itself, never across the classification.
+and the filter update itself, never across the classification. The operator's services and
+dynamic_reconfigure run on threads of their own too and change the gate, the filter and the
+parameters under the same lock, so a change lands between two updates, never inside one.
 """
 
 from __future__ import annotations
@@ -18,15 +20,32 @@ import diagnostic_updater
 import numpy as np
 import rospy
 from diagnostic_msgs.msg import DiagnosticStatus
+from dynamic_reconfigure.server import Server as ReconfigureServer
 from geometry_msgs.msg import PoseStamped, Wrench, WrenchStamped
 from sensor_msgs.msg import Image
 from std_msgs.msg import Header
 from std_srvs.srv import Trigger, TriggerResponse
 
+from online_behavior_selection.cfg import SupervisorConfig
 from online_behavior_selection.msg import Belief, ControllerCommand
+from online_behavior_selection.srv import (
+    OperatorRequest,
+    OperatorRequestResponse,
+    StateRequest,
+    StateRequestResponse,
+)
 
 from .core import SupervisorCore, command_fields, hold_fields
-from .params import ParameterError, read_parameters, resolve_package_path
+from .hmm import transition_matrix
+from .operator import OperatorGate
+from .params import (
+    RECONFIGURABLE,
+    ParameterError,
+    check_self_probability,
+    read_parameters,
+    reconfigured,
+    resolve_package_path,
+)
 from .task_spec import TaskFileError, load_task
 from .wrench_processing import CycleAverager, WrenchPreprocessor, quaternion_to_matrix
 
@@ -69,6 +88,9 @@ class SupervisorNode:
                 lambda key, default: rospy.get_param("~" + key, default), rospy.get_name() + "/"
             )
             self.task = load_task(self.params.task_file)
+            check_self_probability(
+                self.params.self_probability, len(self.task.states), rospy.get_name() + "/"
+            )
             self.vision = self._load_vision()
         except (ParameterError, TaskFileError) as exc:
             rospy.logfatal(str(exc))
@@ -83,6 +105,13 @@ class SupervisorNode:
             confirmations=p.linear_confirmations,
             window=p.linear_window,
         )
+        if p.self_probability > 0.0:
+            self.core.filter.set_transition(
+                transition_matrix(len(self.task.states), p.self_probability)
+            )
+        self.operator = OperatorGate(self.core.state_names, p.autonomy, p.confirm_timeout)
+        self._running_index = None  # the state whose controller the last command runs
+        self._reconfigure_status = "none yet"
         self.wrench_proc = WrenchPreprocessor(
             p.tool_mass,
             p.tool_com,
@@ -102,6 +131,7 @@ class SupervisorNode:
         self._wrench_done_stamp = None
         self._filtered_stamp = None  # lockstep: newest sample stamp filtered (with a pose)
         self._last_decision = None
+        self._last_gated = None
         self._command_msg = None
 
         # Lockstep: what the controller uses (command, wrench) is written to its socket before
@@ -127,6 +157,11 @@ class SupervisorNode:
         self._pose_absent = False  # lockstep: a pose wait timed out; no waiting until one comes
         self._images_seen = 0
         rospy.Service("~tare", Trigger, self._on_tare)
+        rospy.Service("~pin_state", StateRequest, self._operator_service(self.operator.pin))
+        rospy.Service("~confirm", StateRequest, self._operator_service(self.operator.confirm))
+        rospy.Service("~release", OperatorRequest, self._operator_service(self.operator.release))
+        rospy.Service("~pause", OperatorRequest, self._operator_service(self.operator.pause))
+        rospy.Service("~resume", OperatorRequest, self._operator_service(self.operator.resume))
         self._publish_hold("waiting for wrench and pose")
 
         rospy.Subscriber(p.pose_topic, PoseStamped, self._on_pose, queue_size=5, tcp_nodelay=True)
@@ -146,12 +181,15 @@ class SupervisorNode:
             )
             if self.pub_frame_ack is not None:
                 threading.Thread(target=self._announce_frame_ready, daemon=True).start()
-        rospy.Timer(rospy.Duration(1.0 / p.command_rate), self._on_timer)
+        self._command_timer = rospy.Timer(rospy.Duration(1.0 / p.command_rate), self._on_timer)
         self._diag = diagnostic_updater.Updater()
         self._diag.setHardwareID("online_behavior_selection/supervisor")
         self._diag.add("inputs and filter", self._diagnose)
         self._diag_counts = (dict(self._received), rospy.get_time())
         rospy.Timer(rospy.Duration(1.0), lambda _e: self._diag.update())
+        # last: the server calls _on_reconfigure at once with the values on the parameter
+        # server, which read_parameters has already checked
+        self._reconfigure = ReconfigureServer(SupervisorConfig, self._on_reconfigure)
         rospy.loginfo(
             "supervisor: task %s (%d states), method %s, vision %s",
             self.task.task,
@@ -317,7 +355,82 @@ class SupervisorNode:
         d = self._last_decision
         stat.add("MAP state", self.core.state_names[d.map_index] if d else "none yet")
         stat.add("command", self._command_msg.controller if self._command_msg else "none")
+        gate = self.operator
+        stat.add("autonomy", gate.autonomy)
+        stat.add("operator", self._operator_text())
+        stat.add("last reconfigure", self._reconfigure_status)
         return stat
+
+    def _operator_text(self):
+        g = self._last_gated
+        if g is None or not g.mode:
+            return "autonomous"
+        return f"{g.mode} {g.state} ({g.source})".replace("  ", " ")
+
+    # -- the operator ---------------------------------------------------------------------------
+    def _operator_service(self, request):
+        """A service handler around one OperatorGate request; the reply says what was done."""
+
+        def handle(req):
+            who = req.requested_by or req._connection_header.get("callerid", "unknown")
+            args = (req.state, who) if hasattr(req, "state") else (who,)
+            with self._lock:
+                ok, message = request(*args)
+            (rospy.loginfo if ok else rospy.logwarn)(f"supervisor: {message}")
+            reply = StateRequestResponse if hasattr(req, "state") else OperatorRequestResponse
+            return reply(success=ok, message=message)
+
+        return handle
+
+    def _on_reconfigure(self, config, _level):
+        """dynamic_reconfigure: validate as at start-up, apply between two updates, or refuse
+        the whole change (every value stays as it was) with the reason."""
+        changes = {k: config[k] for k in RECONFIGURABLE}
+        old = self.params
+        try:
+            new = reconfigured(old, changes, len(self.task.states), rospy.get_name() + "/")
+            OperatorGate(self.core.state_names, new.autonomy, new.confirm_timeout)  # checks
+        except (ParameterError, ValueError) as exc:
+            self._reconfigure_status = f"refused: {exc}"
+            rospy.logerr(f"supervisor: reconfigure refused: {exc}")
+            for k in RECONFIGURABLE:
+                config[k] = getattr(old, k)
+            return config
+        changed = [k for k in RECONFIGURABLE if getattr(new, k) != getattr(old, k)]
+        if not changed:
+            return config
+        with self._lock:
+            self._apply(new, changed)
+        text = ", ".join(f"{k} {getattr(old, k)!r} -> {getattr(new, k)!r}" for k in changed)
+        self._reconfigure_status = f"accepted: {text}"
+        rospy.loginfo(f"supervisor: reconfigured: {text}")
+        return config
+
+    def _apply(self, p, changed):
+        """Hand validated parameters to the filter, selector, preprocessing and gate (under
+        the lock: the next update is the first to use them)."""
+        self.params = p
+        if "self_probability" in changed:
+            k = len(self.task.states)
+            A = (
+                transition_matrix(k, p.self_probability)
+                if p.self_probability
+                else self.task.transition
+            )
+            self.core.filter.set_transition(A)
+        self.core.selector.configure(
+            margin=p.reactive_margin,
+            min_dwell=p.reactive_min_dwell,
+            confirmations=p.linear_confirmations,
+            window=p.linear_window,
+        )
+        if "filter_rate" in changed:  # a cycle of the old length is not averaged on
+            self.cycle = CycleAverager(1.0 / p.filter_rate if p.filter_rate > 0 else 0.0)
+        self.wrench_proc.lowpass_cutoff_hz = p.lowpass_cutoff_hz
+        self.operator.configure(p.autonomy, p.confirm_timeout)
+        if "command_rate" in changed:
+            self._command_timer.shutdown()
+            self._command_timer = rospy.Timer(rospy.Duration(1.0 / p.command_rate), self._on_timer)
 
     def _on_tare(self, _req):
         with self._lock:
@@ -360,19 +473,27 @@ class SupervisorNode:
         b.vision_log_likelihood = d.vision_log_likelihood.tolist()
         b.map_state = names[d.map_index]
         hard_stale = inputs_that_hold(stale)
-        spec = self.task.states[d.selected_index].controller
-        b.active_controller = "hold" if hard_stale else spec.name
+        gated = self.operator.gate(d.selected_index, d.stamp)
+        self._last_gated = gated
+        run = gated.run_index
+        spec = self.task.states[run].controller if run is not None else None
+        b.active_controller = "hold" if hard_stale or spec is None else spec.name
         b.stale_inputs = stale
+        b.autonomy = self.operator.autonomy
+        b.operator_mode, b.operator_state, b.operator_source = gated.mode, gated.state, gated.source
         self.pub_belief.publish(b)
         self._last_belief = b
         if hard_stale:
             self._publish_hold(f"stale input: {', '.join(hard_stale)}", stamp_ros)
-        elif d.changed or self._command_msg is None or self._command_msg.type == 0:
+        elif run is None:
+            self._publish_hold(gated.hold_reason, stamp_ros)
+        elif run != self._running_index or self._command_msg is None or self._command_msg.type == 0:
             # stamped with the FT sample decided on: switch latency is measured from it, and in
             # lockstep the controller uses a command from the tick after that sample on
-            self._publish_command(
-                command_fields(spec, names[d.selected_index]), d.sequence, stamp_ros
-            )
+            if not d.changed:  # a change the operator made, not the selector
+                self.core.sequence += 1
+            self._publish_command(command_fields(spec, names[run]), self.core.sequence, stamp_ros)
+            self._running_index = run
 
     def _publish_wrench(self, env, stamp_ros):
         m = WrenchStamped()
@@ -389,6 +510,7 @@ class SupervisorNode:
         self._publish_command(hold_fields(reason), self.core.sequence + 1, stamp)
         self.core.sequence += 1
         self.core.selected = None  # the next valid decision counts as a change
+        self._running_index = None
 
     def _publish_command(self, fields, sequence, stamp=None):
         m = ControllerCommand()

@@ -42,8 +42,30 @@ class SupervisorParams:
     reactive_min_dwell: float
     linear_confirmations: int
     linear_window: float
+    self_probability: float  # 0 = the task file's transition model
+    autonomy: str  # full | confirm (operator.py)
+    confirm_timeout: float
     lockstep: bool
     tool_frame: str
+
+
+# The parameters cfg/Supervisor.cfg lets an operator change while the node runs (the rest
+# name topics, files and the sensor set-up, which the graph is wired by).
+RECONFIGURABLE = (
+    "self_probability",
+    "filter_rate",
+    "lowpass_cutoff_hz",
+    "reactive_margin",
+    "reactive_min_dwell",
+    "linear_confirmations",
+    "linear_window",
+    "wrench_timeout",
+    "pose_timeout",
+    "image_timeout",
+    "command_rate",
+    "autonomy",
+    "confirm_timeout",
+)
 
 
 def resolve_task_file(value: str) -> pathlib.Path:
@@ -129,6 +151,33 @@ def read_parameters(get, namespace: str = "~") -> SupervisorParams:
         reactive_min_dwell=number("reactive_min_dwell", 0.0, 0.0, 60.0),
         linear_confirmations=number("linear_confirmations", 1, 1, 10000, integer=True),
         linear_window=number("linear_window", 0.0, 0.0, 10.0),
+        self_probability=number("self_probability", 0.0, 0.0, 1.0),
+        autonomy=text("autonomy", "full", ("full", "confirm")),
+        confirm_timeout=number("confirm_timeout", 30.0, 0.1, 3600.0),
         lockstep=flag("lockstep", False),
         tool_frame=text("tool_frame", "wam/tool"),
     )
+
+
+def check_self_probability(value: float, n_states: int, namespace: str = "~") -> None:
+    """A_ii below 1/K would make staying less likely than moving to some one other state:
+    the filter would forget every state within an update. 0 keeps the task file's A."""
+    if value != 0.0 and n_states > 1 and value < 1.0 / n_states:
+        raise ParameterError(
+            f"{namespace}self_probability: must be 0 (the task file's) or in [1/{n_states}, 1] "
+            f"for this task's {n_states} states (got {value!r})"
+        )
+
+
+def reconfigured(
+    current: SupervisorParams, changes: dict, n_states: int, namespace: str = "~"
+) -> SupervisorParams:
+    """`current` with the RECONFIGURABLE values of `changes`, validated exactly as at start-up;
+    ParameterError names the first bad one and nothing is changed."""
+    values = {name: getattr(current, name) for name in SupervisorParams.__dataclass_fields__}
+    values["task"] = values.pop("task_file")
+    values["vision_model"] = values["vision_model"] or ""
+    values.update({k: changes[k] for k in RECONFIGURABLE if k in changes})
+    new = read_parameters(lambda key, default: values.get(key, default), namespace)
+    check_self_probability(new.self_probability, n_states, namespace)
+    return new

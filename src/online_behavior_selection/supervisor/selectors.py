@@ -25,14 +25,18 @@ class ReactiveSelector:
     name = "reactive"
 
     def __init__(self, n_states: int, margin: float = 0.0, min_dwell: float = 0.0):
+        self.n_states = n_states
+        self.configure(margin=margin, min_dwell=min_dwell)
+        self.reset()
+
+    def configure(self, margin: float = 0.0, min_dwell: float = 0.0, **_other) -> None:
+        """Set the hysteresis; the current state and its dwell are kept (live retuning)."""
         if not 0.0 <= margin < 1.0:
             raise ValueError(f"margin must be in [0, 1), got {margin}")
         if min_dwell < 0.0:
             raise ValueError(f"min_dwell must be >= 0, got {min_dwell}")
-        self.n_states = n_states
         self.margin = margin
         self.min_dwell = min_dwell
-        self.reset()
 
     def reset(self) -> None:
         self.current = None
@@ -69,14 +73,23 @@ class LinearSelector:
     name = "linear"
 
     def __init__(self, n_states: int, confirmations: int = 1, window: float = 0.0):
+        self.n_states = n_states
+        self.window = None
+        self.configure(confirmations=confirmations, window=window)
+        self.reset()
+
+    def configure(self, confirmations: int = 1, window: float = 0.0, **_other) -> None:
+        """Set the advance rule; the current node is kept (live retuning). A new window size
+        starts a new window: evidence summed for the old size is not compared on the new."""
         if confirmations < 1:
             raise ValueError(f"confirmations must be >= 1, got {confirmations}")
         if not window >= 0.0 or not np.isfinite(window):
             raise ValueError(f"window must be >= 0, got {window}")
-        self.n_states = n_states
         self.confirmations = confirmations
+        if self.window is not None and float(window) != self.window:
+            self._clear_window()
+            self._close_at = None
         self.window = float(window)
-        self.reset()
 
     def reset(self) -> None:
         self.current = 0

@@ -15,3 +15,34 @@ def test_bad_probabilities_do_not_break_layout():
     bars = layout_bars(["a", "b"], [float("nan"), 3.0], "a")
     assert bars[0].probability == 0.0 and bars[1].probability == 1.0
     assert all(b.height > 0 for b in bars)
+
+
+def _belief(**operator):
+    from types import SimpleNamespace
+
+    fields = dict(autonomy="full", operator_mode="", operator_state="", operator_source="")
+    fields.update(operator)
+    return SimpleNamespace(
+        task="drawer_opening",
+        method="reactive",
+        map_state="pregrasp",
+        active_controller="approach_front_plate",
+        stale_inputs=[],
+        **fields,
+    )
+
+
+def test_title_shows_the_operator_mode_and_who_asked():
+    from online_behavior_selection.inspection.belief_markers import title_text
+
+    assert title_text(_belief()) == (
+        "drawer_opening [reactive]  MAP: pregrasp  ->  approach_front_plate"
+    )
+    pinned = title_text(
+        _belief(operator_mode="pinned", operator_state="pregrasp", operator_source="ann")
+    )
+    assert pinned.endswith("\nPINNED to pregrasp (by ann)")
+    waiting = title_text(
+        _belief(autonomy="confirm", operator_mode="waiting", operator_state="drawer_open")
+    )
+    assert "WAITING for ~confirm of drawer_open" in waiting and "[confirm mode]" in waiting

@@ -56,3 +56,15 @@ def test_selection_controller_stale_and_switches():
     assert "approach_front_plate [pregrasp]" in switches[1]
     v.on_controller_state(13.0, "hold", True, "wrench stale (0.102 s old)")
     assert "controller: HOLD (wrench stale (0.102 s old))" in v.lines()
+
+
+def test_operator_line_shows_pinned_paused_waiting_and_who_asked():
+    v = _view()
+    assert "operator: none   autonomy full" in v.lines()
+    v.on_operator("full", "pinned", "pregrasp", "alice")
+    assert "operator: PINNED to pregrasp (by alice)   autonomy full" in v.lines()
+    v.on_operator("confirm", "waiting", "front_plate_contact", "supervisor")
+    text = "\n".join(v.lines())
+    assert "WAITING for ~confirm of front_plate_contact" in text and "autonomy confirm" in text
+    v.on_operator("confirm", "paused", "", "confirm timeout (30 s for pregrasp)")
+    assert "operator: PAUSED (by confirm timeout (30 s for pregrasp))" in "\n".join(v.lines())
