@@ -49,23 +49,48 @@ class SupervisorParams:
     tool_frame: str
 
 
-# The parameters cfg/Supervisor.cfg lets an operator change while the node runs (the rest
-# name topics, files and the sensor set-up, which the graph is wired by).
-RECONFIGURABLE = (
-    "self_probability",
-    "filter_rate",
-    "lowpass_cutoff_hz",
-    "reactive_margin",
-    "reactive_min_dwell",
-    "linear_confirmations",
-    "linear_window",
-    "wrench_timeout",
-    "pose_timeout",
-    "image_timeout",
-    "command_rate",
-    "autonomy",
-    "confirm_timeout",
-)
+# The parameters an operator may change while the node runs: name -> (dynamic_reconfigure
+# group, description). Their type, default and range are read_parameters' (`declarations()`),
+# which cfg/Supervisor.cfg builds its config from, so each is declared once. The others name
+# topics, files and the sensor set-up, which the graph is wired by.
+LIVE = {
+    "self_probability": (
+        "filter",
+        "HMM transition A_ii for every state, the rest spread evenly; 0 = as the task file says",
+    ),
+    "filter_rate": ("filter", "Hz of HMM updates on the cycle-mean wrench; 0 = every FT sample"),
+    "lowpass_cutoff_hz": ("filter", "first-order low-pass on the compensated wrench; 0 = off"),
+    "reactive_margin": ("selection", "hysteresis: probability a new MAP state must lead by"),
+    "reactive_min_dwell": ("selection", "hysteresis: s a state runs before another takes over"),
+    "linear_confirmations": ("selection", "linear baseline: comparisons in a row to advance"),
+    "linear_window": ("selection", "linear baseline: s of sample time per comparison; 0 = each"),
+    "wrench_timeout": ("inputs", "s without FT before the arm holds"),
+    "pose_timeout": ("inputs", "s without the tool pose before the arm holds"),
+    "image_timeout": ("inputs", "s without images before vision gives no evidence"),
+    "command_rate": ("inputs", "Hz of the steady repeat of the current ControllerCommand"),
+    "autonomy": ("operator", "full: the selected controller runs; confirm: a change waits"),
+    "confirm_timeout": ("operator", "s a change waits for ~confirm before the supervisor pauses"),
+}
+RECONFIGURABLE = tuple(LIVE)
+
+
+@dataclass(frozen=True)
+class Declaration:
+    """One parameter as read_parameters reads it."""
+
+    name: str
+    kind: str  # str | double | int | bool | vector3
+    default: object
+    lo: float | None = None
+    hi: float | None = None
+    choices: tuple = ()
+
+
+def declarations() -> dict:
+    """name -> Declaration of every parameter, from read_parameters itself."""
+    found = {}
+    read_parameters(lambda _key, default: default, declare=lambda d: found.setdefault(d.name, d))
+    return found
 
 
 def resolve_task_file(value: str) -> pathlib.Path:
@@ -82,11 +107,15 @@ def resolve_package_path(value: str) -> pathlib.Path:
     return p if p.is_absolute() else PACKAGE_ROOT / p
 
 
-def read_parameters(get, namespace: str = "~") -> SupervisorParams:
+def read_parameters(get, namespace: str = "~", declare=None) -> SupervisorParams:
+    """`declare(Declaration)`, if given, is told each parameter's type, default and range."""
+    declare = declare or (lambda _declaration: None)
+
     def fail(name, value, problem):
         raise ParameterError(f"{namespace}{name}: {problem} (got {value!r})")
 
     def text(name, default, choices=None):
+        declare(Declaration(name, "str", default, choices=tuple(choices or ())))
         v = get(name, default)
         if not isinstance(v, str) or not v:
             fail(name, v, "must be a non-empty string")
@@ -95,6 +124,7 @@ def read_parameters(get, namespace: str = "~") -> SupervisorParams:
         return v
 
     def number(name, default, lo=-math.inf, hi=math.inf, integer=False):
+        declare(Declaration(name, "int" if integer else "double", default, lo, hi))
         v = get(name, default)
         if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
             fail(name, v, "must be a finite number")
@@ -105,6 +135,7 @@ def read_parameters(get, namespace: str = "~") -> SupervisorParams:
         return int(v) if integer else float(v)
 
     def vector3(name, default):
+        declare(Declaration(name, "vector3", list(default)))
         v = get(name, default)
         if (
             not isinstance(v, (list, tuple))
@@ -116,6 +147,7 @@ def read_parameters(get, namespace: str = "~") -> SupervisorParams:
         return tuple(float(x) for x in v)
 
     def flag(name, default):
+        declare(Declaration(name, "bool", default))
         v = get(name, default)
         if not isinstance(v, bool):
             fail(name, v, "must be true or false")
@@ -125,6 +157,7 @@ def read_parameters(get, namespace: str = "~") -> SupervisorParams:
     task_file = resolve_task_file(task_value)
     if not task_file.is_file():
         fail("task", task_value, f"no task file {task_file}")
+    declare(Declaration("vision_model", "str", ""))
     vision_model = get("vision_model", "")
     if not isinstance(vision_model, str):
         fail("vision_model", vision_model, "must be a path string ('' = as the task file says)")

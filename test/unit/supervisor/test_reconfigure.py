@@ -1,8 +1,11 @@
 """Live reconfiguration of the supervisor: cfg/Supervisor.cfg agrees with the start-up
 parameters, a change is validated as at start-up, and the cores take it without a reset."""
 
-import ast
 import pathlib
+import runpy
+import sys
+import types
+from unittest import mock
 
 import numpy as np
 import pytest
@@ -21,16 +24,34 @@ REPO = pathlib.Path(__file__).resolve().parents[3]
 
 
 def cfg_parameters():
-    """name -> (type, default, min, max) of every `.add(...)` in cfg/Supervisor.cfg."""
-    tree = ast.parse((REPO / "cfg" / "Supervisor.cfg").read_text())
-    out = {}
-    for node in ast.walk(tree):
-        if isinstance(node, ast.Call) and getattr(node.func, "attr", None) == "add":
-            args = [ast.literal_eval(a) for a in node.args]
-            name, kind, _level, _doc, default = args[:5]
-            lo, hi = (args[5], args[6]) if len(args) > 5 else (None, None)
-            out[name] = (kind, default, lo, hi)
-    return out
+    """name -> (type, default, min, max) as cfg/Supervisor.cfg hands them to the generator
+    (the script run with a recording stand-in for dynamic_reconfigure's generator)."""
+    added = {}
+
+    class Group:
+        def add(self, name, kind, _level, description, default, lo=None, hi=None, **_kw):
+            assert "'" not in description and '"' not in description, name  # generator refuses
+            added[name] = (kind, default, lo, hi)
+
+    class Generator:
+        def add_group(self, _name):
+            return Group()
+
+        def const(self, *args):
+            return args
+
+        def enum(self, options, _description):
+            return options
+
+        def generate(self, *_args):
+            return 0
+
+    fake = types.ModuleType("dynamic_reconfigure.parameter_generator_catkin")
+    fake.ParameterGenerator = Generator
+    with mock.patch.dict(sys.modules, {"dynamic_reconfigure.parameter_generator_catkin": fake}):
+        with pytest.raises(SystemExit):
+            runpy.run_path(str(REPO / "cfg" / "Supervisor.cfg"), run_name="__main__")
+    return added
 
 
 def defaults():
