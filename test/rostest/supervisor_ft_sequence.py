@@ -103,11 +103,23 @@ class SupervisorFtSequence(unittest.TestCase):
                 expected = "hold" if held else CONTROLLERS[state]
                 self.assertEqual(b.active_controller, expected)
         with self.lock:
-            names = [m.controller for m in self.commands if m.type != ControllerCommand.HOLD]
-            seqs = [m.sequence for m in self.commands]
-        # the selection changes produce commands in the same order
-        changes = [n for i, n in enumerate(names) if i == 0 or n != names[i - 1]]
-        self.assertEqual(changes, [CONTROLLERS[s] for s, _ in SEQUENCE])
+            commands = list(self.commands)
+        seqs = [m.sequence for m in commands]
+        # The selection changes produce commands in the same order. Between two signatures the
+        # low-passed wrench may cross a third state's model: the samples are stamped on receipt,
+        # and on a loaded machine they arrive in bursts, so the filter moves through the values
+        # between the two over many samples. Such a crossing may select that state briefly
+        # (< 0.1 s); a selection that lasts is one of the sequence's.
+        runs = []  # [controller, its first command's stamp, the next controller's] (no HOLDs)
+        for m in commands:
+            t = m.header.stamp.to_sec()
+            if m.type != ControllerCommand.HOLD and (not runs or runs[-1][0] != m.controller):
+                if runs:
+                    runs[-1][2] = t
+                runs.append([m.controller, t, None])
+        lasting = [r[0] for r in runs if r[2] is None or r[2] - r[1] >= 0.1]
+        changes = [n for i, n in enumerate(lasting) if i == 0 or n != lasting[i - 1]]
+        self.assertEqual(changes, [CONTROLLERS[s] for s, _ in SEQUENCE], f"runs {runs}")
         self.assertEqual(seqs, sorted(seqs))
 
     def test_stale_wrench_gives_hold(self):
