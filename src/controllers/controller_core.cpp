@@ -27,6 +27,16 @@ ControllerCore::ControllerCore(const ArmKinematics& kinematics, const CoreParams
       ibvs_(params.ibvs),
       tracker_(params.tracking) {}
 
+void ControllerCore::setParams(const CoreParams& params) {
+  const ReferenceTrackingParams tracking = params_.tracking;  // the tracker's, unchanged
+  params_ = params;
+  params_.tracking = tracking;
+  safety_.setParams(params_.safety);
+  impedance_.setParams(params_.impedance);
+  ball_.setParams(params_.ball, params_.impedance);
+  ibvs_.setParams(params_.ibvs);
+}
+
 int ControllerCore::viewIndex(const std::string& view_id) const {
   for (size_t i = 0; i < views_.size(); ++i)
     if (views_[i]->id == view_id) return static_cast<int>(i);

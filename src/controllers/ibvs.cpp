@@ -354,9 +354,15 @@ std::shared_ptr<const FeatureSnapshot> FeatureTracker::process(
 void IbvsController::activate(const CommandSpec& cmd, int view_index,
                               std::shared_ptr<const GoalView> view) {
   task_.reset();  // a new activation never inherits the previous task
-  gain_ = cmd.servo_gain > 0.0 ? cmd.servo_gain : params_.default_gain;
+  command_gain_ = cmd.servo_gain > 0.0;
+  gain_ = command_gain_ ? cmd.servo_gain : params_.default_gain;
   view_index_ = view_index;
   view_ = std::move(view);
+}
+
+void IbvsController::setParams(const IbvsParams& params) {
+  params_ = params;
+  if (!command_gain_) gain_ = params_.default_gain;
 }
 
 bool IbvsController::cameraVelocity(const RobotState& state, const FeatureSnapshot& features,

@@ -36,6 +36,12 @@ void ImpedanceController::activate(const CommandSpec& cmd, const RobotState& sta
     stiffness_[i] = cmd.stiffness[i] > 0.0 ? cmd.stiffness[i] : params_.default_stiffness[i];
 }
 
+void ImpedanceController::setParams(const ImpedanceParams& params) {
+  params_ = params;
+  for (int i = 0; i < 6; ++i)
+    if (!(cmd_.stiffness[i] > 0.0)) stiffness_[i] = params_.default_stiffness[i];
+}
+
 double ImpedanceController::speedAt(double now) const {
   return now - activated_at_ >= cmd_.motion_delay ? cmd_.speed : 0.0;
 }

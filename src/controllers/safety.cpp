@@ -10,7 +10,12 @@
 namespace obs_controllers {
 
 SafetyLimiter::SafetyLimiter(const JointLimits& limits, const SafetyParams& params)
-    : limits_(limits), params_(params) {
+    : limits_(limits) {
+  setParams(params);
+}
+
+void SafetyLimiter::setParams(const SafetyParams& params) {
+  params_ = params;
   velocity_limits_ = limits_.velocity.cwiseMin(params_.max_joint_velocity);
 }
 

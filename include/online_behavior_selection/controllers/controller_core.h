@@ -55,6 +55,14 @@ class ControllerCore {
 
   TickOutput tick(const TickInputs& in);
 
+  // Parameters changed while running (the nodelet's dynamic_reconfigure), used from the next
+  // tick on; the running controller and its state are kept. Everything in params applies except
+  // tracking (the joint reference keeps the parameters it was built with) and the IBVS feature
+  // parameters, which must be unchanged (IbvsController::setParams). Not thread-safe: call
+  // between ticks, from the thread that ticks.
+  void setParams(const CoreParams& params);
+  const CoreParams& params() const { return params_; }
+
   // View the image thread should track (-1: none); set when IBVS is selected.
   int activeViewIndex() const { return ibvs_activation_ ? ibvs_activation_->view_index : -1; }
   // The joint reference kept for joint-velocity drivers (reference_tracking.h).

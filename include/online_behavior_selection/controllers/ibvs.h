@@ -130,7 +130,12 @@ class IbvsController {
  public:
   explicit IbvsController(const IbvsParams& params) : params_(params) {}
   void activate(const CommandSpec& cmd, int view_index, std::shared_ptr<const GoalView> view);
+  // New law parameters from the next law() on, the activation and its servo task kept; a running
+  // activation whose command gave no servo_gain takes the new default_gain. The feature
+  // parameters (max_features, min_features, ...) must not change: the task is sized by them.
+  void setParams(const IbvsParams& params);
   int viewIndex() const { return view_index_; }
+  double gain() const { return gain_; }  // lambda of the running activation
   // law() then toTwist(): what one tick does when the law runs in the tick.
   ControlResult compute(const RobotState& state, const FeatureSnapshot* features, double now) const;
   // The costly part (vpServo): camera velocity for this state.
@@ -144,6 +149,7 @@ class IbvsController {
  private:
   IbvsParams params_;
   double gain_ = 0.5;
+  bool command_gain_ = false;  // gain_ is the command's servo_gain, not default_gain
   int view_index_ = -1;
   std::shared_ptr<const GoalView> view_;
   // Servo task and its features, kept between ticks while the feature set stays the same.

@@ -36,6 +36,9 @@ class ImpedanceController {
  public:
   explicit ImpedanceController(const ImpedanceParams& params) : params_(params) {}
   void activate(const CommandSpec& cmd, const RobotState& state, double now);
+  // New parameters from the next compute on, the running activation kept (its anchor, its
+  // centring); the axes whose stiffness the command left to the default take the new one.
+  void setParams(const ImpedanceParams& params);
   // balls_base: centres of the latest fresh detections (nullptr: none); used by center_on_ball.
   ControlResult compute(const RobotState& state, const Vector6d& wrench, double now,
                         const std::vector<Eigen::Vector3d>* balls_base = nullptr);
@@ -78,6 +81,12 @@ class BallServoController {
  public:
   BallServoController(const BallServoParams& ball, const ImpedanceParams& impedance)
       : params_(ball), impedance_(impedance) {}
+  // New parameters from the next compute on; what the servo remembers (balls, heading, search)
+  // is kept.
+  void setParams(const BallServoParams& ball, const ImpedanceParams& impedance) {
+    params_ = ball;
+    impedance_ = impedance;
+  }
   // The remembered ball survives re-activation (a brief switch away and back), time-bounded.
   void activate(const CommandSpec& cmd) { cmd_ = cmd; }
   // The next compute takes the tool's heading anew (hold_heading). Called when an IBVS

@@ -75,6 +75,8 @@ struct SaturationFlags {
 class SafetyLimiter {
  public:
   SafetyLimiter(const JointLimits& limits, const SafetyParams& params);
+  // New parameters from the next call on (the joint limits stay the URDF's).
+  void setParams(const SafetyParams& params);
 
   // Contact force guard on a [v; w] twist (base axes), given the force the environment exerts on
   // the tool (base axes): at or below max_contact_force (or with the guard off) the twist is
