@@ -19,7 +19,7 @@ add_message_files(FILES
 add_service_files(FILES Hold.srv JointMove.srv StateRequest.srv OperatorRequest.srv)
 generate_messages(DEPENDENCIES std_msgs geometry_msgs)
 # parameters that may change while a node runs (cfg/*.cfg; Python and C++ config types)
-generate_dynamic_reconfigure_options(cfg/Supervisor.cfg)
+generate_dynamic_reconfigure_options(cfg/Supervisor.cfg cfg/Controller.cfg)
 
 catkin_package(
   INCLUDE_DIRS include
@@ -52,10 +52,12 @@ target_compile_options(obs_controllers_core PRIVATE -Wall -Wextra)
 set_target_properties(obs_controllers_core PROPERTIES POSITION_INDEPENDENT_CODE ON)
 
 # Thin ROS layer: the nodelet, and a standalone node that loads it through nodelet::Loader.
-add_library(obs_controller_nodelet src/controllers/ros/controller_nodelet.cpp)
+add_library(obs_controller_nodelet src/controllers/ros/controller_nodelet.cpp
+  src/controllers/ros/controller_reconfigure.cpp)
 target_include_directories(obs_controller_nodelet SYSTEM PRIVATE ${catkin_INCLUDE_DIRS})
 target_link_libraries(obs_controller_nodelet obs_controllers_core ${catkin_LIBRARIES})
-add_dependencies(obs_controller_nodelet ${${PROJECT_NAME}_EXPORTED_TARGETS})
+# ControllerConfig.h (cfg/Controller.cfg) is generated
+add_dependencies(obs_controller_nodelet ${${PROJECT_NAME}_EXPORTED_TARGETS} ${PROJECT_NAME}_gencfg)
 target_compile_options(obs_controller_nodelet PRIVATE -Wall -Wextra)
 if(wam_msgs_FOUND)
   target_compile_definitions(obs_controller_nodelet PRIVATE OBS_HAVE_WAM_MSGS=1)
@@ -92,6 +94,16 @@ if(CATKIN_ENABLE_TESTING)
     target_compile_definitions(controllers_${name} PRIVATE
       OBS_URDF_PATH="${CMAKE_CURRENT_SOURCE_DIR}/urdf/wam7_softhand.urdf")
   endforeach()
+  # The live parameters' table against cfg/Controller.cfg (the generated ControllerConfig).
+  catkin_add_gtest(controllers_test_controller_reconfigure
+    test/unit/cpp/ros/test_controller_reconfigure.cpp test/unit/cpp/gtest_main.cpp
+    src/controllers/ros/controller_reconfigure.cpp)
+  target_include_directories(controllers_test_controller_reconfigure PRIVATE src/controllers/ros)
+  target_include_directories(controllers_test_controller_reconfigure SYSTEM PRIVATE
+    ${catkin_INCLUDE_DIRS})
+  target_link_libraries(controllers_test_controller_reconfigure obs_controllers_core
+    ${catkin_LIBRARIES})
+  add_dependencies(controllers_test_controller_reconfigure ${PROJECT_NAME}_gencfg)
 endif()
 # --- end C++ controllers ---------------------------------------------------------------------
 

@@ -16,6 +16,7 @@
 
 #include <cv_bridge/cv_bridge.h>
 #include <diagnostic_msgs/DiagnosticArray.h>
+#include <dynamic_reconfigure/server.h>
 #include <geometry_msgs/WrenchStamped.h>
 #include <nodelet/nodelet.h>
 #include <ros/names.h>
@@ -29,6 +30,7 @@
 #include <std_msgs/Header.h>
 #include <pluginlib/class_list_macros.hpp>
 
+#include "controller_reconfigure.h"
 #include "online_behavior_selection/BallDetections.h"
 #include "online_behavior_selection/ControllerCommand.h"
 #include "online_behavior_selection/ControllerState.h"
@@ -341,6 +343,8 @@ class ControllerNodelet : public nodelet::Nodelet {
   void checkDetectionWait(const ros::WallTimerEvent&);
   void announceFrameReady(const ros::WallTimerEvent&);
   void publishDiagnostics(const ros::WallTimerEvent&);
+  void startReconfigure();
+  void onReconfigure(ControllerConfig& config, uint32_t level);
 
   void onJointState(const sensor_msgs::JointState::ConstPtr& msg);
   void onWrench(const geometry_msgs::WrenchStamped::ConstPtr& msg);
@@ -440,6 +444,24 @@ class ControllerNodelet : public nodelet::Nodelet {
   ros::WallTimer ready_timer_, diag_timer_, detection_wait_timer_;
   DriverJointVel velocity_msg_;
   std_msgs::Float64MultiArray velocity_array_msg_;
+
+  // Live parameters (dynamic_reconfigure, cfg/Controller.cfg). The server's callback runs on a
+  // ROS callback thread: it checks a request against live_params_ (its own copy, under
+  // reconfigure_mutex_, which neither the tick nor the servo-law thread ever takes) and puts an
+  // accepted one, immutable, in live_slot_. The tick and the servo-law thread each load that
+  // pointer (atomic, as their inputs) at the start of an iteration and apply it when it is new:
+  // no lock is held across a tick and the 500 Hz loop never waits for the callback.
+  std::mutex reconfigure_mutex_;    // callback <-> diagnostics timer
+  oc::CoreParams live_params_;      // last accepted (start-up values at first)
+  ControllerConfig live_config_;    // the same, as the server's config: handed back on a refusal
+  oc::SafetyParams hard_limits_;    // the caps read at start-up: never raised above
+  bool reconfigure_ready_ = false;  // false during setCallback's first call (the start-up values)
+  std::string last_reconfigure_ = "none";  // for /diagnostics
+  uint64_t reconfigures_accepted_ = 0, reconfigures_refused_ = 0;
+  LatestSlot<oc::CoreParams> live_slot_;               // callback -> tick and servo-law thread
+  std::shared_ptr<const oc::CoreParams> tick_params_;  // tick only: the one applied last
+  // Last member: destroyed first, so no callback runs on a half-destroyed nodelet.
+  std::unique_ptr<dynamic_reconfigure::Server<ControllerConfig>> reconfigure_server_;
 };
 
 void ControllerNodelet::onInit() {
@@ -530,6 +552,7 @@ void ControllerNodelet::onInit() {
     law_thread_ = std::thread(&ControllerNodelet::lawLoop, this);
     tick_thread_ = std::thread(&ControllerNodelet::tickLoop, this);
   }
+  startReconfigure();
   NODELET_INFO("controller: %zu joints, %zu goal views, %s at %.0f Hz, backend %s",
                joint_names_.size(), views_.size(),
                config_.lockstep ? "lockstep (one tick per joint state)" : "timer", config_.rate,
@@ -537,6 +560,7 @@ void ControllerNodelet::onInit() {
 }
 
 void ControllerNodelet::stop() {
+  reconfigure_server_.reset();  // no reconfigure callback from here on
   running_ = false;
   ready_timer_.stop();
   diag_timer_.stop();
@@ -550,6 +574,53 @@ double ControllerNodelet::clockNow() const {
   // Lockstep runs on sim time; otherwise a monotonic clock, immune to wall-clock jumps.
   if (config_.lockstep) return ros::Time::now().toSec();
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - clock_zero_).count();
+}
+
+void ControllerNodelet::startReconfigure() {
+  {
+    std::lock_guard<std::mutex> lock(reconfigure_mutex_);
+    live_params_ = config_.core;
+    hard_limits_ = config_.core.safety;
+    live_config_ = toConfig(config_.core, ControllerConfig::__getDefault__());
+  }
+  // On the private node handle: ~set_parameters, ~parameter_descriptions, ~parameter_updates.
+  reconfigure_server_ =
+      std::make_unique<dynamic_reconfigure::Server<ControllerConfig>>(getPrivateNodeHandle());
+  // The server starts from the .cfg defaults and any same-named parameter; the values read at
+  // start-up are the live ones.
+  reconfigure_server_->updateConfig(live_config_);
+  reconfigure_server_->setCallback(
+      [this](ControllerConfig& config, uint32_t level) { onReconfigure(config, level); });
+  std::lock_guard<std::mutex> lock(reconfigure_mutex_);
+  reconfigure_ready_ = true;
+}
+
+void ControllerNodelet::onReconfigure(ControllerConfig& config, uint32_t) {
+  std::lock_guard<std::mutex> lock(reconfigure_mutex_);
+  if (!reconfigure_ready_) {
+    // setCallback's own call: the start-up values (whatever a request before it may have set)
+    config = live_config_;
+    return;
+  }
+  const ReconfigureOutcome outcome = checkReconfigure(live_params_, hard_limits_, config);
+  if (!outcome.accepted) {
+    config = live_config_;  // the server keeps (and publishes) every previous value
+    ++reconfigures_refused_;
+    last_reconfigure_ = "refused: " + outcome.message;
+    NODELET_ERROR("controller: reconfigure refused, nothing changed: parameter %s/%s",
+                  getPrivateNodeHandle().getNamespace().c_str(), outcome.message.c_str());
+    return;
+  }
+  ++reconfigures_accepted_;
+  last_reconfigure_ = "accepted: " + outcome.message;
+  live_config_ = config;
+  if (outcome.message == "no change") {
+    NODELET_INFO("controller: reconfigure: no change");
+    return;
+  }
+  live_params_ = outcome.params;
+  live_slot_.put(std::make_shared<const oc::CoreParams>(outcome.params));
+  NODELET_INFO("controller: reconfigured, from the next tick: %s", outcome.message.c_str());
 }
 
 void ControllerNodelet::loadViews() {
@@ -590,6 +661,11 @@ void ControllerNodelet::tickLoop() {
 void ControllerNodelet::runTick(double now, const ros::Time& stamp) {
   std::lock_guard<std::mutex> lock(tick_mutex_);
   const auto tick_start = std::chrono::steady_clock::now();
+  // Live parameters accepted since the last tick (onReconfigure): an atomic load, no lock.
+  if (auto live = live_slot_.get(); live && live != tick_params_) {
+    core_->setParams(*live);
+    tick_params_ = std::move(live);
+  }
   const bool by_stamp = config_.lockstep;  // a tick at t = 0 sees no other node's output yet
   const auto joints = joints_.get();
   const auto wrench = by_stamp
@@ -1059,6 +1135,12 @@ void ControllerNodelet::publishDiagnostics(const ros::WallTimerEvent&) {
     std::lock_guard<std::mutex> lock(tick_mutex_);
     add("active controller", last_controller_);
   }
+  {
+    std::lock_guard<std::mutex> lock(reconfigure_mutex_);
+    add("last reconfigure", last_reconfigure_);
+    add("reconfigures accepted (total)", std::to_string(reconfigures_accepted_));
+    add("reconfigures refused (total)", std::to_string(reconfigures_refused_));
+  }
   status.level = stale.empty() ? diagnostic_msgs::DiagnosticStatus::OK
                                : diagnostic_msgs::DiagnosticStatus::WARN;
   status.message = stale.empty() ? "inputs fresh" : "stale: " + stale_text;
@@ -1073,9 +1155,14 @@ void ControllerNodelet::lawLoop() {
   const auto period = std::chrono::duration_cast<clock::duration>(
       std::chrono::duration<double>(1.0 / config_.rate));
   oc::IbvsController ibvs(config_.core.ibvs);
+  std::shared_ptr<const oc::CoreParams> applied;  // live parameters, as in runTick
   uint64_t activation_id = 0;
   auto next = clock::now();
   while (running_ && ros::ok()) {
+    if (auto live = live_slot_.get(); live && live != applied) {
+      ibvs.setParams(live->ibvs);
+      applied = std::move(live);
+    }
     const auto activation = ibvs_activation_.get();
     const auto joints = joints_.get();
     if (activation && joints) {
