@@ -28,6 +28,7 @@
 #include <std_msgs/Float64.h>
 #include <std_msgs/Float64MultiArray.h>
 #include <std_msgs/Header.h>
+#include <boost/thread/recursive_mutex.hpp>
 #include <pluginlib/class_list_macros.hpp>
 
 #include "controller_reconfigure.h"
@@ -460,6 +461,9 @@ class ControllerNodelet : public nodelet::Nodelet {
   uint64_t reconfigures_accepted_ = 0, reconfigures_refused_ = 0;
   LatestSlot<oc::CoreParams> live_slot_;               // callback -> tick and servo-law thread
   std::shared_ptr<const oc::CoreParams> tick_params_;  // tick only: the one applied last
+  // The server's own lock (held during its callback); ours, so that updateConfig at start-up
+  // shares it.
+  boost::recursive_mutex reconfigure_server_mutex_;
   // Last member: destroyed first, so no callback runs on a half-destroyed nodelet.
   std::unique_ptr<dynamic_reconfigure::Server<ControllerConfig>> reconfigure_server_;
 };
@@ -584,8 +588,8 @@ void ControllerNodelet::startReconfigure() {
     live_config_ = toConfig(config_.core, ControllerConfig::__getDefault__());
   }
   // On the private node handle: ~set_parameters, ~parameter_descriptions, ~parameter_updates.
-  reconfigure_server_ =
-      std::make_unique<dynamic_reconfigure::Server<ControllerConfig>>(getPrivateNodeHandle());
+  reconfigure_server_ = std::make_unique<dynamic_reconfigure::Server<ControllerConfig>>(
+      reconfigure_server_mutex_, getPrivateNodeHandle());
   // The server starts from the .cfg defaults and any same-named parameter; the values read at
   // start-up are the live ones.
   reconfigure_server_->updateConfig(live_config_);

@@ -50,35 +50,41 @@ TEST_F(LiveParams, ALoweredJointCapAppliesAtTheNextTickWithoutASwitch) {
 
 TEST_F(LiveParams, ImpedanceDampingAndDefaultStiffnessChangeTheRunningSpring) {
   oc::CoreParams p;
-  p.safety.max_linear_speed = 10.0;  // the tool-speed cap must not hide the spring
+  p.safety.max_linear_speed = 10.0;  // no cap may hide the spring
   p.safety.max_angular_speed = 10.0;
   p.safety.max_joint_velocity = 10.0;
   oc::ControllerCore a(*kin_, p, {}), b(*kin_, p, {});
-  double ta = 0.0, tb = 0.0;
-  const oc::TickOutput start_a = run(&a, &ta, 0.2);
-  run(&b, &tb, 0.2);
-  ASSERT_FALSE(start_a.holding) << start_a.hold_reason;
+  // A held pose (no motion, the command's stiffness left to the default), anchored at the
+  // working configuration; then a push moves the arm off it and the spring pulls back.
+  in_.command = impedanceCommand(1, Eigen::Vector3d::UnitZ(), 0.0);
+  a.tick(in_.at(0.0));
+  b.tick(in_.at(0.0));
+  in_.q[0] += 0.02;
+  in_.q[3] -= 0.02;
 
-  // Twice the damping halves the velocity of the held axes: the same joint velocities, halved.
+  // Twice the damping halves the velocity of the held axes: the joint velocities halve.
   oc::CoreParams damped = p;
   damped.impedance.linear_damping *= 2.0;
   damped.impedance.angular_damping *= 2.0;
   b.setParams(damped);
-  const oc::TickOutput same = a.tick(in_.at(ta));
-  const oc::TickOutput halved = b.tick(in_.at(tb));
+  const oc::TickOutput pull = a.tick(in_.at(0.002));
+  const oc::TickOutput halved = b.tick(in_.at(0.002));
   ASSERT_FALSE(halved.holding) << halved.hold_reason;
   EXPECT_FALSE(halved.switched);
-  EXPECT_TRUE(halved.qdot.isApprox(0.5 * same.qdot, 1e-9))
-      << same.qdot.transpose() << " / " << halved.qdot.transpose();
+  ASSERT_GT(maxAbs(pull.qdot), 1e-3);
+  EXPECT_TRUE(halved.qdot.isApprox(0.5 * pull.qdot, 1e-6))
+      << pull.qdot.transpose() << " / " << halved.qdot.transpose();
 
-  // Zero default stiffness: nothing pulls the tool back to its rest place (the command left
-  // stiffness 0 on every axis), so with no force the motion stops.
+  // Zero default stiffness: nothing pulls the tool back to its rest place any more.
   oc::CoreParams soft = damped;
   soft.impedance.default_stiffness.setZero();
   b.setParams(soft);
-  const oc::TickOutput limp = b.tick(in_.at(tb + 0.002));
-  EXPECT_LT(maxAbs(limp.qdot), 1e-9);
+  const oc::TickOutput limp = b.tick(in_.at(0.004));
   EXPECT_FALSE(limp.holding);
+  EXPECT_LT(maxAbs(limp.qdot), 1e-9);
+  // Back to the default: the same pull as before, from the same anchor (not reactivated).
+  b.setParams(p);
+  EXPECT_TRUE(b.tick(in_.at(0.006)).qdot.isApprox(a.tick(in_.at(0.006)).qdot, 1e-6));
 }
 
 TEST_F(LiveParams, AnIbvsDefaultGainChangeKeepsAGainTheCommandGave) {

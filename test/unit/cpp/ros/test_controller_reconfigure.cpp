@@ -67,7 +67,9 @@ class Reconfigure : public ::testing::Test {
     current_.safety.max_contact_force = 60.0;  // config/controller.yaml's
     hard_ = current_.safety;
   }
-  ControllerConfig request() const { return toConfig(current_, ControllerConfig::__getDefault__()); }
+  ControllerConfig request() const {
+    return toConfig(current_, ControllerConfig::__getDefault__());
+  }
   oc::CoreParams current_;
   oc::SafetyParams hard_;
 };
