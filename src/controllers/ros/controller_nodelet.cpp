@@ -618,7 +618,7 @@ void ControllerNodelet::onReconfigure(ControllerConfig& config, uint32_t) {
   ++reconfigures_accepted_;
   last_reconfigure_ = "accepted: " + outcome.message;
   live_config_ = config;
-  if (outcome.message == "no change") {
+  if (!outcome.changed) {
     NODELET_INFO("controller: reconfigure: no change");
     return;
   }

@@ -145,6 +145,7 @@ ReconfigureOutcome checkReconfigure(const oc::CoreParams& current, const oc::Saf
     return out;
   }
   out.accepted = true;
+  out.changed = !changes.empty();
   out.params = wanted;
   out.message = changes.empty() ? "no change" : changes;
   return out;

@@ -31,6 +31,7 @@ ControllerConfig toConfig(const obs_controllers::CoreParams& p, ControllerConfig
 
 struct ReconfigureOutcome {
   bool accepted = false;
+  bool changed = false;  // accepted, and some value differs from current
   // Accepted: the changes, "name old -> new, ..." ("no change" if none). Refused: why, one line
   // starting with the parameter's name ("name = value: why").
   std::string message;

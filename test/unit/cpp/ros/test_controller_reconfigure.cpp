@@ -77,6 +77,7 @@ class Reconfigure : public ::testing::Test {
 TEST_F(Reconfigure, TheCurrentValuesAreNoChange) {
   const auto out = checkReconfigure(current_, hard_, request());
   EXPECT_TRUE(out.accepted);
+  EXPECT_FALSE(out.changed);
   EXPECT_EQ(out.message, "no change");
 }
 
@@ -86,6 +87,7 @@ TEST_F(Reconfigure, AGainChangeIsAcceptedAndListed) {
   r.ball_servo_xy_gain = 2.0;
   const auto out = checkReconfigure(current_, hard_, r);
   ASSERT_TRUE(out.accepted) << out.message;
+  EXPECT_TRUE(out.changed);
   EXPECT_EQ(out.message, "impedance_linear_damping 100 -> 150, ball_servo_xy_gain 1 -> 2");
   EXPECT_EQ(out.params.impedance.linear_damping, 150.0);
   EXPECT_EQ(out.params.ball.xy_gain, 2.0);
