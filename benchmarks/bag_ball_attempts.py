@@ -27,7 +27,7 @@ from scipy.spatial.transform import Rotation
 sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent))
 from bag_wrench_map import MSG_DIR, _stamp  # noqa: E402
 
-from online_behavior_selection.simulation.world_params import load_world_params  # noqa: E402
+from online_behavior_selection.common.world_description import load_world_params  # noqa: E402
 
 
 def _register(store):

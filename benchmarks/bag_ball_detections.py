@@ -27,7 +27,7 @@ sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent))
 from bag_ball_attempts import _register, add_time_window, at  # noqa: E402
 from bag_wrench_map import _stamp  # noqa: E402
 
-from online_behavior_selection.simulation.world_params import load_world_params  # noqa: E402
+from online_behavior_selection.common.world_description import load_world_params  # noqa: E402
 
 TOOL, CAMERA = "wam/tool", "camera_color_optical_frame"
 TOPICS = ("/tf_static", "/wam/pose", "/ball_detector/balls", "/sim/ground_truth/ball_poses")

@@ -27,7 +27,7 @@ import sys
 sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[1] / "test/unit/simulation"))
 from test_sim_ball_pickup import lone_ball_world, picked_up, scripted_ball_pickup  # noqa: E402
 
-from online_behavior_selection.simulation.world_params import load_world_params  # noqa: E402
+from online_behavior_selection.common.world_description import load_world_params  # noqa: E402
 
 
 def pickup_outcome(params, seed, distance, lateral=0.0, center_on_contact=False):

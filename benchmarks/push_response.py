@@ -29,7 +29,7 @@ from online_behavior_selection.safety.envelope import (
 )
 from online_behavior_selection.simulation.driver_rules import DriverRules
 from online_behavior_selection.simulation.world import ARM_JOINT_NAMES, PALM_BODY, World
-from online_behavior_selection.simulation.world_params import (
+from online_behavior_selection.common.world_description import (
     ARM_JOINTS,
     DEFAULT_URDF_FILE,
     load_world_params,

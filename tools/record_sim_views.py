@@ -137,14 +137,14 @@ def record_goal_views(task_views, params, views_dir):
 
 
 def cmd_record(args):
-    from online_behavior_selection.simulation.params import ParamError
+    from online_behavior_selection.common.config_check import ConfigError
     from online_behavior_selection.simulation.view_capture import UnreachableError, load_view_sets
-    from online_behavior_selection.simulation.world_params import load_world_params
+    from online_behavior_selection.common.world_description import load_world_params
 
     try:
         tasks = load_view_sets(args.view_sets)
         params = load_world_params(args.world) if args.world else load_world_params()
-    except ParamError as exc:
+    except ConfigError as exc:
         raise SystemExit(f"record_sim_views: {exc}") from None
     if args.task not in tasks:
         raise SystemExit(

@@ -17,7 +17,7 @@ import argparse
 import numpy as np
 
 from online_behavior_selection.simulation.world import World
-from online_behavior_selection.simulation.world_params import load_world_params
+from online_behavior_selection.common.world_description import load_world_params
 
 GRAVITY = 9.81
 DT = 0.002

@@ -14,7 +14,7 @@ from online_behavior_selection.safety.envelope import (
     joint_limits_from_urdf,
     load_envelope,
 )
-from online_behavior_selection.simulation.params import ParamError
+from online_behavior_selection.common.config_check import ConfigError
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]
 URDF = (ROOT / "urdf" / "wam7_softhand.urdf").read_text()
@@ -215,7 +215,7 @@ def test_bad_envelope_files_are_refused_in_one_line(tmp_path, key, value, shown)
     data[key] = value
     path = tmp_path / "safety.yaml"
     path.write_text(yaml.safe_dump(data))
-    with pytest.raises(ParamError) as err:
+    with pytest.raises(ConfigError) as err:
         load_envelope(path)
     text = str(err.value)
     assert "\n" not in text and str(path) in text and shown in text, text

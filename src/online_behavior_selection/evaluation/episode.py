@@ -400,13 +400,13 @@ def main(argv=None):
         return 2
     world = None
     if a.world:
-        from ..simulation.params import ParamError
-        from ..simulation.world_params import load_world_params
+        from ..common.config_check import ConfigError
+        from ..common.world_description import load_world_params
 
         world = pathlib.Path(a.world).resolve()
         try:
             load_world_params(world)  # refused here in one line, not in the simulator's log
-        except ParamError as exc:
+        except ConfigError as exc:
             print(f"episode: error: --world: {exc}", file=sys.stderr)
             return 2
     driver_config = None

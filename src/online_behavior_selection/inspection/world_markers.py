@@ -1,4 +1,5 @@
-"""The simulated furniture as boxes for rviz (pure; geometry from the simulator's own model).
+"""The simulated furniture as boxes for rviz (pure; the geometry is the world description's,
+the same the simulator builds its model from).
 
 Boxes are (name, lo[3], hi[3], rgba) in the drawer frame (x out of the cabinet, origin at the
 plate face, z up from the cabinet's foot) or the cabinet frame (the drawer frame when closed).
@@ -11,7 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..simulation.world import SLOT_BOTTOM, SLOT_TOP, Drawer
+from ..common.world_description import SLOT_BOTTOM, SLOT_TOP, Drawer
 
 PLATE_RGBA = (0.67, 0.55, 0.41, 1.0)
 INNER_RGBA = (0.78, 0.74, 0.69, 1.0)

@@ -15,8 +15,8 @@ from geometry_msgs.msg import Point, Pose, PoseArray, PoseStamped, Quaternion, V
 from std_msgs.msg import ColorRGBA, Float64
 from visualization_msgs.msg import Marker, MarkerArray
 
-from ..simulation.params import ParamError
-from ..simulation.world_params import DEFAULT_WORLD_FILE, load_world_params
+from ..common.config_check import ConfigError
+from ..common.world_description import DEFAULT_WORLD_FILE, load_world_params
 from .world_markers import cabinet_boxes, cabinet_position, drawer_boxes
 
 
@@ -36,7 +36,7 @@ class WorldMarkersNode:
         path = rospy.get_param("~world_file", str(DEFAULT_WORLD_FILE))
         try:
             p = load_world_params(path)
-        except (ParamError, OSError) as exc:
+        except (ConfigError, OSError) as exc:
             rospy.logfatal(f"{rospy.get_name()}/world_file: {exc}")
             sys.exit(1)
         self.drawer = drawer_boxes(

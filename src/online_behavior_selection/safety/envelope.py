@@ -28,7 +28,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from online_behavior_selection.simulation.params import Checker, load_yaml
+from online_behavior_selection.common.config_check import Checker, load_yaml
 
 KINDS = ("joint_velocity", "tool_speed", "contact_force", "workspace", "joint_limit")
 # measured motion that a force on the hand can cause; see the module text
@@ -57,7 +57,7 @@ class Envelope:
 
 
 def load_envelope(path) -> Envelope:
-    """Read and validate config/safety.yaml; ParamError names file, key and value."""
+    """Read and validate config/safety.yaml; ConfigError names file, key and value."""
     c = Checker(str(path), load_yaml(path))
     ws = c.section("workspace")
     lo = ws.vector("min", 3, -10.0, 10.0)

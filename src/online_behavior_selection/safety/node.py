@@ -26,7 +26,7 @@ from std_msgs.msg import String
 
 from online_behavior_selection.msg import RTJointVel
 
-from ..simulation.params import ParamError
+from ..common.config_check import ConfigError
 from .envelope import KINDS, SafetyMonitor, joint_limits_from_urdf, load_envelope
 
 DEFAULT_JOINTS = [f"wam_j{i}" for i in range(1, 8)]
@@ -36,7 +36,7 @@ class SafetyMonitorNode:
     def __init__(self):
         config = rospy.get_param("~config", "")
         if not config:
-            raise ParamError(f"parameter {rospy.resolve_name('~config')} = '': must name a file")
+            raise ConfigError(f"parameter {rospy.resolve_name('~config')} = '': must name a file")
         envelope = load_envelope(config)
         joints = rospy.get_param("~joints", DEFAULT_JOINTS)
         if (
@@ -44,18 +44,18 @@ class SafetyMonitorNode:
             or not joints
             or not all(isinstance(j, str) for j in joints)
         ):
-            raise ParamError(
+            raise ConfigError(
                 f"parameter {rospy.resolve_name('~joints')} = {joints!r}: "
                 "must be a list of joint names"
             )
         desc_param = rospy.get_param("~robot_description_param", "robot_description")
         urdf = rospy.get_param(desc_param, None)
         if not isinstance(urdf, str):
-            raise ParamError(f"parameter {rospy.resolve_name(desc_param)} is not set")
+            raise ConfigError(f"parameter {rospy.resolve_name(desc_param)} is not set")
         try:
             limits = joint_limits_from_urdf(urdf, joints)
         except ValueError as exc:
-            raise ParamError(f"parameter {rospy.resolve_name(desc_param)}: {exc}") from None
+            raise ConfigError(f"parameter {rospy.resolve_name(desc_param)}: {exc}") from None
         self.monitor = SafetyMonitor(envelope, limits)
         self.lock = threading.Lock()
         self.reported_total = -1
@@ -149,7 +149,7 @@ def main(argv=None):
     rospy.init_node("safety_monitor", argv=argv if argv is not None else sys.argv)
     try:
         SafetyMonitorNode()
-    except ParamError as exc:
+    except ConfigError as exc:
         rospy.logfatal(f"safety_monitor: {exc}")
         raise SystemExit(1) from None
     rospy.spin()

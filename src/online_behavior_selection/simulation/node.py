@@ -27,14 +27,14 @@ from online_behavior_selection.simulation import ground_truth
 from online_behavior_selection.simulation.camera import CameraRenderer, intrinsics
 from online_behavior_selection.simulation.driver_rules import DriverRules
 from online_behavior_selection.simulation.ft_sensor import FtSensorModel
-from online_behavior_selection.simulation.params import ParamError
+from online_behavior_selection.common.config_check import ConfigError
 from online_behavior_selection.simulation.scenario import (
     BallCollector,
     ScenarioRunner,
     load_scenario,
 )
 from online_behavior_selection.simulation.world import ARM_JOINT_NAMES, World
-from online_behavior_selection.simulation.world_params import (
+from online_behavior_selection.common.world_description import (
     DEFAULT_WORLD_FILE,
     load_world_params,
 )
@@ -134,12 +134,12 @@ class WallThrottle:
 
 
 def _number_param(name, default, low, high, integer=False):
-    """~name as a number in [low, high], else ParamError naming it (bools are not numbers)."""
+    """~name as a number in [low, high], else ConfigError naming it (bools are not numbers)."""
     value = rospy.get_param(name, default)
     kinds = (int,) if integer else (int, float)
     if isinstance(value, bool) or not isinstance(value, kinds) or not low <= value <= high:
         what = "an integer" if integer else "a number"
-        raise ParamError(f"{name} = {value!r}: must be {what} in [{low}, {high}]")
+        raise ConfigError(f"{name} = {value!r}: must be {what} in [{low}, {high}]")
     return value
 
 
@@ -161,11 +161,11 @@ class WamSim:
         rate = _number_param("~camera_rate", self.params.camera.rate_hz, 0.0, 90.0)
         self.params.camera.rate_hz = float(rate)
         if self.task not in ("drawer", "balls"):
-            raise ParamError(f"~task = {self.task!r}: must be 'drawer' or 'balls'")
+            raise ConfigError(f"~task = {self.task!r}: must be 'drawer' or 'balls'")
         if not isinstance(self.lockstep_nodes, list) or not all(
             isinstance(n, str) for n in self.lockstep_nodes
         ):
-            raise ParamError(f"~lockstep_nodes = {self.lockstep_nodes!r}: must be a list of names")
+            raise ConfigError(f"~lockstep_nodes = {self.lockstep_nodes!r}: must be a list of names")
         # node names with or without the leading slash of the global namespace
         self.lockstep_nodes = [n.lstrip("/") for n in self.lockstep_nodes]
         # Consumers of camera frames whose results steer the robot: after publishing a frame the
@@ -174,7 +174,7 @@ class WamSim:
         if not isinstance(self.frame_nodes, list) or not all(
             isinstance(n, str) for n in self.frame_nodes
         ):
-            raise ParamError(
+            raise ConfigError(
                 f"~lockstep_frame_nodes = {self.frame_nodes!r}: must be a list of names"
             )
         self.frame_nodes = [] if self.realtime else [n.lstrip("/") for n in self.frame_nodes]
@@ -183,7 +183,7 @@ class WamSim:
         self.dt = self.world.model.opt.timestep
         period = self.lockstep_period
         if not isinstance(period, int | float) or not self.dt - 1e-12 <= period <= 1.0:
-            raise ParamError(f"~lockstep_period = {period!r}: must be in [{self.dt}, 1.0] s")
+            raise ConfigError(f"~lockstep_period = {period!r}: must be in [{self.dt}, 1.0] s")
         self.lockstep_every = max(1, round(period / self.dt))
         # /clock every clock_period of sim time (and with every ground-truth sample). Nodes in
         # lockstep act on the samples' stamps, not on /clock; what reads it (timers, receipt
@@ -191,7 +191,7 @@ class WamSim:
         # every node of the graph, C++ and Python: the most delivered message of a step.
         clock_period = rospy.get_param("~clock_period", self.dt)
         if not isinstance(clock_period, int | float) or not self.dt - 1e-12 <= clock_period <= 0.1:
-            raise ParamError(f"~clock_period = {clock_period!r}: must be in [{self.dt}, 0.1] s")
+            raise ConfigError(f"~clock_period = {clock_period!r}: must be in [{self.dt}, 0.1] s")
         self.clock_every = max(1, round(clock_period / self.dt))
         self.rules = DriverRules(
             7,
@@ -786,7 +786,7 @@ def main():
     rospy.init_node("wam_sim")
     try:
         sim = WamSim()
-    except (ParamError, ValueError) as exc:
+    except (ConfigError, ValueError) as exc:
         rospy.logfatal(f"wam_sim: {exc}")
         raise SystemExit(1) from None
     sim.run()

@@ -27,7 +27,7 @@ import math
 import numpy as np
 
 from online_behavior_selection.simulation import ground_truth
-from online_behavior_selection.simulation.params import Checker, ParamError, load_yaml
+from online_behavior_selection.common.config_check import Checker, ConfigError, load_yaml
 from online_behavior_selection.simulation.world import Drawer
 
 SILENCEABLE_TOPICS = ("joint_states", "pose", "fts", "camera")
@@ -167,7 +167,7 @@ def launch_requirements(scenario):
 
 
 def load_scenario(path):
-    """Parse and validate a scenario file; ParamError names file, key and value."""
+    """Parse and validate a scenario file; ConfigError names file, key and value."""
     root = Checker(str(path), load_yaml(path))
     task = root.choice("task", ("drawer", "balls", "any"))
     events_raw = root.data.get("events", [])
@@ -216,7 +216,7 @@ class ScenarioRunner:
 
     def __init__(self, scenario, world, log=print):
         if scenario["task"] not in ("any", world.task):
-            raise ParamError(
+            raise ConfigError(
                 f"{scenario['source']}: key 'task' = {scenario['task']!r}: "
                 f"does not match the world's task {world.task!r}"
             )

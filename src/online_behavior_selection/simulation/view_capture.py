@@ -37,7 +37,7 @@ import mujoco
 import numpy as np
 
 from online_behavior_selection.simulation.camera import CameraRenderer, intrinsics
-from online_behavior_selection.simulation.params import Checker, ParamError, load_yaml
+from online_behavior_selection.common.config_check import Checker, ConfigError, load_yaml
 from online_behavior_selection.simulation.world import CAMERA_BODY, World
 
 KINDS = ("sphere", "disk", "range")
@@ -269,7 +269,7 @@ class TaskViews:
 
 
 def load_view_sets(path):
-    """Every task's view sets of a view_sets.yaml; ParamError names file, key and value."""
+    """Every task's view sets of a view_sets.yaml; ConfigError names file, key and value."""
     root = Checker(str(path), load_yaml(path))
     tasks_checker = root.section("tasks")
     tasks = {}
@@ -469,7 +469,7 @@ class SimRenderer:
     """
 
     def __init__(self, world_task="drawer", seed=0, params=None):
-        from online_behavior_selection.simulation.world_params import load_world_params
+        from online_behavior_selection.common.world_description import load_world_params
 
         self.params = load_world_params() if params is None else params
         self.world_task = world_task
@@ -493,7 +493,7 @@ def sim_renderer(config=None):
 
 __all__ = [
     "CapturedView",
-    "ParamError",
+    "ConfigError",
     "TaskViews",
     "UnreachableError",
     "ViewCapture",

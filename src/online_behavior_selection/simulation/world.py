@@ -20,7 +20,13 @@ import mujoco
 import numpy as np
 
 from online_behavior_selection.simulation.textures import feature_texture
-from online_behavior_selection.simulation.world_params import ARM_JOINTS, DEFAULT_URDF_FILE
+from online_behavior_selection.common.world_description import (
+    ARM_JOINTS,
+    DEFAULT_URDF_FILE,
+    SLOT_BOTTOM,
+    SLOT_TOP,
+    Drawer,
+)
 
 ARM_JOINT_NAMES = [f"wam_j{i}" for i in range(1, ARM_JOINTS + 1)]
 BASE_BODY = "wam/base_link"
@@ -37,9 +43,6 @@ WRIST_BODY = "wam/link7"
 ARM_BITS = (2, 1)  # (contype, conaffinity)
 HAND_BITS = (4, 5)
 WORLD_BITS = (1, 7)
-
-# Slot of the drawer in the cabinet front, metres above the floor (cabinet frame).
-SLOT_BOTTOM, SLOT_TOP = 0.30, 0.48
 
 
 def _quat_z(yaw):
@@ -93,19 +96,6 @@ class WorldLayout:
             xy = np.array([rng.uniform(x_lo, x_hi), rng.uniform(-y_hi, y_hi)])
             if all(np.linalg.norm(xy - o) > 2.2 * b.radius for o in self.balls_xy):
                 self.balls_xy.append(xy)
-
-
-class Drawer:
-    """Drawer geometry in the drawer frame (x out of the cabinet, origin at the plate face)."""
-
-    PLATE_THICKNESS = 0.02
-    PLATE_HALF_WIDTH = 0.245
-    INNER_DEPTH = 0.41
-    INNER_HALF_WIDTH = 0.22
-    WALL = 0.01
-    FLOOR_Z = 0.34  # top of the drawer floor above the cabinet floor
-    WALL_TOP_Z = 0.46
-    HANDLE_Z = 0.40
 
 
 def build_model(params, layout, urdf_path=DEFAULT_URDF_FILE):

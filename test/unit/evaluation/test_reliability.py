@@ -20,7 +20,7 @@ from online_behavior_selection.evaluation.reliability import (
     pending_trials,
     table,
 )
-from online_behavior_selection.simulation.params import ParamError
+from online_behavior_selection.common.config_check import ConfigError
 from online_behavior_selection.simulation.scenario import launch_requirements, load_scenario
 
 PARAMS = {"rate": 500.0, "wrench_timeout": 0.1, "image_timeout": 0.5, "joint_state_timeout": 0.05}
@@ -109,7 +109,7 @@ def test_process_fault_actions_validate_names_and_need_a_restartable_graph(tmp_p
         "    do: {unload_nodelet: {manager: nodelet_manager, nodelet: /controller}}\n"
     )
     with pytest.raises(
-        ParamError, match=r"'events\[0\]\.do\.unload_nodelet\.manager' = 'nodelet_manager'"
+        ConfigError, match=r"'events\[0\]\.do\.unload_nodelet\.manager' = 'nodelet_manager'"
     ):
         load_scenario(path)
 

@@ -5,7 +5,7 @@ import pytest
 
 sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent))
 
-from online_behavior_selection.simulation.world_params import load_world_params  # noqa: E402
+from online_behavior_selection.common.world_description import load_world_params  # noqa: E402
 
 
 @pytest.fixture

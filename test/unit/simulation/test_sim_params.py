@@ -7,9 +7,9 @@ import numpy as np
 import pytest
 import yaml
 
-from online_behavior_selection.simulation.params import ParamError
+from online_behavior_selection.common.config_check import ConfigError
 from online_behavior_selection.simulation.world import World, WorldLayout
-from online_behavior_selection.simulation.world_params import DEFAULT_WORLD_FILE, load_world_params
+from online_behavior_selection.common.world_description import DEFAULT_WORLD_FILE, load_world_params
 
 
 def write_variant(tmp_path, section, key, value):
@@ -38,7 +38,7 @@ def write_variant(tmp_path, section, key, value):
 )
 def test_bad_world_values_are_refused(tmp_path, section, key, value, shown):
     path = write_variant(tmp_path, section, key, value)
-    with pytest.raises(ParamError) as err:
+    with pytest.raises(ConfigError) as err:
         load_world_params(path)
     message = str(err.value)
     assert str(path) in message and f"{section}.{key}" in message and shown in message
@@ -46,7 +46,7 @@ def test_bad_world_values_are_refused(tmp_path, section, key, value, shown):
 
 
 def test_unreadable_world_file_is_named(tmp_path):
-    with pytest.raises(ParamError, match="nothing.yaml"):
+    with pytest.raises(ConfigError, match="nothing.yaml"):
         load_world_params(tmp_path / "nothing.yaml")
 
 
@@ -99,5 +99,5 @@ def test_a_velocity_loop_filter_too_fast_for_the_timestep_is_refused(tmp_path):
     data["robot"]["velocity_loop"]["velocity_filter_omega"] = 400.0  # x 2 ms > 0.5
     path = tmp_path / "world.yaml"
     path.write_text(yaml.safe_dump(data))
-    with pytest.raises(ParamError, match=r"'robot\.velocity_loop\.velocity_filter_omega' = 400"):
+    with pytest.raises(ConfigError, match=r"'robot\.velocity_loop\.velocity_filter_omega' = 400"):
         load_world_params(path)

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from online_behavior_selection.simulation import ground_truth
-from online_behavior_selection.simulation.params import ParamError
+from online_behavior_selection.common.config_check import ConfigError
 from online_behavior_selection.simulation.scenario import (
     BallCollector,
     GraspCounter,
@@ -55,7 +55,7 @@ BAD = [
 def test_bad_scenarios_are_refused_naming_file_key_and_value(tmp_path, text, key, value):
     path = tmp_path / "bad.yaml"
     path.write_text(text)
-    with pytest.raises(ParamError) as err:
+    with pytest.raises(ConfigError) as err:
         load_scenario(path)
     message = str(err.value)
     assert str(path) in message and key in message and value in message
@@ -102,7 +102,7 @@ def test_hold_drawer_keeps_it_shut_against_a_pull(params, tmp_path):
 
 def test_scenario_for_the_other_task_is_refused(params):
     world = World(params, "balls", seed=0)
-    with pytest.raises(ParamError, match="task"):
+    with pytest.raises(ConfigError, match="task"):
         ScenarioRunner(load_scenario(SCENARIOS / "drawer_light.yaml"), world)
 
 

@@ -7,7 +7,7 @@ import pytest
 
 from online_behavior_selection.simulation.driver_rules import DriverRules
 from online_behavior_selection.simulation.world import World
-from online_behavior_selection.simulation.world_params import ARM_JOINTS
+from online_behavior_selection.common.world_description import ARM_JOINTS
 
 PUSH = np.array([0.0, 30.0, 10.0])  # N on the palm, config/scenarios/drawer_light.yaml
 PUSH_S = 0.6

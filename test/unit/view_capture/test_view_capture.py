@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 import yaml
 
-from online_behavior_selection.simulation.params import ParamError
+from online_behavior_selection.common.config_check import ConfigError
 from online_behavior_selection.simulation.view_capture import (
     UnreachableError,
     ViewCapture,
@@ -20,7 +20,7 @@ from online_behavior_selection.simulation.view_capture import (
     sample_poses,
 )
 from online_behavior_selection.simulation.world import World
-from online_behavior_selection.simulation.world_params import load_world_params
+from online_behavior_selection.common.world_description import load_world_params
 from online_behavior_selection.vision.views import read_goal_view
 
 REPO = pathlib.Path(__file__).resolve().parents[3]
@@ -184,13 +184,13 @@ def test_bad_view_set_file_names_file_and_key(tmp_path):
     bad = tmp_path / "bad.yaml"
     bad.write_text(yaml.safe_dump(data))
     with pytest.raises(
-        ParamError, match=r"bad.yaml: key 'tasks.drawer_opening.classes.drawer_far.radius_typo'"
+        ConfigError, match=r"bad.yaml: key 'tasks.drawer_opening.classes.drawer_far.radius_typo'"
     ):
         load_view_sets(bad)
     data = yaml.safe_load(VIEW_SETS.read_text())
     data["tasks"]["ball_grasping"]["classes"]["top_down"]["kind"] = "cube"
     bad.write_text(yaml.safe_dump(data))
-    with pytest.raises(ParamError, match=r"top_down.kind' = 'cube'"):
+    with pytest.raises(ConfigError, match=r"top_down.kind' = 'cube'"):
         load_view_sets(bad)
 
 
@@ -223,7 +223,7 @@ def test_bad_class_reference_and_off_axis_minimum_are_refused(tmp_path):
         edit(data["tasks"]["drawer_opening"]["classes"])
         bad = tmp_path / "bad.yaml"
         bad.write_text(yaml.safe_dump(data))
-        with pytest.raises(ParamError, match=match):
+        with pytest.raises(ConfigError, match=match):
             load_view_sets(bad)
 
     def unknown_class(classes):

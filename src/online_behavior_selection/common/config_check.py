@@ -1,6 +1,6 @@
-"""Loading and validating the world parameters (config/sim/world.yaml).
+"""Loading and checking the package's YAML configuration files, one checker for all of them.
 
-A bad file stops the simulator with one line naming the file, the key and the value.
+A bad file stops its reader with one line naming the file, the key and the value (ConfigError).
 """
 
 import math
@@ -9,8 +9,9 @@ import pathlib
 import yaml
 
 
-class ParamError(ValueError):
-    """A parameter file is malformed; the message names file, key and value."""
+class ConfigError(ValueError):
+    """A configuration file (or parameter) is malformed; the one-line message names the file and
+    the key, and the value when there is one."""
 
 
 def load_yaml(path):
@@ -19,13 +20,13 @@ def load_yaml(path):
     try:
         text = path.read_text()
     except OSError as exc:
-        raise ParamError(f"{path}: cannot read ({exc.strerror})") from exc
+        raise ConfigError(f"{path}: cannot read ({exc.strerror})") from exc
     try:
         data = yaml.safe_load(text)
     except yaml.YAMLError as exc:
-        raise ParamError(f"{path}: not valid YAML ({exc.__class__.__name__})") from exc
+        raise ConfigError(f"{path}: not valid YAML ({exc.__class__.__name__})") from exc
     if not isinstance(data, dict):
-        raise ParamError(f"{path}: top level must be a mapping, got {type(data).__name__}")
+        raise ConfigError(f"{path}: top level must be a mapping, got {type(data).__name__}")
     return data
 
 
@@ -42,11 +43,11 @@ class Checker:
         return f"{self.prefix}{key}"
 
     def fail(self, key, value, why):
-        raise ParamError(f"{self.source}: key '{self._key(key)}' = {value!r}: {why}")
+        raise ConfigError(f"{self.source}: key '{self._key(key)}' = {value!r}: {why}")
 
     def _get(self, key):
         if key not in self.data:
-            raise ParamError(f"{self.source}: key '{self._key(key)}' is missing")
+            raise ConfigError(f"{self.source}: key '{self._key(key)}' is missing")
         self.used.add(key)
         return self.data[key]
 

@@ -1,10 +1,12 @@
-"""The world parameters (config/sim/world.yaml) as validated, typed namespaces."""
+"""The world the arm works in: config/sim/world.yaml as validated, typed namespaces, and the
+furniture's fixed dimensions. Read by the simulator to build its model, and by the displays and
+bag analyses that draw or interpret the same world (without importing the simulator)."""
 
 import math
 import pathlib
 from types import SimpleNamespace
 
-from online_behavior_selection.simulation.params import Checker, load_yaml
+from online_behavior_selection.common.config_check import Checker, load_yaml
 
 PACKAGE_ROOT = pathlib.Path(__file__).resolve().parents[3]
 DEFAULT_WORLD_FILE = PACKAGE_ROOT / "config" / "sim" / "world.yaml"
@@ -12,9 +14,25 @@ DEFAULT_URDF_FILE = PACKAGE_ROOT / "urdf" / "wam7_softhand.urdf"
 
 ARM_JOINTS = 7
 
+# Slot of the drawer in the cabinet front, metres above the floor (cabinet frame).
+SLOT_BOTTOM, SLOT_TOP = 0.30, 0.48
+
+
+class Drawer:
+    """Drawer geometry in the drawer frame (x out of the cabinet, origin at the plate face)."""
+
+    PLATE_THICKNESS = 0.02
+    PLATE_HALF_WIDTH = 0.245
+    INNER_DEPTH = 0.41
+    INNER_HALF_WIDTH = 0.22
+    WALL = 0.01
+    FLOOR_Z = 0.34  # top of the drawer floor above the cabinet floor
+    WALL_TOP_Z = 0.46
+    HANDLE_Z = 0.40
+
 
 def load_world_params(path=DEFAULT_WORLD_FILE):
-    """Read and check every key of the world file; raises ParamError naming file, key, value."""
+    """Read and check every key of the world file; raises ConfigError naming file, key, value."""
     path = pathlib.Path(path)
     root = Checker(str(path), load_yaml(path))
     p = SimpleNamespace()
