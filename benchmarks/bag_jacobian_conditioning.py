@@ -21,9 +21,9 @@ import numpy as np
 import yaml
 from rosbags.highlevel import AnyReader
 
+from online_behavior_selection.common.world_description import load_world_params
 from online_behavior_selection.simulation.kinematics import tool_jacobian
 from online_behavior_selection.simulation.world import World
-from online_behavior_selection.common.world_description import load_world_params
 
 CONTROLLER_YAML = pathlib.Path(__file__).resolve().parents[1] / "config" / "controller.yaml"
 

@@ -24,10 +24,10 @@ import mujoco
 import numpy as np
 from rosbags.highlevel import AnyReader
 
+from online_behavior_selection.common.world_description import load_world_params
 from online_behavior_selection.safety.envelope import load_envelope
 from online_behavior_selection.simulation.kinematics import tool_jacobian
 from online_behavior_selection.simulation.world import World
-from online_behavior_selection.common.world_description import load_world_params
 
 SAFETY_YAML = pathlib.Path(__file__).resolve().parents[1] / "config" / "safety.yaml"
 TOPICS = ("/wam/joint_states", "/wam/jnt_vel_cmd", "/wam/pose")

@@ -24,10 +24,10 @@ REPO = pathlib.Path(__file__).resolve().parents[1]
 
 
 def physics_and_render():
+    from online_behavior_selection.common.world_description import load_world_params
     from online_behavior_selection.simulation import ground_truth
     from online_behavior_selection.simulation.camera import CameraRenderer
     from online_behavior_selection.simulation.world import World
-    from online_behavior_selection.common.world_description import load_world_params
 
     params = load_world_params()
     world = World(params, "drawer", seed=0)

@@ -22,6 +22,11 @@ import pathlib
 import mujoco
 import numpy as np
 
+from online_behavior_selection.common.world_description import (
+    ARM_JOINTS,
+    DEFAULT_URDF_FILE,
+    load_world_params,
+)
 from online_behavior_selection.safety.envelope import (
     SafetyMonitor,
     joint_limits_from_urdf,
@@ -29,11 +34,6 @@ from online_behavior_selection.safety.envelope import (
 )
 from online_behavior_selection.simulation.driver_rules import DriverRules
 from online_behavior_selection.simulation.world import ARM_JOINT_NAMES, PALM_BODY, World
-from online_behavior_selection.common.world_description import (
-    ARM_JOINTS,
-    DEFAULT_URDF_FILE,
-    load_world_params,
-)
 
 SAFETY_FILE = pathlib.Path(__file__).resolve().parents[1] / "config" / "safety.yaml"
 SETTLE_S = 0.5

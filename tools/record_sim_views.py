@@ -138,8 +138,8 @@ def record_goal_views(task_views, params, views_dir):
 
 def cmd_record(args):
     from online_behavior_selection.common.config_check import ConfigError
-    from online_behavior_selection.simulation.view_capture import UnreachableError, load_view_sets
     from online_behavior_selection.common.world_description import load_world_params
+    from online_behavior_selection.simulation.view_capture import UnreachableError, load_view_sets
 
     try:
         tasks = load_view_sets(args.view_sets)

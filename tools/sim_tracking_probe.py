@@ -16,8 +16,8 @@ import argparse
 
 import numpy as np
 
-from online_behavior_selection.simulation.world import World
 from online_behavior_selection.common.world_description import load_world_params
+from online_behavior_selection.simulation.world import World
 
 GRAVITY = 9.81
 DT = 0.002

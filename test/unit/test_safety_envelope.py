@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 import yaml
 
+from online_behavior_selection.common.config_check import ConfigError
 from online_behavior_selection.safety.envelope import (
     KINDS,
     Envelope,
@@ -14,7 +15,6 @@ from online_behavior_selection.safety.envelope import (
     joint_limits_from_urdf,
     load_envelope,
 )
-from online_behavior_selection.common.config_check import ConfigError
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]
 URDF = (ROOT / "urdf" / "wam7_softhand.urdf").read_text()

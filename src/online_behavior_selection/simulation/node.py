@@ -22,22 +22,22 @@ from sensor_msgs.msg import CameraInfo, Image, JointState
 from std_msgs.msg import Float64, Header, Int32, Int32MultiArray, String
 from std_srvs.srv import Empty, EmptyResponse
 
+from online_behavior_selection.common.config_check import ConfigError
+from online_behavior_selection.common.world_description import (
+    DEFAULT_WORLD_FILE,
+    load_world_params,
+)
 from online_behavior_selection.msg import RTJointVel
 from online_behavior_selection.simulation import ground_truth
 from online_behavior_selection.simulation.camera import CameraRenderer, intrinsics
 from online_behavior_selection.simulation.driver_rules import DriverRules
 from online_behavior_selection.simulation.ft_sensor import FtSensorModel
-from online_behavior_selection.common.config_check import ConfigError
 from online_behavior_selection.simulation.scenario import (
     BallCollector,
     ScenarioRunner,
     load_scenario,
 )
 from online_behavior_selection.simulation.world import ARM_JOINT_NAMES, World
-from online_behavior_selection.common.world_description import (
-    DEFAULT_WORLD_FILE,
-    load_world_params,
-)
 from online_behavior_selection.srv import Hold, HoldResponse, JointMove, JointMoveResponse
 
 

@@ -26,8 +26,8 @@ import math
 
 import numpy as np
 
-from online_behavior_selection.simulation import ground_truth
 from online_behavior_selection.common.config_check import Checker, ConfigError, load_yaml
+from online_behavior_selection.simulation import ground_truth
 from online_behavior_selection.simulation.world import Drawer
 
 SILENCEABLE_TOPICS = ("joint_states", "pose", "fts", "camera")

@@ -36,8 +36,8 @@ import cv2
 import mujoco
 import numpy as np
 
-from online_behavior_selection.simulation.camera import CameraRenderer, intrinsics
 from online_behavior_selection.common.config_check import Checker, ConfigError, load_yaml
+from online_behavior_selection.simulation.camera import CameraRenderer, intrinsics
 from online_behavior_selection.simulation.world import CAMERA_BODY, World
 
 KINDS = ("sphere", "disk", "range")

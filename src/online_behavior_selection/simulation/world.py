@@ -19,7 +19,6 @@ import xml.etree.ElementTree as ET
 import mujoco
 import numpy as np
 
-from online_behavior_selection.simulation.textures import feature_texture
 from online_behavior_selection.common.world_description import (
     ARM_JOINTS,
     DEFAULT_URDF_FILE,
@@ -27,6 +26,7 @@ from online_behavior_selection.common.world_description import (
     SLOT_TOP,
     Drawer,
 )
+from online_behavior_selection.simulation.textures import feature_texture
 
 ARM_JOINT_NAMES = [f"wam_j{i}" for i in range(1, ARM_JOINTS + 1)]
 BASE_BODY = "wam/base_link"

@@ -3,6 +3,7 @@ the scenario's process-fault actions."""
 
 import pytest
 
+from online_behavior_selection.common.config_check import ConfigError
 from online_behavior_selection.evaluation.monitor import EpisodeLimits, EpisodeMonitor
 from online_behavior_selection.evaluation.records import (
     RECORD_VERSION,
@@ -20,7 +21,6 @@ from online_behavior_selection.evaluation.reliability import (
     pending_trials,
     table,
 )
-from online_behavior_selection.common.config_check import ConfigError
 from online_behavior_selection.simulation.scenario import launch_requirements, load_scenario
 
 PARAMS = {"rate": 500.0, "wrench_timeout": 0.1, "image_timeout": 0.5, "joint_state_timeout": 0.05}

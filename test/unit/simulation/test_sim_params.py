@@ -8,8 +8,8 @@ import pytest
 import yaml
 
 from online_behavior_selection.common.config_check import ConfigError
-from online_behavior_selection.simulation.world import World, WorldLayout
 from online_behavior_selection.common.world_description import DEFAULT_WORLD_FILE, load_world_params
+from online_behavior_selection.simulation.world import World, WorldLayout
 
 
 def write_variant(tmp_path, section, key, value):

@@ -5,8 +5,8 @@ import pathlib
 import numpy as np
 import pytest
 
-from online_behavior_selection.simulation import ground_truth
 from online_behavior_selection.common.config_check import ConfigError
+from online_behavior_selection.simulation import ground_truth
 from online_behavior_selection.simulation.scenario import (
     BallCollector,
     GraspCounter,

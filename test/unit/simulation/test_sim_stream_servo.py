@@ -5,9 +5,9 @@ The robot is driven through DriverRules, as wam_sim drives it."""
 import numpy as np
 import pytest
 
+from online_behavior_selection.common.world_description import ARM_JOINTS
 from online_behavior_selection.simulation.driver_rules import DriverRules
 from online_behavior_selection.simulation.world import World
-from online_behavior_selection.common.world_description import ARM_JOINTS
 
 PUSH = np.array([0.0, 30.0, 10.0])  # N on the palm, config/scenarios/drawer_light.yaml
 PUSH_S = 0.6

@@ -10,6 +10,7 @@ import pytest
 import yaml
 
 from online_behavior_selection.common.config_check import ConfigError
+from online_behavior_selection.common.world_description import load_world_params
 from online_behavior_selection.simulation.view_capture import (
     UnreachableError,
     ViewCapture,
@@ -20,7 +21,6 @@ from online_behavior_selection.simulation.view_capture import (
     sample_poses,
 )
 from online_behavior_selection.simulation.world import World
-from online_behavior_selection.common.world_description import load_world_params
 from online_behavior_selection.vision.views import read_goal_view
 
 REPO = pathlib.Path(__file__).resolve().parents[3]

@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 import yaml
 
+from online_behavior_selection.common.world_description import load_world_params
 from online_behavior_selection.simulation.view_capture import (
     UnreachableError,
     ViewCapture,
@@ -15,7 +16,6 @@ from online_behavior_selection.simulation.view_capture import (
     sample_poses,
 )
 from online_behavior_selection.simulation.world import World
-from online_behavior_selection.common.world_description import load_world_params
 from online_behavior_selection.vision.ball_detector import (
     BallDetector,
     BallDetectorParams,
