@@ -10,40 +10,16 @@ from __future__ import annotations
 import io
 import json
 import lzma
-import os
 import pathlib
 import tarfile
-import tempfile
+
+from ..common.atomic_write import atomic_write_bytes, atomic_write_text
 
 RECORD_VERSION = 1
 
 # Relative to a run folder: the records' files, and the pack that can replace them.
 RECORD_GLOB = "trials/*/*/*/seed_*.json"
 TRIALS_PACK = "trials.tar.xz"
-
-
-def atomic_write_bytes(path, data: bytes) -> None:
-    """Write to a temporary file in the same directory, fsync, then rename over `path`."""
-    path = pathlib.Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    try:
-        with os.fdopen(fd, "wb") as f:
-            f.write(data)
-            f.flush()
-            os.fsync(f.fileno())
-        os.chmod(tmp, 0o644)  # mkstemp makes 0600; records and results are ordinary files
-        os.replace(tmp, path)
-    except BaseException:
-        try:
-            os.unlink(tmp)
-        except FileNotFoundError:
-            pass
-        raise
-
-
-def atomic_write_text(path, text: str) -> None:
-    atomic_write_bytes(path, text.encode())
 
 
 def json_text(obj) -> str:

@@ -3,7 +3,8 @@
 Debian 12 ships image_transport without its plugins, so `republish compressed` is not
 available; these functions produce and read the same sensor_msgs/CompressedImage layout
 (`format = "<encoding>; jpeg compressed bgr8"`, JPEG bytes in `data`), so a bag recorded from a
-real RealSense with compressed_image_transport replays through the same decompressor.
+real RealSense with compressed_image_transport replays through the same decompressor. Decoding
+is common/images.py's decode_compressed.
 """
 
 from __future__ import annotations
@@ -11,11 +12,7 @@ from __future__ import annotations
 import cv2
 import numpy as np
 
-COLOUR_ENCODINGS = ("rgb8", "bgr8", "mono8")
-
-
-class CodecError(ValueError):
-    pass
+from ..common.images import COMPRESSED_ENCODINGS, ImageError
 
 
 def compressed_format(encoding: str) -> str:
@@ -24,27 +21,13 @@ def compressed_format(encoding: str) -> str:
 
 def encode_jpeg(pixels: np.ndarray, encoding: str, quality: int) -> bytes:
     """Pixels in `encoding` (rgb8, bgr8 or mono8) -> JPEG bytes."""
-    if encoding not in COLOUR_ENCODINGS:
-        raise CodecError(f"cannot JPEG-compress encoding {encoding!r}")
+    if encoding not in COMPRESSED_ENCODINGS:
+        raise ImageError(f"cannot JPEG-compress encoding {encoding!r}")
     bgr = cv2.cvtColor(pixels, cv2.COLOR_RGB2BGR) if encoding == "rgb8" else pixels
     ok, data = cv2.imencode(".jpg", bgr, [cv2.IMWRITE_JPEG_QUALITY, int(quality)])
     if not ok:
-        raise CodecError("OpenCV could not encode the image")
+        raise ImageError("OpenCV could not encode the image")
     return data.tobytes()
-
-
-def decode_compressed(fmt: str, data: bytes) -> tuple[np.ndarray, str]:
-    """CompressedImage format and data -> (pixels, encoding it was taken in)."""
-    encoding = fmt.split(";")[0].strip() if ";" in fmt else "bgr8"
-    if encoding not in COLOUR_ENCODINGS:
-        raise CodecError(f"unsupported compressed image format {fmt!r}")
-    flag = cv2.IMREAD_GRAYSCALE if encoding == "mono8" else cv2.IMREAD_COLOR
-    pixels = cv2.imdecode(np.frombuffer(data, dtype=np.uint8), flag)
-    if pixels is None:
-        raise CodecError(f"undecodable image data ({len(data)} bytes, format {fmt!r})")
-    if encoding == "rgb8":
-        pixels = cv2.cvtColor(pixels, cv2.COLOR_BGR2RGB)
-    return pixels, encoding
 
 
 class RateLimiter:

@@ -15,7 +15,8 @@ import rospy
 from cv_bridge import CvBridge
 from sensor_msgs.msg import CompressedImage, Image
 
-from .image_codec import CodecError, RateLimiter, compressed_format, decode_compressed, encode_jpeg
+from ..common.images import ImageError, decode_compressed
+from .image_codec import RateLimiter, compressed_format, encode_jpeg
 
 COMPRESSOR_DEFAULTS = {"max_rate": 0.0, "jpeg_quality": 80}
 
@@ -57,7 +58,7 @@ def compressor_main():
         try:
             pixels = bridge.imgmsg_to_cv2(msg)
             data = encode_jpeg(pixels, msg.encoding, p["jpeg_quality"])
-        except (CodecError, Exception) as exc:  # cv_bridge raises its own error types
+        except Exception as exc:  # cv_bridge raises its own error types
             rospy.logwarn_throttle(5.0, f"image_compressor: frame skipped: {exc}")
             return
         pub.publish(
@@ -76,7 +77,7 @@ def decompressor_main():
     def on_compressed(msg: CompressedImage):
         try:
             pixels, encoding = decode_compressed(msg.format, bytes(msg.data))
-        except CodecError as exc:
+        except ImageError as exc:
             rospy.logwarn_throttle(5.0, f"image_decompressor: frame skipped: {exc}")
             return
         out = bridge.cv2_to_imgmsg(pixels, encoding=encoding)

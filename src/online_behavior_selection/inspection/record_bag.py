@@ -20,6 +20,7 @@ import sys
 import tempfile
 import time
 
+from ..common.atomic_write import atomic_output
 from ..evaluation.episode import SIM_TASK, scenario_file
 from ..evaluation.monitor import EpisodeLimits, EpisodeMonitor
 from ..private_master import start_master
@@ -84,8 +85,11 @@ def thin_bag(src, dst, max_rates, drop=(), until=None):
     from .image_codec import RateLimiter
 
     limiters = {t: RateLimiter(1.0 / hz) for t, hz in max_rates.items()}
-    tmp = pathlib.Path(str(dst) + ".tmp")
-    with rosbag.Bag(str(src)) as inp, rosbag.Bag(str(tmp), "w", compression="bz2") as out:
+    with (
+        atomic_output(dst, suffix=".bag") as tmp,
+        rosbag.Bag(str(src)) as inp,
+        rosbag.Bag(tmp, "w", compression="bz2") as out,
+    ):
         end = None if until is None else inp.get_start_time() + until
         for topic, raw, t in inp.read_messages(raw=True):
             if topic in drop or (end is not None and t.to_sec() > end):
@@ -93,7 +97,6 @@ def thin_bag(src, dst, max_rates, drop=(), until=None):
             if topic in limiters and not limiters[topic].accept(t.to_sec()):
                 continue
             out.write(topic, raw, t, raw=True)
-    os.replace(tmp, dst)
 
 
 def _stop(proc, sig=signal.SIGINT, wait=30.0):

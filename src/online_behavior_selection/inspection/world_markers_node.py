@@ -16,19 +16,9 @@ from std_msgs.msg import ColorRGBA, Float64
 from visualization_msgs.msg import Marker, MarkerArray
 
 from ..common.config_check import ConfigError
+from ..common.geometry import quaternion_to_matrix
 from ..common.world_description import DEFAULT_WORLD_FILE, load_world_params
 from .world_markers import cabinet_boxes, cabinet_position, drawer_boxes
-
-
-def _quat_matrix(q):
-    x, y, z, w = q.x, q.y, q.z, q.w
-    return np.array(
-        [
-            [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
-            [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
-            [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
-        ]
-    )
 
 
 class WorldMarkersNode:
@@ -63,7 +53,12 @@ class WorldMarkersNode:
         if self._last is not None and stamp >= self._last and (stamp - self._last).to_sec() < 0.1:
             return  # 10 Hz is plenty for furniture
         self._last = stamp
-        R = _quat_matrix(msg.pose.orientation)
+        q = msg.pose.orientation
+        try:
+            R = quaternion_to_matrix(q.x, q.y, q.z, q.w)
+        except ValueError as exc:  # a zero quaternion has no orientation to draw
+            rospy.logwarn_throttle(5.0, f"{rospy.get_name()}: drawer pose: {exc}")
+            return
         p = np.array([msg.pose.position.x, msg.pose.position.y, msg.pose.position.z])
         cab_origin = cabinet_position(p, R[:, 0], self.opening)
         plinth = cab_origin[2]  # the cabinet's foot stands on a plinth down to the floor, z = 0

@@ -14,12 +14,13 @@ from collections.abc import Iterator, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 
-import cv2
 import numpy as np
-from rosbags.highlevel import AnyReader
 from rosbags.rosbag1 import Writer
 from rosbags.typesys import Stores, get_typestore
 
+from ..common.bags import BagError, open_bag
+from ..common.geometry import matrix_to_quaternion
+from ..common.images import ImageError, image_to_bgr
 from .errors import VisionDataError
 
 IMAGE_TYPES = ("sensor_msgs/msg/Image", "sensor_msgs/msg/CompressedImage")
@@ -48,32 +49,6 @@ class ReadReport:
     undecodable: Counter = field(default_factory=Counter)  # reason -> count
 
 
-def decode_image(msg) -> np.ndarray:
-    """BGR uint8 array of a (rosbags) Image or CompressedImage message; ValueError if not."""
-    if hasattr(msg, "format"):  # CompressedImage
-        image = cv2.imdecode(np.asarray(msg.data, np.uint8), cv2.IMREAD_COLOR)
-        if image is None:
-            raise ValueError(f"undecodable compressed image (format {msg.format!r})")
-        return image
-    channels = {"bgr8": 3, "rgb8": 3, "bgra8": 4, "rgba8": 4, "mono8": 1}.get(msg.encoding)
-    if channels is None:
-        raise ValueError(f"unsupported encoding {msg.encoding!r}")
-    if msg.height == 0 or msg.width == 0 or msg.step < msg.width * channels:
-        raise ValueError(f"empty or inconsistent image {msg.width}x{msg.height} step {msg.step}")
-    data = np.asarray(msg.data, np.uint8)
-    if data.size < msg.step * msg.height:
-        raise ValueError(f"image data {data.size} B shorter than step*height")
-    rows = data[: msg.step * msg.height].reshape(msg.height, msg.step)
-    image = rows[:, : msg.width * channels].reshape(msg.height, msg.width, channels)
-    conversion = {
-        "rgb8": cv2.COLOR_RGB2BGR,
-        "bgra8": cv2.COLOR_BGRA2BGR,
-        "rgba8": cv2.COLOR_RGBA2BGR,
-        "mono8": cv2.COLOR_GRAY2BGR,
-    }.get(msg.encoding)
-    return cv2.cvtColor(image, conversion) if conversion is not None else image.copy()
-
-
 def read_labelled_images(
     bags: Sequence[str],
     image_topic: str = DEFAULT_IMAGE_TOPIC,
@@ -87,18 +62,11 @@ def read_labelled_images(
     """
     report = report if report is not None else ReadReport()
     for bag in bags:
-        path = Path(bag)
-        if not path.exists():
-            raise VisionDataError(f"{bag}: bag not found")
         try:
-            reader = AnyReader([path], default_typestore=get_typestore(Stores.ROS1_NOETIC))
-            reader.open()
-        except Exception as e:
-            raise VisionDataError(f"{bag}: cannot read bag ({type(e).__name__}: {e})") from None
-        try:
-            yield from _read_one(reader, bag, image_topic, label_topic, report)
-        finally:
-            reader.close()
+            with open_bag(bag) as reader:
+                yield from _read_one(reader, bag, image_topic, label_topic, report)
+        except BagError as e:  # missing or unopenable; damage found later is caught in _read_one
+            raise VisionDataError(str(e)) from None
 
 
 def _connections(reader, bag, topic, types):
@@ -127,8 +95,8 @@ def _read_one(reader, bag, image_topic, label_topic, report):
                 report.unlabelled += 1
                 continue
             try:
-                image = decode_image(msg)
-            except ValueError as e:
+                image = image_to_bgr(msg)
+            except ImageError as e:
                 report.undecodable[str(e)] += 1
                 continue
             yield LabelledImage(image, label, bag, time_ns)
@@ -226,7 +194,7 @@ class LabelledBagWriter:
 
 def pose_stamped(typestore, header, T: np.ndarray):
     t = typestore.types
-    qx, qy, qz, qw = quaternion_from_matrix(T[:3, :3])
+    qx, qy, qz, qw = matrix_to_quaternion(T[:3, :3])
     return t[POSE_TYPE](
         header=header,
         pose=t["geometry_msgs/msg/Pose"](
@@ -234,24 +202,3 @@ def pose_stamped(typestore, header, T: np.ndarray):
             orientation=t["geometry_msgs/msg/Quaternion"](x=qx, y=qy, z=qz, w=qw),
         ),
     )
-
-
-def quaternion_from_matrix(R: np.ndarray) -> tuple[float, float, float, float]:
-    """(x, y, z, w) of a rotation matrix (Shepperd's method, numerically stable)."""
-    m = np.asarray(R, float)
-    trace = np.trace(m)
-    if trace > 0:
-        s = 2.0 * np.sqrt(trace + 1.0)
-        w, x = 0.25 * s, (m[2, 1] - m[1, 2]) / s
-        y, z = (m[0, 2] - m[2, 0]) / s, (m[1, 0] - m[0, 1]) / s
-    else:
-        i = int(np.argmax(np.diag(m)))
-        j, k = (i + 1) % 3, (i + 2) % 3
-        s = 2.0 * np.sqrt(1.0 + m[i, i] - m[j, j] - m[k, k])
-        q = [0.0, 0.0, 0.0]
-        q[i] = 0.25 * s
-        q[j] = (m[j, i] + m[i, j]) / s
-        q[k] = (m[k, i] + m[i, k]) / s
-        w = (m[k, j] - m[j, k]) / s
-        x, y, z = q
-    return (float(x), float(y), float(z), float(w))

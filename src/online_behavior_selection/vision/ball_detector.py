@@ -6,13 +6,12 @@ from __future__ import annotations
 
 import datetime
 import json
-import os
-import tempfile
 from dataclasses import asdict, dataclass
 
 import cv2
 import numpy as np
 
+from ..common.atomic_write import atomic_output
 from .errors import VisionDataError, require
 
 HISTOGRAM_FORMAT_VERSION = 1
@@ -153,21 +152,12 @@ def histogram_from_patches(
 
 def save_histogram(path: str, histogram: BallHistogram) -> None:
     """npz with `histogram` and `metadata_json`, written atomically."""
-    directory = os.path.dirname(os.path.abspath(path))
-    fd, tmp = tempfile.mkstemp(prefix=".ball_histogram.", suffix=".npz", dir=directory)
-    os.close(fd)
-    try:
+    with atomic_output(path, suffix=".npz") as tmp:  # savez would append .npz to another name
         np.savez(
             tmp,
             histogram=histogram.histogram.astype(np.float32),
             metadata_json=np.array(json.dumps(histogram.metadata)),
         )
-        os.chmod(tmp, 0o644)
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
 
 
 def load_histogram(path: str) -> BallHistogram:

@@ -11,10 +11,8 @@ Pickle executes code on load: load only model files you trust (your own training
 from __future__ import annotations
 
 import datetime
-import os
 import pickle
 import platform
-import tempfile
 from collections.abc import Sequence
 from dataclasses import asdict
 
@@ -24,6 +22,7 @@ import sklearn
 from sklearn.model_selection import StratifiedKFold, cross_val_predict
 from sklearn.svm import SVC
 
+from ..common.atomic_write import atomic_output
 from .descriptor import DescriptorParams, SiftExtractor, image_rejection, word_histogram
 from .errors import VisionError
 
@@ -114,7 +113,7 @@ class VisionModel:
 
     # --- file --------------------------------------------------------------------------------
     def save(self, path: str) -> None:
-        """Write the model atomically (temp file in the same directory, then os.replace)."""
+        """Write the model atomically (common/atomic_write.py)."""
         header = {
             "magic": MODEL_MAGIC,
             "format_version": MODEL_FORMAT_VERSION,
@@ -127,18 +126,9 @@ class VisionModel:
             "metadata": {k: v for k, v in self.metadata.items() if k != "path"},
         }
         payload = {"vocabulary": self.vocabulary, "svm": self.svm}
-        directory = os.path.dirname(os.path.abspath(path))
-        fd, tmp = tempfile.mkstemp(prefix=".vision_model.", dir=directory)
-        try:
-            with os.fdopen(fd, "wb") as f:
-                pickle.dump(header, f, protocol=pickle.HIGHEST_PROTOCOL)
-                pickle.dump(payload, f, protocol=pickle.HIGHEST_PROTOCOL)
-            os.chmod(tmp, 0o644)  # mkstemp makes 0600; a model is an ordinary data file
-            os.replace(tmp, path)
-        except BaseException:
-            if os.path.exists(tmp):
-                os.unlink(tmp)
-            raise
+        with atomic_output(path) as tmp, open(tmp, "wb") as f:
+            pickle.dump(header, f, protocol=pickle.HIGHEST_PROTOCOL)
+            pickle.dump(payload, f, protocol=pickle.HIGHEST_PROTOCOL)
 
     @classmethod
     def load(cls, path: str) -> VisionModel:

@@ -24,7 +24,6 @@ import argparse
 import importlib
 import os
 import sys
-import tempfile
 from collections.abc import Callable
 
 import cv2
@@ -34,6 +33,7 @@ import yaml
 from .bag_io import DEFAULT_IMAGE_TOPIC, LabelledBagWriter
 from .ball_detector import histogram_from_patches, save_histogram
 from .errors import VisionDataError, VisionError, VisionParamError
+from .patches import write_png_atomic
 from .training_views import sample_view_poses, validate_view_set
 
 FRAME_PERIOD_NS = 33_333_333  # 30 Hz, the camera's rate, for bag timestamps of rendered views
@@ -122,29 +122,6 @@ def load_renderer(spec: str, config: dict) -> tuple[Renderer, Callable | None]:
 
 
 # --- ball patches -----------------------------------------------------------------------------
-def centre_patch(image: np.ndarray, radius_px: int) -> np.ndarray:
-    h, w = image.shape[:2]
-    if 2 * radius_px > min(h, w):
-        raise VisionParamError(f"patch_radius_px={radius_px}: larger than the image {w}x{h}")
-    cy, cx = h // 2, w // 2
-    return image[cy - radius_px : cy + radius_px, cx - radius_px : cx + radius_px].copy()
-
-
-def write_png_atomic(path: str, image: np.ndarray) -> None:
-    directory = os.path.dirname(os.path.abspath(path))
-    fd, tmp = tempfile.mkstemp(prefix=".patch.", suffix=".png", dir=directory)
-    os.close(fd)
-    try:
-        if not cv2.imwrite(tmp, image):
-            raise VisionDataError(f"{path}: cannot write PNG")
-        os.chmod(tmp, 0o644)
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
-
-
 def synthetic_ball_patches(_config: dict | None = None):
     """Patch source from the synthetic top-down scenes: crops of fully visible balls."""
     from .synthetic import render_ball_scene

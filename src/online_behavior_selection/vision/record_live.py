@@ -11,25 +11,11 @@ import time
 
 import numpy as np
 
+from ..common.geometry import matrix_to_quaternion, pose_matrix
 from .bag_io import DEFAULT_LABEL_TOPIC, DEFAULT_POSE_TOPIC
 from .errors import VisionDataError
-from .record import centre_patch, write_png_atomic
+from .patches import centre_patch, write_png_atomic
 from .views import GoalView, write_goal_view
-
-
-def _matrix_from_tf(transform) -> np.ndarray:
-    t, q = transform.translation, transform.rotation
-    x, y, z, w = q.x, q.y, q.z, q.w
-    R = np.array(
-        [
-            [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
-            [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
-            [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
-        ]
-    )
-    T = np.eye(4)
-    T[:3, :3], T[:3, 3] = R, (t.x, t.y, t.z)
-    return T
 
 
 class _Camera:
@@ -70,7 +56,11 @@ class _Camera:
         except Exception as e:  # tf2 raises several unrelated exception types
             rospy.logwarn_throttle(5.0, f"record_views: no camera pose {frame}: {e}")
             return None
-        return _matrix_from_tf(tf.transform)
+        try:
+            return pose_matrix(tf.transform)
+        except ValueError as e:  # a zero rotation published into tf
+            rospy.logwarn_throttle(5.0, f"record_views: camera pose {frame}: {e}")
+            return None
 
 
 def run_live(args) -> None:
@@ -90,8 +80,6 @@ def _record_bag(args) -> None:
     import rospy
     from geometry_msgs.msg import PoseStamped
     from std_msgs.msg import String
-
-    from .bag_io import quaternion_from_matrix
 
     if not args.label and not args.label_topic:
         raise VisionDataError("record_views live: give --label or --label-topic")
@@ -138,7 +126,7 @@ def _record_bag(args) -> None:
                 pose.header.stamp, pose.header.frame_id = stamp, args.base_frame
                 p, q = pose.pose.position, pose.pose.orientation
                 p.x, p.y, p.z = T[:3, 3]
-                q.x, q.y, q.z, q.w = quaternion_from_matrix(T[:3, :3])
+                q.x, q.y, q.z, q.w = matrix_to_quaternion(T[:3, :3])
                 bag.write(DEFAULT_POSE_TOPIC, pose, stamp)
             written[current] = written.get(current, 0) + 1
     finally:

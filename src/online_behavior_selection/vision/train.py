@@ -14,7 +14,6 @@ import argparse
 import datetime
 import os
 import sys
-import tempfile
 from collections import Counter
 from collections.abc import Iterable
 from dataclasses import dataclass
@@ -23,6 +22,7 @@ import numpy as np
 import yaml
 from tqdm import tqdm
 
+from ..common.atomic_write import atomic_output
 from .bag_io import DEFAULT_IMAGE_TOPIC, DEFAULT_LABEL_TOPIC, ReadReport, read_labelled_images
 from .classifier import VisionModel, cross_validated_predictions, fit_vision_model
 from .descriptor import (
@@ -119,18 +119,13 @@ def write_confusion_png(path: str, report: TrainingReport, title: str) -> None:
     )
     ax.set_title(f"{title}\ncross-validated accuracy {report.cv_accuracy:.3f}")
     fig.tight_layout()
-    directory = os.path.dirname(os.path.abspath(path))
-    os.makedirs(directory, exist_ok=True)  # --confusion out/models/x.png on a fresh checkout
-    fd, tmp = tempfile.mkstemp(prefix=".confusion.", suffix=".png", dir=directory)
-    os.close(fd)
     try:
-        fig.savefig(tmp, dpi=100)
-        os.chmod(tmp, 0o644)
-        os.replace(tmp, path)
+        # make_parents: --confusion out/models/x.png on a fresh checkout; savefig picks the
+        # format by the ending
+        with atomic_output(path, suffix=".png", make_parents=True) as tmp:
+            fig.savefig(tmp, dpi=100)
     finally:
         plt.close(fig)
-        if os.path.exists(tmp):
-            os.unlink(tmp)
 
 
 def load_descriptor_params(path: str | None) -> DescriptorParams:

@@ -1,11 +1,10 @@
 import numpy as np
 import pytest
 
+from online_behavior_selection.common.images import ImageError, decode_compressed
 from online_behavior_selection.inspection.image_codec import (
-    CodecError,
     RateLimiter,
     compressed_format,
-    decode_compressed,
     encode_jpeg,
 )
 from online_behavior_selection.inspection.image_codec_node import parse_compressor_params
@@ -32,11 +31,11 @@ def test_format_string_is_image_transports():
 
 
 def test_bad_input_is_refused():
-    with pytest.raises(CodecError):
+    with pytest.raises(ImageError):
         encode_jpeg(np.zeros((4, 4), np.uint16), "16UC1", 80)
-    with pytest.raises(CodecError):
+    with pytest.raises(ImageError):
         decode_compressed("rgb8; jpeg compressed bgr8", b"not a jpeg")
-    with pytest.raises(CodecError):
+    with pytest.raises(ImageError):
         decode_compressed("16UC1; compressedDepth png", b"")
 
 

@@ -13,6 +13,7 @@ import yaml
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
+from online_behavior_selection.common.geometry import quaternion_to_matrix
 from online_behavior_selection.supervisor.core import SupervisorCore
 from online_behavior_selection.supervisor.task_spec import TaskFileError, _Ctx, parse_task
 from online_behavior_selection.supervisor.wrench_processing import WrenchPreprocessor
@@ -111,7 +112,8 @@ def test_any_wrench_and_pose_stream_keeps_belief_a_distribution(samples, method)
         t += 0.002
         q = np.nan_to_num(np.array(quat), nan=0.0, posinf=1.0, neginf=-1.0)
         n = np.linalg.norm(q)
-        R = np.eye(3) if n < 1e-9 else _rot(q / n)
+        # zero, or a norm overflowing to inf: no direction, so the identity
+        R = np.eye(3) if not 1e-9 <= n < np.inf else quaternion_to_matrix(*(q / n))
         env = proc.process(wrench, R, t)
         if env is None:
             continue
@@ -120,14 +122,3 @@ def test_any_wrench_and_pose_stream_keeps_belief_a_distribution(samples, method)
         d = core.update(env, t)
         assert np.all(np.isfinite(d.belief)) and np.isclose(d.belief.sum(), 1.0)
         assert 0 <= d.selected_index < len(task.states)
-
-
-def _rot(q):
-    x, y, z, w = q
-    return np.array(
-        [
-            [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
-            [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
-            [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
-        ]
-    )

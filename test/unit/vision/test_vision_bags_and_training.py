@@ -14,7 +14,8 @@ from sensor_msgs.msg import CompressedImage, Image
 from std_msgs.msg import String
 from vision_synthetic_views import VIEW_SETS
 
-from online_behavior_selection.vision import record, train
+from online_behavior_selection.common.geometry import quaternion_to_matrix
+from online_behavior_selection.vision import patches, record, train
 from online_behavior_selection.vision.bag_io import ReadReport, read_labelled_images
 from online_behavior_selection.vision.classifier import VisionModel
 from online_behavior_selection.vision.errors import VisionDataError
@@ -137,7 +138,7 @@ def test_histogram_mode_builds_the_detector_file_from_patch_pngs(tmp_path):
     patch = np.zeros((60, 60, 3), np.uint8)
     cv2.circle(patch, (30, 30), 28, (51, 242, 204), -1)
     (tmp_path / "patches").mkdir()
-    record.write_png_atomic(str(tmp_path / "patches" / "p1.png"), patch)
+    patches.write_png_atomic(str(tmp_path / "patches" / "p1.png"), patch)
     assert (
         record.main(
             ["histogram", "--patches", str(tmp_path / "patches"), "--out", str(tmp_path / "h.npz")]
@@ -181,19 +182,9 @@ def test_renderer_hooks_poses_and_scene_randomisation(tmp_path):
     for pose, T in zip(poses, seen, strict=True):
         np.testing.assert_allclose([pose.position.x, pose.position.y, pose.position.z], T[:3, 3])
         q = pose.orientation
-        R = rotation_from_quaternion(q.x, q.y, q.z, q.w)
+        R = quaternion_to_matrix(q.x, q.y, q.z, q.w)
         np.testing.assert_allclose(R, T[:3, :3], atol=1e-9)
     with pytest.raises(VisionDataError, match="no BGR uint8 image for top_down"):
         record.record_rendered_views(lambda T: None, view_sets, str(tmp_path / "bad.bag"))
     assert not os.path.exists(tmp_path / "bad.bag")
     assert not os.path.exists(tmp_path / "bad.bag.partial")
-
-
-def rotation_from_quaternion(x, y, z, w):
-    return np.array(
-        [
-            [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
-            [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
-            [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
-        ]
-    )
