@@ -217,7 +217,7 @@ def main(argv=None) -> int:
         return 0
     if a.write:
         sys.path.insert(0, str(REPO / "src"))
-        from online_behavior_selection.evaluation.records import atomic_write_text
+        from online_behavior_selection.common.atomic_write import atomic_write_text
 
         atomic_write_text(DEBIAN_LIST, text)
         return 0

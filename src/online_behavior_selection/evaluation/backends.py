@@ -21,13 +21,14 @@ import subprocess
 import sys
 import tempfile
 
+from ..common.atomic_write import atomic_write_bytes
 from .episode import PACKAGE_ROOT, source_revision
 from .records import (
     RECORD_VERSION,
-    atomic_write_bytes,
     atomic_write_json,
     condition_label,
     read_record,
+    record_revision,
     trial_path,
 )
 
@@ -239,8 +240,6 @@ class TrialWriter:
         return "written", rec
 
     def _check_revision(self, rec):
-        from .evaluate import record_revision
-
         rev = record_revision(rec)
         if self.revision is not None and rev != self.revision and not self.allow_mixed:
             raise MixedRevisions(

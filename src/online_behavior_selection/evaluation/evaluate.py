@@ -23,7 +23,14 @@ from concurrent.futures import ThreadPoolExecutor, as_completed
 
 from . import backends
 from .episode import scenario_file, source_revision
-from .records import TRIALS_PACK, load_records, packed_only, read_record, trial_path
+from .records import (
+    TRIALS_PACK,
+    load_records,
+    packed_only,
+    read_record,
+    record_revision,
+    trial_path,
+)
 from .summary import markdown_table, write_summary
 
 TASKS = ("drawer_opening", "ball_grasping")
@@ -58,11 +65,6 @@ def pending_trials(out, tasks, methods, conditions, trials, first_seed):
             else:
                 todo.append((task, method, cond, seed))
     return todo, done
-
-
-def record_revision(record) -> str:
-    """The revision that wrote a record; "unknown" for records from before revisions were kept."""
-    return record.get("source_revision") or "unknown"
 
 
 def other_revisions(records, current) -> dict:

@@ -9,7 +9,7 @@ import math
 import pathlib
 import re
 
-from .records import atomic_write_bytes
+from ..common.atomic_write import atomic_write_bytes
 from .switching import (
     HOLD_CONTROLLER,
     TRUE_PHASE_TO_STATE,

@@ -31,6 +31,11 @@ def atomic_write_json(path, obj) -> None:
     atomic_write_text(path, json_text(obj))
 
 
+def record_revision(record) -> str:
+    """The revision that wrote a record; "unknown" for records from before revisions were kept."""
+    return record.get("source_revision") or "unknown"
+
+
 def condition_label(condition: str) -> str:
     """'none'|'light'|'strong' stay; a scenario file path becomes its stem."""
     p = pathlib.Path(condition)

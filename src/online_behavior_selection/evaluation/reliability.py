@@ -33,9 +33,9 @@ from dataclasses import dataclass
 
 import yaml
 
+from ..common.atomic_write import atomic_write_text
 from .records import (
     TRIALS_PACK,
-    atomic_write_text,
     json_text,
     load_records,
     packed_only,

@@ -9,8 +9,9 @@ import json
 import math
 import statistics
 
+from ..common.atomic_write import atomic_write_text
 from . import figures
-from .records import atomic_write_text, json_text
+from .records import json_text
 from .switching import cell_switching, controller_states
 
 CONDITIONS = ("none", "light", "strong")
