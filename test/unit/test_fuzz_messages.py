@@ -81,6 +81,19 @@ def test_any_image_message_is_converted_or_refused_with_a_reason(msg):
         assert img.dtype == np.uint8 and img.shape == (msg.height, msg.width, 3)
 
 
+@FUZZ
+@given(msg=images())
+def test_the_shared_image_decoder_converts_any_image_message_or_names_why_not(msg):
+    from online_behavior_selection.common.images import ImageError, image_to_bgr
+
+    try:
+        img = image_to_bgr(msg)
+    except ImageError as e:
+        assert str(e) and "\n" not in str(e)
+    else:
+        assert img.dtype == np.uint8 and img.shape == (msg.height, msg.width, 3)
+
+
 @settings(max_examples=40, deadline=None, derandomize=True)
 @given(
     seed=st.integers(0, 2**31 - 1),
