@@ -94,7 +94,7 @@ impedance:
   center_window: 0.05
   # center_on_contact commands (the ball task at the front plate): while -Fx >= min_force (N) and
   # before the command's motion, tool y moves at gain (m/s per N m) times Tz past deadband (N m),
-  # at most max_speed (m/s). benchmarks/ball_pickup_reach.py --center-on-contact measured them.
+  # at most max_speed (m/s). tools/ball_pickup_reach.py --center-on-contact measured them.
   # The rest place leads the tool sideways by at most max_lead (m): against the drawer's side
   # wall the hand presses with at most stiffness x max_lead (6 N), not a spring wound up while
   # the torque lasts (13-18 N, whose friction held the lift: ball seed 5). 0.02 m is

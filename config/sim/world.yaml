@@ -112,7 +112,7 @@ balls:
   # Balls start with their centre within this of the front plate's inner face. The pick-up (tool
   # 0.13 m behind the ball, slide to the plate) lifts a ball lying 0.04-0.08 m from the plate
   # 39 of 40 times, at 0.09 m 7/10, at 0.10 m 0/10 (the back of the hand lands on the cabinet
-  # face): benchmarks/ball_pickup_reach.py. 0.11 left seed 1's three balls out of reach.
+  # face): tools/ball_pickup_reach.py. 0.11 left seed 1's three balls out of reach.
   max_distance_from_plate: 0.08
   # The drawer task's balls (in the closed drawer: they roll and load it as it opens) keep the
   # wider layout, the one the drawer task's committed results were measured on.

@@ -82,7 +82,7 @@ states:
       center_on_ball: false
       # Once the ball presses on the plate (-Fx >= 6 N), its torque about tool z says how far off
       # the hand's axis it is, and the hand slides sideways onto it: the grasp at the plate
-      # tolerates about 1 cm without this and about 2 cm with it (benchmarks/ball_pickup_reach.py
+      # tolerates about 1 cm without this and about 2 cm with it (tools/ball_pickup_reach.py
       # --center-on-contact).
       center_on_contact: true
       hand_inflation: 0.21        # paper: half inflated; the pre-curl of the descent

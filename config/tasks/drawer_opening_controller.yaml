@@ -25,6 +25,6 @@ ibvs:
 # sigma_min is lowest): undisturbed seed 7 ran at sigma_min 0.03-0.05 from 5 to 28 s, and the
 # adaptive damping (the ball task's fix for J1/J3 at its start) raised lambda to 0.08-0.096. The
 # contact phase then cycled between pregrasp and front-plate contact: undisturbed seeds 7 and 8
-# did not open in 45 s; with this, 23.1 and 25.7 s (benchmarks/bag_jacobian_conditioning.py on
+# did not open in 45 s; with this, 23.1 and 25.7 s (bag_analysis jacobian-conditioning on
 # the seed-7 bag).
 dls_damping_max: 0.0

@@ -46,8 +46,8 @@ MODULE_KEYS = {
 # rosdistro has no rosdep key for these (module -> PyPI name): tools/requirements-venv.txt
 # carries them, and package.xml says so in a comment.
 WITHOUT_ROSDEP_KEY = {"ray": "ray"}
-# The package's own modules: its Python package, and helpers the tests and benchmarks import
-# from their own directories (each must exist as a file, see test_own_modules_are_files).
+# The package's own modules: its Python package, and helpers the tests and tools import from
+# their own directories (each must exist as a file, see test_own_modules_are_files).
 OWN_MODULES = {
     "online_behavior_selection",
     "controller_fakes",
@@ -55,8 +55,6 @@ OWN_MODULES = {
     "record_fakes",
     "vision_synthetic_views",
     "test_sim_ball_pickup",
-    "bag_wrench_map",
-    "bag_ball_attempts",
 }
 # Where Python code lives, and which tags make a dependency available to it.
 PYTHON_SOURCES = (

@@ -190,7 +190,7 @@ PressRun pressBall(bool center_on_contact, double press_n, double ball_y, double
 }  // namespace
 
 // The ball task's grasp at the plate tolerates about 1 cm of lateral offset, and a ball 2 cm off
-// squirts out as the fingers close (benchmarks/ball_pickup_reach.py --lateral).
+// squirts out as the fingers close (tools/ball_pickup_reach.py --lateral).
 TEST(CenterOnContact, TheHandCentresABallPressedOffItsAxis) {
   for (double off : {0.02, -0.02}) {
     const PressRun centred = pressBall(true, 8.0, off, 2.0);

@@ -85,7 +85,7 @@ def picked_up(world, ball, stage, height):
 def scripted_ball_pickup(world, ball, lateral_offset=0.0, center_on_contact=False):
     """Returns (stage reached, ball centre height above the drawer floor at the end).
     lateral_offset (m): the approach is moved this far sideways of the ball, along the plate
-    (benchmarks/ball_pickup_reach.py --lateral). center_on_contact: the hand slides sideways by
+    (tools/ball_pickup_reach.py --lateral). center_on_contact: the hand slides sideways by
     the torque of the ball pressed on the plate while squeezing and before it rises, as the
     task's controllers do."""
     params = world.params

@@ -25,7 +25,7 @@ def test_shipped_tasks_load(name):
 @pytest.mark.parametrize(
     "wrench, state",
     [
-        # wrenches read in simulated episodes (benchmarks/bag_wrench_map.py), tool frame
+        # wrenches read in simulated episodes (bag_analysis wrench-map), tool frame
         ([0.2, 0.0, -0.2, 0.0, -0.05, 0.0], "free_space"),  # free space (vision splits pregrasp)
         ([0.0, 0.2, -4.7, 0.05, 0.0, 0.0], "front_plate_contact"),  # pushing the plate
         ([-5.5, 0.1, -7.5, 0.0, -0.1, 0.0], "handle_grasped"),  # landed on the bar, still pushing

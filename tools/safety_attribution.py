@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """Safety-envelope violations of an evaluation run, split by whether a disturbance caused them.
 
-  benchmarks/safety_attribution.py RESULTS_DIR [--after 2.0]
+  tools/safety_attribution.py RESULTS_DIR [--after 2.0]
 
 The summary of every run carries the same split at 2 s; this script varies --after.
 The envelope monitor counts every entry outside the envelope, including the tool speed a person's

@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """How the shipped vision model reads each seeded episode's start view (no ROS).
 
-  benchmarks/start_views.py [--task ball_grasping] [--seeds 1 12] [--model PKL]
+  tools/start_views.py [--task ball_grasping] [--seeds 1 12] [--model PKL]
 
 For every world seed: the jittered start pose of the simulator's World (the pose the episode
 starts in, before any controller runs), its tool approach angle below horizontal (what the

@@ -2,7 +2,7 @@
 """How far from the drawer's front plate, and how far off the hand's line, a ball can lie and
 still be picked up (no ROS).
 
-  benchmarks/ball_pickup_reach.py [--distances 0.04,0.06,...] [--lateral 0,0.01,...]
+  tools/ball_pickup_reach.py [--distances 0.04,0.06,...] [--lateral 0,0.01,...]
                                   [--center-on-contact] [--seeds 10] [--world FILE]
 
 For each distance (ball centre to the plate's inner face, metres), each lateral offset (the

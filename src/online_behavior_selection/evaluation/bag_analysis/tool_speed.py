@@ -1,7 +1,4 @@
-#!/usr/bin/env python3
-"""Commanded against measured tool speed in a recorded episode (no ROS; rosbags).
-
-  benchmarks/bag_tool_speed.py EPISODE.bag [--from T0] [--to T1] [--every N]
+"""Commanded against measured tool speed in a recorded episode.
 
 The safety monitor's tool_speed entry is the *measured* tool-origin speed (/wam/pose,
 displacement over config/safety.yaml's tool_speed_window). This prints, every N-th joint
@@ -10,51 +7,42 @@ joint state: linear m/s, angular rad/s, base frame) next to the measured speed, 
 largest of each and the commanded twist's sign changes per second per axis. A measured speed
 above max_tool_speed while the commanded one stays below the controller's cap is the arm's
 tracking of the command, not the command. The Jacobian is the simulator's model of the URDF
-(MuJoCo, tool site), i.e. the controller's KDL chain's. Bags from
-`python -m online_behavior_selection.evaluation.episode ... --bag`; run with the package's
-interpreter (`source tools/env.sh`).
+(MuJoCo, tool site), i.e. the controller's KDL chain's.
 """
 
-import argparse
+from __future__ import annotations
+
 import bisect
 import math
-import pathlib
 
-import mujoco
 import numpy as np
-from rosbags.highlevel import AnyReader
 
-from online_behavior_selection.common.world_description import load_world_params
-from online_behavior_selection.safety.envelope import load_envelope
-from online_behavior_selection.simulation.kinematics import tool_jacobian
-from online_behavior_selection.simulation.world import World
+from ...common.bags import BagError, messages, open_bag, stamp_seconds
+from ...common.world_description import PACKAGE_ROOT
+from ...safety.envelope import load_envelope
+from .model import ArmModel
 
-SAFETY_YAML = pathlib.Path(__file__).resolve().parents[1] / "config" / "safety.yaml"
+SAFETY_YAML = PACKAGE_ROOT / "config" / "safety.yaml"
 TOPICS = ("/wam/joint_states", "/wam/jnt_vel_cmd", "/wam/pose")
 
 
 def read_bag(path, start, stop):
     """(joint states [(t, q)], commands [(t, qdot)], poses [(t, p)]) in [start, stop] (bag time)."""
     series = {topic: [] for topic in TOPICS}
-    with AnyReader([path]) as reader:
-        cons = [c for c in reader.connections if c.topic in TOPICS]
-        missing = set(TOPICS) - {c.topic for c in cons}
-        if missing:
-            raise SystemExit(f"{path}: no {', '.join(sorted(missing))}")
-        for con, stamp, raw in reader.messages(connections=cons):
+    with open_bag(path) as reader:
+        for topic, stamp, msg in messages(reader, TOPICS, required=TOPICS):
             t = stamp * 1e-9  # the episode's bags are recorded on sim time
             if t < start - 1.0 or t > stop:
                 continue
-            msg = reader.deserialize(raw, con.msgtype)
             if hasattr(msg, "header"):  # measured samples: their own stamps, as the monitor
-                t = msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
-            if con.topic == "/wam/joint_states":
-                series[con.topic].append((t, np.asarray(msg.position[:7], float)))
-            elif con.topic == "/wam/jnt_vel_cmd":
-                series[con.topic].append((t, np.asarray(msg.velocities[:7], float)))
+                t = stamp_seconds(msg)
+            if topic == "/wam/joint_states":
+                series[topic].append((t, np.asarray(msg.position[:7], float)))
+            elif topic == "/wam/jnt_vel_cmd":
+                series[topic].append((t, np.asarray(msg.velocities[:7], float)))
             else:
                 p = msg.pose.position
-                series[con.topic].append((t, np.array([p.x, p.y, p.z])))
+                series[topic].append((t, np.array([p.x, p.y, p.z])))
     return (series[topic] for topic in TOPICS)
 
 
@@ -67,33 +55,32 @@ def measured_speed(poses, times, t, window):
     return float(np.linalg.norm(poses[i][1] - poses[j][1]) / (times[i] - times[j]))
 
 
-def main():
-    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("bag", type=pathlib.Path)
-    ap.add_argument("--from", dest="start", type=float, default=0.0)
-    ap.add_argument("--to", dest="stop", type=float, default=math.inf)
-    ap.add_argument("--every", type=int, default=25, help="print every N-th command")
-    a = ap.parse_args()
+def add_arguments(parser):
+    parser.add_argument("--from", dest="start", type=float, default=0.0, help="s (bag time)")
+    parser.add_argument("--to", dest="stop", type=float, default=math.inf, help="s (bag time)")
+    parser.add_argument("--every", type=int, default=25, help="print every N-th command")
+
+
+def run(a):
     envelope = load_envelope(SAFETY_YAML)
     states, commands, poses = read_bag(a.bag, a.start, a.stop)
     state_t = [t for t, _ in states]
     pose_t = [t for t, _ in poses]
-    world = World(load_world_params(), "drawer", seed=0)
-    scratch = mujoco.MjData(world.model)
+    arm = ArmModel("drawer")
     print("t_s  commanded twist [vx vy vz wx wy wz]  |v| cmd  |v| measured")
     rows = []
     for k, (t, qdot) in enumerate(commands):
         i = bisect.bisect_right(state_t, t) - 1
         if t < a.start or i < 0:
             continue
-        twist = tool_jacobian(world, scratch, states[i][1]) @ qdot
+        twist = arm.tool_jacobian(states[i][1]) @ qdot
         speed = measured_speed(poses, pose_t, t, envelope.tool_speed_window)
         rows.append((t, twist, speed))
         if k % a.every == 0:
             lin = np.linalg.norm(twist[:3])
             print(f"{t:7.3f}  {np.round(twist, 3)}  {lin:.3f}  {speed:.3f}")
     if not rows:
-        raise SystemExit(f"{a.bag}: no commands in [{a.start}, {a.stop}]")
+        raise BagError(f"{a.bag}: no commands in [{a.start}, {a.stop}]")
     times = np.array([r[0] for r in rows])
     twists = np.array([r[1] for r in rows])
     measured = np.array([r[2] for r in rows])
@@ -109,7 +96,3 @@ def main():
         + (f", {over[0]:.3f}–{over[-1]:.3f} s" if len(over) else "")
     )
     print("commanded twist sign changes per s [vx vy vz wx wy wz]:", np.round(flips, 1))
-
-
-if __name__ == "__main__":
-    main()

@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """How fast a scripted human push moves the simulated tool on a still arm (no ROS).
 
-  benchmarks/push_response.py [--force 0 30 10] [--duration 0.6] [--damping 0 1 3]
+  tools/push_response.py [--force 0 30 10] [--duration 0.6] [--damping 0 1 3]
                               [--servo position velocity_loop]
 
 The drawer task's start pose (seed 1), the simulated driver streaming zero joint velocities (a
