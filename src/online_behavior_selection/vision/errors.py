@@ -1,12 +1,15 @@
 """Errors of the vision package; each message is one line naming the file, key, topic or class."""
 
+from ..common.config_check import ConfigError
+
 
 class VisionError(Exception):
     """Base class: bad input that stops a tool or node with a one-line message."""
 
 
-class VisionParamError(VisionError):
-    """A parameter (from a file or the parameter server) has a bad value."""
+class VisionParamError(VisionError, ConfigError):
+    """A parameter (from a file or the parameter server) has a bad value. A ConfigError, so
+    whoever stops on a bad configuration file stops on a vision one alike."""
 
 
 class VisionDataError(VisionError):
