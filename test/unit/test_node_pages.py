@@ -143,6 +143,7 @@ NOT_NODES = {
     "check_task": "checks a task file offline",
     "evaluate": "runs the grid of episodes (each as run_episode does) and summarises them",
     "train_vision": "trains the vision classifier from bags, offline",
+    "bag_analysis": "reads an episode bag offline (rosbags), prints figures",
     # starts the graph (roslaunch) and watches it from an in-process monitor whose only output
     # is the episode record; its topics are those the pages of the watched nodes list
     "run_episode": "starts and watches one episode, writes its record",
