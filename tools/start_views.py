@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """How the shipped vision model reads each seeded episode's start view (no ROS).
 
-  benchmarks/start_views.py [--task ball_grasping] [--seeds 1 12] [--model PKL]
+  tools/start_views.py [--task ball_grasping] [--seeds 1 12] [--model PKL]
 
 For every world seed: the jittered start pose of the simulator's World (the pose the episode
 starts in, before any controller runs), its tool approach angle below horizontal (what the
@@ -16,11 +16,11 @@ import cv2
 import mujoco
 import numpy as np
 
+from online_behavior_selection.common.world_description import load_world_params
 from online_behavior_selection.simulation.camera import CameraRenderer
 from online_behavior_selection.simulation.ground_truth import approach_below_horizontal_deg
 from online_behavior_selection.simulation.view_capture import WORLD_TASKS
 from online_behavior_selection.simulation.world import World
-from online_behavior_selection.simulation.world_params import load_world_params
 from online_behavior_selection.vision.classifier import VisionModel
 
 REPO = pathlib.Path(__file__).resolve().parents[1]

@@ -2,7 +2,7 @@
 """How far from the drawer's front plate, and how far off the hand's line, a ball can lie and
 still be picked up (no ROS).
 
-  benchmarks/ball_pickup_reach.py [--distances 0.04,0.06,...] [--lateral 0,0.01,...]
+  tools/ball_pickup_reach.py [--distances 0.04,0.06,...] [--lateral 0,0.01,...]
                                   [--center-on-contact] [--seeds 10] [--world FILE]
 
 For each distance (ball centre to the plate's inner face, metres), each lateral offset (the
@@ -27,7 +27,7 @@ import sys
 sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[1] / "test/unit/simulation"))
 from test_sim_ball_pickup import lone_ball_world, picked_up, scripted_ball_pickup  # noqa: E402
 
-from online_behavior_selection.simulation.world_params import load_world_params  # noqa: E402
+from online_behavior_selection.common.world_description import load_world_params  # noqa: E402
 
 
 def pickup_outcome(params, seed, distance, lateral=0.0, center_on_contact=False):
