@@ -35,6 +35,9 @@ from online_behavior_selection.srv import (
     StateRequestResponse,
 )
 
+from ..common.geometry import quaternion_to_matrix
+from ..common.images import ImageError
+from ..common.images import image_to_bgr as decode_bgr
 from .core import SupervisorCore, command_fields, hold_fields
 from .hmm import transition_matrix
 from .operator import OperatorGate
@@ -47,29 +50,18 @@ from .params import (
     resolve_package_path,
 )
 from .task_spec import TaskFileError, load_task
-from .wrench_processing import CycleAverager, WrenchPreprocessor, quaternion_to_matrix
+from .wrench_processing import CycleAverager, WrenchPreprocessor
 
 # Lockstep publishes synchronously (queue_size=None) on purpose; rospy warns about it.
 warnings.filterwarnings("ignore", message="The publisher should be created with an explicit")
 
 
 def image_to_bgr(msg: Image):
-    """sensor_msgs/Image -> HxWx3 uint8 BGR, or None with a reason for anything else."""
-    channels = {"bgr8": 3, "rgb8": 3, "bgra8": 4, "rgba8": 4, "mono8": 1}
-    n = channels.get(msg.encoding)
-    if n is None:
-        return None, f"unsupported encoding {msg.encoding!r}"
-    if msg.width == 0 or msg.height == 0 or msg.step < msg.width * n:
-        return None, f"bad size {msg.width}x{msg.height} step {msg.step}"
-    if len(msg.data) < msg.step * msg.height:
-        return None, f"{len(msg.data)} bytes for {msg.height} rows of {msg.step}"
-    buf = np.frombuffer(msg.data, dtype=np.uint8, count=msg.step * msg.height)
-    img = buf.reshape(msg.height, msg.step)[:, : msg.width * n].reshape(msg.height, msg.width, n)
-    if msg.encoding == "mono8":
-        return np.repeat(img, 3, axis=2), None
-    if msg.encoding.startswith("rgb"):
-        img = img[:, :, 2::-1]
-    return np.ascontiguousarray(img[:, :, :3]), None
+    """sensor_msgs/Image -> HxWx3 uint8 BGR, or None with the reason it cannot be read."""
+    try:
+        return decode_bgr(msg), None
+    except ImageError as exc:
+        return None, str(exc)
 
 
 # A stale image only removes vision evidence; any other stale input means HOLD.

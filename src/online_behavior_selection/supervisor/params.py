@@ -10,11 +10,13 @@ import math
 import pathlib
 from dataclasses import dataclass
 
+from ..common.config_check import ConfigError
+
 PACKAGE_ROOT = pathlib.Path(__file__).resolve().parents[3]
 TASK_DIR = PACKAGE_ROOT / "config" / "tasks"
 
 
-class ParameterError(ValueError):
+class ParameterError(ConfigError):
     pass
 
 

@@ -15,6 +15,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import yaml
 
+from ..common.config_check import ConfigError
 from .ft_model import DIM, GaussianFtModel, is_symmetric_positive_definite
 from .hmm import transition_matrix, validate_transition_matrix
 
@@ -57,7 +58,7 @@ _TOP_KEYS = {
 _REQUIRED_TOP_KEYS = {"task", "transition", "ft", "states"}
 
 
-class TaskFileError(ValueError):
+class TaskFileError(ConfigError):
     """A task file that must not be run. str() is one line: file, key, value, problem."""
 
 

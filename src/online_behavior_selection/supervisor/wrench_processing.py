@@ -17,20 +17,6 @@ import numpy as np
 GRAVITY_BASE = np.array([0.0, 0.0, -9.81])  # wam/base_link z is up
 
 
-def quaternion_to_matrix(x, y, z, w) -> np.ndarray:
-    n = math.sqrt(x * x + y * y + z * z + w * w)
-    if not math.isfinite(n) or n < 1e-9:
-        raise ValueError(f"invalid quaternion ({x}, {y}, {z}, {w})")
-    x, y, z, w = x / n, y / n, z / n, w / n
-    return np.array(
-        [
-            [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
-            [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
-            [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
-        ]
-    )
-
-
 class WrenchPreprocessor:
     def __init__(
         self,

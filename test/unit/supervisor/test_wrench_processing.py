@@ -5,10 +5,10 @@ import math
 import numpy as np
 import pytest
 
+from online_behavior_selection.common.geometry import quaternion_to_matrix
 from online_behavior_selection.supervisor.wrench_processing import (
     CycleAverager,
     WrenchPreprocessor,
-    quaternion_to_matrix,
 )
 
 
