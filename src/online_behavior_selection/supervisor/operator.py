@@ -5,11 +5,13 @@ gate only decides which state's controller runs, or that the arm holds:
 
 - paused: HOLD (the hand kept as it is), whatever else is set, until `resume`;
 - pinned: the pinned state's controller, whatever the belief says, until `release`;
-- autonomy `confirm`: a selected state other than the one running waits, holding, until
-  `confirm`; unconfirmed for `confirm_timeout` s (sample time), the gate pauses, so the arm
-  keeps holding and the operator must `resume` (and then confirm) to go on. If the selection
-  returns to the running state while it waits, the wait ends and that controller runs again.
-  The first state of a run is a change too: confirm mode asks before the arm first moves.
+- autonomy `confirm`: a selected state other than the one running starts a wait, holding,
+  until `confirm`. The state proposed is the latest selection, even when the selection goes
+  back to the state that ran: a belief that trades two states would otherwise stop and start
+  the arm at every trade, so once it waits it waits for the operator. Unconfirmed for
+  `confirm_timeout` s (sample time, from the start of the wait), the gate pauses, so the arm
+  keeps holding and the operator must `resume` (and then confirm) to go on. The first state
+  of a run is a change too: confirm mode asks before the arm first moves.
 
 Every request names who asked; the status says it, for the Belief and the rviz view.
 The safety envelope is the controller's and stays in force whatever is set here.
@@ -128,12 +130,13 @@ class OperatorGate:
         if self.pinned is not None:
             state = self.state_names[self.pinned]
             return Gated(self.pinned, "", "pinned", state, self.source)
-        if self.autonomy == "full" or selected == self.approved:
+        if self.autonomy == "full" or (self.proposed is None and selected == self.approved):
             self.approved = selected
             self.proposed = self._waiting_since = None
             return Gated(selected, "", "", "", "")
-        if self.proposed != selected:
-            self.proposed, self._waiting_since = selected, stamp
+        if self.proposed is None:
+            self._waiting_since = stamp
+        self.proposed = selected
         state = self.state_names[selected]
         if stamp - self._waiting_since >= self.confirm_timeout:
             self.pause(f"confirm timeout ({self.confirm_timeout:g} s for {state})")

@@ -72,14 +72,21 @@ def test_confirm_mode_holds_a_change_until_confirmed():
     assert g.confirm("", "alice") == (False, "nothing waits for confirmation")
 
 
-def test_confirm_mode_wait_ends_when_the_selection_returns_to_the_running_state():
-    g = gate(autonomy="confirm")
+def test_confirm_mode_keeps_waiting_when_the_selection_returns_to_the_running_state():
+    """A belief trading two states must not stop and start the arm at every trade."""
+    g = gate(autonomy="confirm", confirm_timeout=5.0)
     g.gate(0, 0.0)
     g.confirm("", "alice")
     assert g.gate(1, 1.0).run_index is None
-    out = g.gate(0, 1.5)
-    assert (out.run_index, out.mode) == (0, "")
-    assert g.confirm("", "alice")[0] is False
+    out = g.gate(0, 1.5)  # back to the running state: still waiting, now proposing it
+    assert (out.run_index, out.mode, out.state) == (None, "waiting", "free_space")
+    assert g.gate(1, 2.0).state == "pregrasp"
+    assert g.gate(1, 6.0).mode == "paused"  # the timeout runs from the start of the wait
+    g.resume("alice")
+    assert g.gate(0, 7.0).run_index == 0  # the state that ran before: no change to confirm
+    assert g.gate(1, 7.1).mode == "waiting"
+    assert g.confirm("pregrasp", "alice")[0]
+    assert g.gate(1, 7.2).run_index == 1
 
 
 def test_unconfirmed_change_pauses_at_the_timeout_and_needs_resume():
