@@ -1,10 +1,12 @@
 """Fakes shared by the controller rostests: a driver streaming joint states and a tared wrench."""
 
+import struct
 import threading
 import time
 
 import rospy
 from geometry_msgs.msg import WrenchStamped
+from online_behavior_selection.msg import ControllerCommand
 from sensor_msgs.msg import JointState
 
 JOINTS = [f"wam_j{i}" for i in range(1, 8)]
@@ -45,3 +47,23 @@ class FakeDriver(threading.Thread):
                 return
             next_time += self.period
             time.sleep(max(0.0, next_time - time.monotonic()))
+
+
+def approach_command(speed):
+    """The supervisor's command of an impedance approach along tool z at `speed` m/s."""
+    cmd = ControllerCommand()
+    cmd.header.stamp = rospy.Time.now()
+    cmd.sequence = 1
+    cmd.state = "pre-grasp"
+    cmd.controller = "approach"
+    cmd.type = ControllerCommand.IMPEDANCE
+    cmd.motion_direction.z = 1.0
+    cmd.speed = speed
+    return cmd
+
+
+def joint_velocities(msg):
+    """wam_msgs/RTJointVel's float32[] velocities from an AnyMsg: uint32 length, then
+    little-endian floats."""
+    (n,) = struct.unpack_from("<I", msg._buff, 0)
+    return struct.unpack_from(f"<{n}f", msg._buff, 4)

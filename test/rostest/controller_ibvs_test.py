@@ -10,7 +10,6 @@ stale), and good images resume it.
 
 import os
 import shutil
-import struct
 import tempfile
 import threading
 import time
@@ -20,7 +19,7 @@ import cv2
 import numpy as np
 import rospy
 import rostest
-from controller_fakes import FakeDriver
+from controller_fakes import FakeDriver, joint_velocities
 from nodelet.srv import NodeletLoad
 from online_behavior_selection.msg import ControllerCommand, ControllerState
 from sensor_msgs.msg import CameraInfo, Image
@@ -159,8 +158,7 @@ class IbvsNodeletTest(unittest.TestCase):
         self.state = msg
 
     def on_velocity(self, msg):
-        (n,) = struct.unpack_from("<I", msg._buff, 0)
-        self.velocities = struct.unpack_from(f"<{n}f", msg._buff, 4)
+        self.velocities = joint_velocities(msg)
 
     def wait_for(self, predicate, seconds, what):
         deadline = time.monotonic() + seconds

@@ -10,14 +10,13 @@ the previous values, the stream stays bounded, and the refusal is on /diagnostic
 with the parameter's name.
 """
 
-import struct
 import threading
 import time
 import unittest
 
 import rospy
 import rostest
-from controller_fakes import FakeDriver
+from controller_fakes import FakeDriver, approach_command, joint_velocities
 from diagnostic_msgs.msg import DiagnosticArray
 from dynamic_reconfigure.client import Client
 from online_behavior_selection.msg import ControllerCommand, ControllerState
@@ -45,19 +44,10 @@ class ReconfigureTest(unittest.TestCase):
         self.client = Client("/controller", timeout=30.0)
 
     def send_command(self, _event):
-        cmd = ControllerCommand()
-        cmd.header.stamp = rospy.Time.now()
-        cmd.sequence = 1
-        cmd.state = "pre-grasp"
-        cmd.controller = "approach"
-        cmd.type = ControllerCommand.IMPEDANCE
-        cmd.motion_direction.z = 1.0
-        cmd.speed = SPEED
-        self.command_pub.publish(cmd)
+        self.command_pub.publish(approach_command(SPEED))
 
     def on_velocity(self, msg):
-        (n,) = struct.unpack_from("<I", msg._buff, 0)
-        velocities = struct.unpack_from(f"<{n}f", msg._buff, 4)
+        velocities = joint_velocities(msg)
         with self.lock:
             self.commands.append((time.monotonic(), max(abs(v) for v in velocities)))
 

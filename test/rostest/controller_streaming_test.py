@@ -7,14 +7,13 @@ an IMPEDANCE controller moving along the tool z (so that running and holding dif
 joint states, and counts the non-zero commands that still arrive.
 """
 
-import struct
 import threading
 import time
 import unittest
 
 import rospy
 import rostest
-from controller_fakes import FakeDriver
+from controller_fakes import FakeDriver, approach_command, joint_velocities
 from online_behavior_selection.msg import ControllerCommand, ControllerState
 
 RT_JOINT_VEL_MD5 = "9b1dee67c9ae4d5adf87be09d4bf02ef"
@@ -36,20 +35,10 @@ class StreamingTest(unittest.TestCase):
         self.command_timer = rospy.Timer(rospy.Duration(0.1), self.send_command)
 
     def send_command(self, _event):
-        cmd = ControllerCommand()
-        cmd.header.stamp = rospy.Time.now()
-        cmd.sequence = 1
-        cmd.state = "pre-grasp"
-        cmd.controller = "approach"
-        cmd.type = ControllerCommand.IMPEDANCE
-        cmd.motion_direction.z = 1.0
-        cmd.speed = 0.02
-        self.command_pub.publish(cmd)
+        self.command_pub.publish(approach_command(0.02))
 
     def on_velocity(self, msg):
-        # float32[] velocities: uint32 length, then little-endian floats
-        (n,) = struct.unpack_from("<I", msg._buff, 0)
-        velocities = struct.unpack_from(f"<{n}f", msg._buff, 4)
+        velocities = joint_velocities(msg)
         with self.lock:
             self.commands.append((time.monotonic(), velocities))
             self.header = dict(msg._connection_header)
