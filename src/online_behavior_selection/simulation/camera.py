@@ -8,7 +8,7 @@ thread only. It renders from its own MjData copy, so the physics state is never 
 import mujoco
 import numpy as np
 
-from online_behavior_selection.simulation.world import CAMERA_NAME
+from online_behavior_selection.simulation.model_builder import CAMERA_NAME
 
 
 def intrinsics(cam):

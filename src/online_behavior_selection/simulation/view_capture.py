@@ -37,8 +37,9 @@ import mujoco
 import numpy as np
 
 from online_behavior_selection.simulation.camera import CameraRenderer, intrinsics
+from online_behavior_selection.simulation.model_builder import CAMERA_BODY
 from online_behavior_selection.simulation.params import Checker, ParamError, load_yaml
-from online_behavior_selection.simulation.world import CAMERA_BODY, World
+from online_behavior_selection.simulation.world import World
 
 KINDS = ("sphere", "disk", "range")
 WORLD_TASKS = {"drawer_opening": "drawer", "ball_grasping": "balls"}

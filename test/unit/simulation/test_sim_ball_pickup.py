@@ -17,7 +17,8 @@ from sim_helpers import frame, set_hand_curl
 
 from online_behavior_selection.simulation import ground_truth
 from online_behavior_selection.simulation.kinematics import solve_tool_pose
-from online_behavior_selection.simulation.world import Drawer, World
+from online_behavior_selection.simulation.model_builder import Drawer
+from online_behavior_selection.simulation.world import World
 
 DOWN_STARTS = [
     [0.0, 0.14, 0.0, 2.5, 0.0, -0.27, 0.0],

@@ -4,7 +4,8 @@ import mujoco
 import numpy as np
 
 from online_behavior_selection.simulation.camera import CameraRenderer, intrinsics
-from online_behavior_selection.simulation.world import CAMERA_NAME, World
+from online_behavior_selection.simulation.model_builder import CAMERA_NAME
+from online_behavior_selection.simulation.world import World
 
 
 def test_colour_and_depth_match_intrinsics(params):

@@ -7,8 +7,9 @@ from sim_helpers import frame, place_arm, set_hand_curl
 
 from online_behavior_selection.simulation import ground_truth
 from online_behavior_selection.simulation.kinematics import solve_tool_pose
+from online_behavior_selection.simulation.model_builder import Drawer
 from online_behavior_selection.simulation.scenario import ScenarioRunner, load_scenario
-from online_behavior_selection.simulation.world import Drawer, World
+from online_behavior_selection.simulation.world import World
 
 DOWN_STARTS = [[0.5, 0.3, 0.0, 2.2, 0.0, 0.6, 0.0], [0.0, 0.14, 0.0, 2.5, 0.0, -0.27, 0.0]]
 IN_AIR = np.array([0.55, 0.30, 0.70])  # beside the cabinet, nothing below for 0.7 m

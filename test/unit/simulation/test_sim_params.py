@@ -7,8 +7,9 @@ import numpy as np
 import pytest
 import yaml
 
+from online_behavior_selection.simulation.model_builder import WorldLayout
 from online_behavior_selection.simulation.params import ParamError
-from online_behavior_selection.simulation.world import World, WorldLayout
+from online_behavior_selection.simulation.world import World
 from online_behavior_selection.simulation.world_params import DEFAULT_WORLD_FILE, load_world_params
 
 
@@ -77,7 +78,7 @@ def test_seeded_ranges_are_respected():
 
 def test_each_task_places_its_balls_within_its_own_distance_of_the_plate():
     # Drawer frame: the plate's inner face at x = -PLATE_THICKNESS, the drawer's inside at x < it.
-    from online_behavior_selection.simulation.world import Drawer
+    from online_behavior_selection.simulation.model_builder import Drawer
 
     params = load_world_params()
     b = params.balls

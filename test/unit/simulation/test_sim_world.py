@@ -5,7 +5,8 @@ import numpy as np
 from sim_helpers import frame, place_arm
 
 from online_behavior_selection.simulation.kinematics import solve_tool_pose
-from online_behavior_selection.simulation.world import Drawer, World
+from online_behavior_selection.simulation.model_builder import Drawer
+from online_behavior_selection.simulation.world import World
 
 HORIZONTAL_STARTS = [
     [0.0, 1.37, 0.0, 1.30, 0.0, -1.10, 0.0],
