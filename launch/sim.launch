@@ -11,7 +11,7 @@
   <arg name="record" default="" doc="bag file to record to ('' = none)"/>
   <arg name="world" default="$(find online_behavior_selection)/config/sim/world.yaml" doc="the simulator's world parameter file"/>
   <arg name="vision_model" default=""/>
-  <arg name="restartable" default="false" doc="true: the supervisor respawns and the controller is a nodelet in /nodelet_manager whose loader respawns (process-fault scenarios)"/>
+  <arg name="restartable" default="false" doc="true: the supervisor respawns, the controller is a nodelet in /nodelet_manager whose loader respawns, and the fault_injector runs (process-fault scenarios)"/>
   <arg name="safety" default="$(find online_behavior_selection)/config/safety.yaml"/>
   <arg name="frame_acks" default="true" doc="lockstep: wait for every frame consumer per camera frame (false: faster, outcomes depend on load)"/>
   <arg name="driver_config" default="" doc="controller parameters for the driver's loop: config/velocity_loop_controller.yaml with a world whose robot.stream_servo is velocity_loop"/>
@@ -40,6 +40,8 @@
          receipt times (doc/interfaces.md, Lockstep) -->
     <arg name="clock_period" value="$(eval 0.01 if lockstep else 0.002)"/>
     <arg name="state_publisher" value="$(eval state_publisher or rviz)"/>
+    <!-- process faults (kill_node, unload_nodelet) need a graph that restarts what they end -->
+    <arg name="fault_injector" value="$(arg restartable)"/>
   </include>
 
   <!-- the package's nodes, as on the real WAM (wam.launch) -->

@@ -1,6 +1,7 @@
 <launch>
-  <!-- The simulated world: wam_sim + robot_state_publisher. Headless; lockstep by
-       default (set use_sim_time, the simulator publishes /clock). See doc/simulation.md. -->
+  <!-- The simulated world: wam_sim + robot_state_publisher (+ fault_injector for a scenario's
+       process faults). Headless; lockstep by default (set use_sim_time, the simulator
+       publishes /clock). See doc/simulation.md. -->
   <arg name="task" default="drawer"/>            <!-- drawer | balls -->
   <arg name="scenario" default="none"/>          <!-- name in config/scenarios/ or an absolute path -->
   <arg name="seed" default="0"/>
@@ -12,6 +13,7 @@
   <arg name="world" default="$(find online_behavior_selection)/config/sim/world.yaml"/>  <!-- world parameter file -->
   <arg name="clock_period" default="0.002"/>     <!-- s of sim time between /clock messages -->
   <arg name="state_publisher" default="true"/>   <!-- robot_state_publisher (TF of the arm, for rviz) -->
+  <arg name="fault_injector" default="false"/>   <!-- the fault_injector node: needed by a scenario with kill_node / unload_nodelet -->
 
   <param name="/use_sim_time" value="true"/>
   <param name="robot_description" textfile="$(find online_behavior_selection)/urdf/wam7_softhand.urdf"/>
@@ -29,6 +31,9 @@
     <param name="clock_period" value="$(arg clock_period)"/>
     <rosparam param="lockstep_nodes" subst_value="true">$(arg lockstep_nodes)</rosparam>
   </node>
+
+  <!-- carries out the scenario's process faults when wam_sim fires them (doc/nodes/fault_injector.md) -->
+  <node if="$(arg fault_injector)" pkg="online_behavior_selection" type="fault_injector" name="fault_injector" output="screen"/>
 
   <node if="$(arg state_publisher)" pkg="robot_state_publisher" type="robot_state_publisher" name="robot_state_publisher">
     <remap from="joint_states" to="/wam/joint_states"/>

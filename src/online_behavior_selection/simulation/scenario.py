@@ -18,17 +18,21 @@ max_force}, pull_ball_from_hand {force, duration}, push_drawer_closed {force, du
 occlude_camera {duration}, ft_bias {wrench[6]}, silence_topic {topic, duration}.
 Process faults (config/scenarios/faults/): kill_node {node} shuts a node down through its ROS API
 (as `rosnode kill`; roslaunch respawns it), unload_nodelet {manager, nodelet} unloads a nodelet
-through its manager's service (its respawning loader loads it again). Episodes with process
-faults need a graph that restarts them: see launch_requirements().
+through its manager's service (its respawning loader loads it again). The runner only says when
+one fires (Effects.process_faults); the fault_injector node carries it out, asked with
+fault_request() (parse_fault_request() is its side). Episodes with process faults need a graph
+that restarts them: see launch_requirements().
 """
 
+import json
 import math
 
 import numpy as np
+import yaml
 
 from online_behavior_selection.simulation import ground_truth
+from online_behavior_selection.simulation.model_builder import Drawer
 from online_behavior_selection.simulation.params import Checker, ParamError, load_yaml
-from online_behavior_selection.simulation.world import Drawer
 
 SILENCEABLE_TOPICS = ("joint_states", "pose", "fts", "camera")
 CONDITIONS = ("time", "ee_within", "first_pull", "ball_grasped", "balls_removed", "ee_over_drawer")
@@ -155,6 +159,29 @@ def _graph_name(c, key):
         c.fail(key, value, "must be an absolute ROS name such as /supervisor")
     c.used.add(key)
     return value
+
+
+def fault_request(action):
+    """The text that asks the fault injector for a checked process-fault action: the action as
+    a scenario file writes it under `do` ({kill_node: {node: /x}}), in JSON (which is YAML)."""
+    args = {k: v for k, v in action.items() if k != "type"}
+    return json.dumps({action["type"]: args}, sort_keys=True)
+
+
+def parse_fault_request(text, source):
+    """A process fault asked of the fault injector (fault_request()'s text, or the same mapping
+    typed as YAML), checked as a scenario's action is; ParamError naming source, key and value."""
+    try:
+        data = yaml.safe_load(text)
+    except yaml.YAMLError as exc:
+        raise ParamError(f"{source}: not valid YAML ({exc.__class__.__name__})") from exc
+    if not isinstance(data, dict) or len(data) != 1:
+        raise ParamError(f"{source}: {data!r}: must be a mapping of one action")
+    (name,) = data
+    if name not in PROCESS_FAULTS:
+        # silencing a topic is the simulator's own: it owns the publishers
+        raise ParamError(f"{source}: action {name!r}: must be one of {list(PROCESS_FAULTS)}")
+    return _check_action(Checker(source, data).section(name), name)
 
 
 def launch_requirements(scenario):
