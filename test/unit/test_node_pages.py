@@ -68,13 +68,22 @@ NODES = {
     ),
     "wam_sim": Node(
         "wam_sim.md",
-        python=[("simulation/node.py", None)],
-        param_helpers={"_number_param": ""},
-        runtime={
-            ("parameters", "name"): None,  # inside _number_param
-            # a scenario's unload_nodelet fault: the manager it names
-            ("services_called", "f\"{a['manager']}/unload_nodelet\""): "<manager>/unload_nodelet",
-        },
+        # the node and its parts by role (the model builder and the world use no ROS)
+        python=[
+            ("simulation/node.py", None),
+            ("simulation/driver_interface.py", None),
+            ("simulation/lockstep_server.py", None),
+            ("simulation/camera_pipeline.py", None),
+            ("simulation/ground_truth_publisher.py", None),
+        ],
+        param_helpers={"_number_param": "", "_names_param": ""},
+        runtime={("parameters", "name"): None},  # inside _number_param and _names_param
+    ),
+    "fault_injector": Node(
+        "fault_injector.md",
+        python=[("simulation/fault_injector.py", None)],
+        # an unload_nodelet fault: the manager it names
+        runtime={("services_called", "f'{manager}/unload_nodelet'"): "<manager>/unload_nodelet"},
     ),
     "safety_monitor": Node(
         "safety_monitor.md",
