@@ -57,13 +57,13 @@ PY_STAGES = [
     ("episode judge + records", r"monitor\.py|on_belief|on_controller_tick|timelines"),
     (
         "500 Hz publishing",
-        r"_publish_robot|pub_clock|_publish_wrench|_publish_decision|_ack\b|"
+        r"publish_samples|publish_clock|pub_clock|_publish_wrench|_publish_decision|_ack\b|"
         r"_ack_wrench|publish \(.*topics\.py",
     ),
     (
         "lockstep waits + acks",
-        r"_wait_until|_wait_for|_on_ack|_on_frame_ack|_count_command|"
-        r"_pose_at|_handshake",
+        r"_wait_until|_wait_for|_on_ack|_on_frame_ack|count_command|"
+        r"_pose_at|handshake|lockstep_server\.py",
     ),
     (
         "ROS receive + deserialise",
