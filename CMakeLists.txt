@@ -39,8 +39,12 @@ find_package(wam_msgs QUIET)
 # Pure core: Eigen, KDL (+ kdl_parser/urdfdom to read the URDF), ViSP, OpenCV; no roscpp.
 add_library(obs_controllers_core
   src/controllers/kinematics.cpp src/controllers/safety.cpp src/controllers/types.cpp
-  src/controllers/motion_controllers.cpp src/controllers/ibvs.cpp
-  src/controllers/controller_core.cpp src/controllers/reference_tracking.cpp)
+  src/controllers/reference_tracking.cpp src/controllers/ibvs.cpp
+  # the controllers (controller.h), one file each, and the registry of their type codes
+  src/controllers/controller.cpp src/controllers/controller_registry.cpp
+  src/controllers/motion_common.cpp src/controllers/impedance_controller.cpp
+  src/controllers/ball_servo_controller.cpp src/controllers/ibvs_controller.cpp
+  src/controllers/controller_core.cpp)
 target_include_directories(obs_controllers_core PUBLIC include)
 target_include_directories(obs_controllers_core SYSTEM PUBLIC
   ${EIGEN3_INCLUDE_DIR} ${orocos_kdl_INCLUDE_DIRS} ${kdl_parser_INCLUDE_DIRS}

@@ -7,34 +7,34 @@
 namespace obs_controllers {
 namespace {
 
-std::string age(const char* what, double seconds) {
+std::string num(double v) {
   std::ostringstream s;
-  s.precision(3);
-  s << what << " stale (" << seconds << " s old)";
+  s << v;
   return s.str();
 }
 
 }  // namespace
 
 ControllerCore::ControllerCore(const ArmKinematics& kinematics, const CoreParams& params,
-                               std::vector<std::shared_ptr<const GoalView>> views)
+                               std::vector<std::shared_ptr<const GoalView>> views,
+                               const ControllerRegistry& registry)
     : kinematics_(kinematics),
       params_(params),
       safety_(kinematics.limits(), params.safety),
       views_(std::move(views)),
-      impedance_(params.impedance),
-      ball_(params.ball, params.impedance),
-      ibvs_(params.ibvs),
-      tracker_(params.tracking) {}
+      registry_(registry),
+      tracker_(params.tracking) {
+  const ControllerContext context{kinematics_, params_, views_};
+  for (const ControllerRegistry::Entry& entry : registry_.entries())
+    controllers_[entry.type] = entry.make(context);
+}
 
 void ControllerCore::setParams(const CoreParams& params) {
   const ReferenceTrackingParams tracking = params_.tracking;  // the tracker's, unchanged
   params_ = params;
   params_.tracking = tracking;
   safety_.setParams(params_.safety);
-  impedance_.setParams(params_.impedance);
-  ball_.setParams(params_.ball, params_.impedance);
-  ibvs_.setParams(params_.ibvs);
+  for (auto& [type, controller] : controllers_) controller->reconfigure(params_);
 }
 
 int ControllerCore::viewIndex(const std::string& view_id) const {
@@ -43,16 +43,36 @@ int ControllerCore::viewIndex(const std::string& view_id) const {
   return -1;
 }
 
+std::shared_ptr<const IbvsActivation> ControllerCore::ibvsActivation() const {
+  const auto* ibvs = selectedAs<IbvsServoController>();
+  return ibvs ? ibvs->activation() : nullptr;
+}
+
+int ControllerCore::activeViewIndex() const {
+  const auto activation = ibvsActivation();
+  return activation ? activation->view_index : -1;
+}
+
 void ControllerCore::select(const CommandSpec& cmd) {
-  // The old controller is stopped here, before anything of the new one runs.
+  // The old controller is stopped here, before anything of the new one runs (one that was
+  // selected but never started has nothing to stop).
+  if (selected_ && !activation_pending_) selected_->stopping();
+  selected_ = nullptr;
   selected_type_ = kHold;
   activation_pending_ = false;
-  ibvs_activation_.reset();
-  ++activation_id_;  // results computed for the old controller are now foreign
   command_ = cmd;
   have_command_ = true;
-  command_problem_ =
-      validateCommand(cmd, [this](const std::string& id) { return viewIndex(id) >= 0; });
+  const auto found = controllers_.find(cmd.type);
+  Controller* controller = found == controllers_.end() ? nullptr : found->second.get();
+  // HOLD may carry a negative inflation: "keep the hand as it is" (msg/ControllerCommand.msg).
+  const bool keep_hand = cmd.type == kHold && cmd.hand_inflation < 0.0;
+  if (cmd.type != kHold && !controller)
+    command_problem_ = "unknown controller type " + std::to_string(cmd.type);
+  else if (!std::isfinite(cmd.hand_inflation) ||
+           (!keep_hand && (cmd.hand_inflation < 0.0 || cmd.hand_inflation > 1.0)))
+    command_problem_ = "hand_inflation " + num(cmd.hand_inflation) + " outside [0, 1]";
+  else
+    command_problem_ = controller ? controller->checkCommand(cmd) : "";
   if (!command_problem_.empty()) {
     command_problem_ = "bad command: " + command_problem_;
     return;
@@ -62,48 +82,35 @@ void ControllerCore::select(const CommandSpec& cmd) {
     return;
   }
   selected_type_ = cmd.type;
+  selected_ = controller;
   activation_pending_ = true;
 }
 
 std::string ControllerCore::staleReason(const TickInputs& in) const {
   if (!in.q) return "no valid joint_states yet";
   if (in.now - in.joint_time > params_.joint_state_timeout)
-    return age("joint_states", in.now - in.joint_time);
+    return staleReasonText("joint_states", in.now - in.joint_time);
   if (params_.command_timeout > 0.0 && in.now - in.command_time > params_.command_timeout)
-    return age("command", in.now - in.command_time);
+    return staleReasonText("command", in.now - in.command_time);
+  const ControllerNeeds needs = selected_->needs();
   // The contact force guard (safety.h) needs the wrench whatever the controller.
-  if (selected_type_ == kImpedance || selected_type_ == kBallServo || safety_.forceGuardEnabled()) {
+  if (needs.wrench || safety_.forceGuardEnabled()) {
     if (!in.wrench) return "no valid wrench yet";
     if (in.now - in.wrench_time > params_.wrench_timeout)
-      return age("wrench", in.now - in.wrench_time);
+      return staleReasonText("wrench", in.now - in.wrench_time);
   }
-  if (selected_type_ == kIbvs) {
+  if (needs.images) {
     if (!in.camera) return "no camera_info";
     if (!in.have_image) return "no valid colour+depth images yet";
     if (in.now - in.image_time > params_.image_timeout)
-      return age("images", in.now - in.image_time);
+      return staleReasonText("images", in.now - in.image_time);
   }
   return "";
-}
-
-Vector6d ControllerCore::smoothIbvsTwist(const Vector6d& raw, double now) {
-  const double tau = params_.ibvs.twist_time_constant;
-  if (!ibvs_twist_primed_) {
-    ibvs_twist_ = last_twist_;
-    ibvs_twist_time_ = now;
-    ibvs_twist_primed_ = true;
-  }
-  if (tau <= 0.0) return raw;
-  const double dt = std::clamp(now - ibvs_twist_time_, 0.0, tau);
-  ibvs_twist_time_ = now;
-  ibvs_twist_ += dt / (tau + dt) * (raw - ibvs_twist_);
-  return ibvs_twist_;
 }
 
 TickOutput ControllerCore::holdOutput(const std::string& reason) {
   last_twist_.setZero();
   last_qdot_.setZero(kinematics_.dof());  // a stop is never ramped
-  ibvs_twist_primed_ = false;
   TickOutput out;
   out.qdot = Eigen::VectorXd::Zero(kinematics_.dof());
   out.hand_inflation = hand_inflation_;  // holding never drops what the hand holds
@@ -158,106 +165,80 @@ TickOutput ControllerCore::tick(const TickInputs& in) {
     state_.q = *in.q;
     state_.tool = kinematics_.toolPose(state_.q);
     state_.camera = state_.tool * kinematics_.toolToCamera();
+    const ControlInput input{in, state_, last_twist_, !activation_pending_ && !last_held_};
     if (activation_pending_) {
-      if (selected_type_ == kImpedance) impedance_.activate(command_, state_, in.now);
-      if (selected_type_ == kBallServo) ball_.activate(command_);
-      if (selected_type_ == kIbvs) {
-        ball_.forgetHeading();
-        const int index = viewIndex(command_.target_view);
-        ibvs_.activate(command_, index, views_[index]);
-        auto activation = std::make_shared<IbvsActivation>();
-        activation->id = activation_id_;
-        activation->view_index = index;
-        activation->command = command_;
-        ibvs_activation_ = activation;
-        ibvs_twist_primed_ = false;
-      }
+      for (auto& [type, controller] : controllers_)
+        if (controller.get() != selected_) controller->peerStarting(selected_type_);
+      selected_->starting(command_, input);
       activation_pending_ = false;
     }
-    ControlResult result;
-    if (selected_type_ == kImpedance) {
-      std::vector<Eigen::Vector3d> balls_base;
-      const bool fresh_balls = command_.center_on_ball && in.balls &&
-                               in.now - in.balls->time <= params_.ball.detection_timeout;
-      if (fresh_balls)
-        balls_base = ballCentresInBase(state_, *in.balls, in.camera, params_.ball.ball_radius);
-      result = impedance_.compute(state_, *in.wrench, in.now, fresh_balls ? &balls_base : nullptr);
-    }
-    if (selected_type_ == kBallServo)
-      result = ball_.compute(state_, *in.wrench, in.balls, in.camera, in.now);
-    if (selected_type_ == kIbvs) {
-      if (!in.ibvs_law_external) {
-        result = ibvs_.compute(state_, in.features, in.now);
-      } else if (!in.ibvs_law || in.ibvs_law->activation_id != activation_id_) {
-        result.hold_reason = "IBVS: servo law not computed yet";
-      } else if (in.now - in.ibvs_law->time > params_.ibvs.law_timeout) {
-        result.hold_reason = age("IBVS servo law", in.now - in.ibvs_law->time);
-      } else {
-        result = IbvsController::toTwist(state_, *in.ibvs_law);
-      }
-      if (result.hold_reason.empty()) result.twist = smoothIbvsTwist(result.twist, in.now);
-    }
-    if (!result.hold_reason.empty()) {
+    const ControlResult result = selected_->update(input);
+    if (!result.hold_reason.empty())
       out = holdOutput(result.hold_reason);
-    } else {
-      hand_inflation_ = command_.hand_inflation;
-      out.holding = false;
-      out.type = selected_type_;
-      out.sequence = command_.sequence;
-      out.controller = command_.controller;
-      out.hand_inflation = hand_inflation_;
-      out.error_norm = result.error_norm;
-      Eigen::Vector3d force_base = Eigen::Vector3d::Zero();  // environment on tool, base axes
-      if (safety_.forceGuardEnabled()) force_base = state_.tool.linear() * in.wrench->head<3>();
-      const Eigen::Vector3d tool_position = state_.tool.translation();
-      const Matrix6Xd jacobian = kinematics_.toolJacobian(state_.q);  // once per tick
-      const Eigen::VectorXd wanted = safety_.toJointVelocities(
-          state_.q, jacobian, result.twist, &out.saturation,
-          safety_.forceGuardEnabled() ? &force_base : nullptr, &tool_position);
-      if (last_qdot_.size() != wanted.size()) last_qdot_.setZero(wanted.size());
-      // The IBVS has a ramp of its own (IbvsParams::max_joint_acceleration); a switch away from
-      // it is not ramped by it, since the new controller's limit applies.
-      const double ramp = selected_type_ == kIbvs && params_.ibvs.max_joint_acceleration > 0.0
-                              ? params_.ibvs.max_joint_acceleration
-                              : params_.safety.max_joint_acceleration;
-      out.qdot = safety_.limitAcceleration(last_qdot_, wanted, in.now - last_tick_time_, ramp,
-                                           &out.saturation);
-      last_qdot_ = out.qdot;
-      // The joint reference for velocity-loop drivers (reference_tracking.h). Not while the
-      // contact force guard acts: its back-off must not be fought by a reference held in the
-      // contact, which starts anew where the guard leaves the arm.
-      bool corrected = false;
-      if (tracker_.enabled()) {
-        if (out.saturation.force_guard) {
-          tracker_.reset();
-        } else {
-          out.qdot = tracker_.track(state_.q, out.qdot, in.now);
-          SaturationFlags capped;
-          out.qdot = safety_.capToolMotion(jacobian, out.qdot, &capped);
-          out.qdot = safety_.limitJoints(state_.q, out.qdot, &capped);
-          if (capped.cartesian || capped.joint_velocity) tracker_.undoIntegration();
-          out.saturation.cartesian |= capped.cartesian;
-          out.saturation.joint_velocity |= capped.joint_velocity;
-          out.saturation.joint_limit |= capped.joint_limit;
-          corrected = true;
-        }
-      }
-      // A ramped command can keep a joint moving toward its limit for a few ticks, and the
-      // tracker's correction is added in joint space, so the joint-limit margin and the
-      // workspace box are applied again after them (only then: otherwise the command is the
-      // one toJointVelocities already limited). They win over the ramp and the correction.
-      if (out.saturation.acceleration || corrected) {
-        out.qdot = safety_.limitJoints(state_.q, out.qdot, &out.saturation);
-        out.qdot = safety_.keepInWorkspace(tool_position, jacobian, out.qdot, &out.saturation);
-      }
-      if (!out.qdot.allFinite()) out.qdot.setZero(wanted.size());
-      last_twist_ = result.twist;
-    }
+    else
+      runSafely(in, result, &out);
   }
   if (out.holding) holdPose(in, &out);
+  last_held_ = out.holding;
   last_tick_time_ = in.now;
   out.switched = switched;
   return out;
+}
+
+void ControllerCore::runSafely(const TickInputs& in, const ControlResult& result,
+                               TickOutput* out_ptr) {
+  TickOutput& out = *out_ptr;
+  hand_inflation_ = command_.hand_inflation;
+  out.holding = false;
+  out.type = selected_type_;
+  out.sequence = command_.sequence;
+  out.controller = command_.controller;
+  out.hand_inflation = hand_inflation_;
+  out.error_norm = result.error_norm;
+  Eigen::Vector3d force_base = Eigen::Vector3d::Zero();  // environment on tool, base axes
+  if (safety_.forceGuardEnabled()) force_base = state_.tool.linear() * in.wrench->head<3>();
+  const Eigen::Vector3d tool_position = state_.tool.translation();
+  const Matrix6Xd jacobian = kinematics_.toolJacobian(state_.q);  // once per tick
+  const Eigen::VectorXd wanted = safety_.toJointVelocities(
+      state_.q, jacobian, result.twist, &out.saturation,
+      safety_.forceGuardEnabled() ? &force_base : nullptr, &tool_position);
+  if (last_qdot_.size() != wanted.size()) last_qdot_.setZero(wanted.size());
+  // A controller may ramp its joints with a limit of its own (the IBVS's); a switch away from it
+  // is not ramped by it, since the new controller's limit applies.
+  const double own_ramp = selected_->maxJointAcceleration();
+  const double ramp = own_ramp > 0.0 ? own_ramp : params_.safety.max_joint_acceleration;
+  out.qdot = safety_.limitAcceleration(last_qdot_, wanted, in.now - last_tick_time_, ramp,
+                                       &out.saturation);
+  last_qdot_ = out.qdot;
+  // The joint reference for velocity-loop drivers (reference_tracking.h). Not while the
+  // contact force guard acts: its back-off must not be fought by a reference held in the
+  // contact, which starts anew where the guard leaves the arm.
+  bool corrected = false;
+  if (tracker_.enabled()) {
+    if (out.saturation.force_guard) {
+      tracker_.reset();
+    } else {
+      out.qdot = tracker_.track(state_.q, out.qdot, in.now);
+      SaturationFlags capped;
+      out.qdot = safety_.capToolMotion(jacobian, out.qdot, &capped);
+      out.qdot = safety_.limitJoints(state_.q, out.qdot, &capped);
+      if (capped.cartesian || capped.joint_velocity) tracker_.undoIntegration();
+      out.saturation.cartesian |= capped.cartesian;
+      out.saturation.joint_velocity |= capped.joint_velocity;
+      out.saturation.joint_limit |= capped.joint_limit;
+      corrected = true;
+    }
+  }
+  // A ramped command can keep a joint moving toward its limit for a few ticks, and the
+  // tracker's correction is added in joint space, so the joint-limit margin and the
+  // workspace box are applied again after them (only then: otherwise the command is the
+  // one toJointVelocities already limited). They win over the ramp and the correction.
+  if (out.saturation.acceleration || corrected) {
+    out.qdot = safety_.limitJoints(state_.q, out.qdot, &out.saturation);
+    out.qdot = safety_.keepInWorkspace(tool_position, jacobian, out.qdot, &out.saturation);
+  }
+  if (!out.qdot.allFinite()) out.qdot.setZero(wanted.size());
+  last_twist_ = result.twist;
 }
 
 }  // namespace obs_controllers

@@ -14,57 +14,9 @@ std::string num(double v) {
 
 }  // namespace
 
-const char* controllerTypeName(int type) {
-  switch (type) {
-    case kHold:
-      return "HOLD";
-    case kIbvs:
-      return "IBVS";
-    case kBallServo:
-      return "BALL_SERVO";
-    case kImpedance:
-      return "IMPEDANCE";
-    default:
-      return "UNKNOWN";
-  }
-}
-
 bool sameSelection(const CommandSpec& a, const CommandSpec& b) {
   return a.sequence == b.sequence && a.type == b.type && a.controller == b.controller &&
          a.state == b.state && a.target_view == b.target_view;
-}
-
-std::string validateCommand(const CommandSpec& cmd,
-                            const std::function<bool(const std::string&)>& known_view) {
-  if (cmd.type != kHold && cmd.type != kIbvs && cmd.type != kBallServo && cmd.type != kImpedance)
-    return "unknown controller type " + std::to_string(cmd.type);
-  // HOLD may carry a negative inflation: "keep the hand as it is" (msg/ControllerCommand.msg).
-  const bool keep_hand = cmd.type == kHold && cmd.hand_inflation < 0.0;
-  if (!std::isfinite(cmd.hand_inflation) ||
-      (!keep_hand && (cmd.hand_inflation < 0.0 || cmd.hand_inflation > 1.0)))
-    return "hand_inflation " + num(cmd.hand_inflation) + " outside [0, 1]";
-  if (cmd.type == kIbvs) {
-    if (!std::isfinite(cmd.servo_gain) || cmd.servo_gain < 0.0)
-      return "servo_gain " + num(cmd.servo_gain) + " is not a finite value >= 0";
-    if (cmd.target_view.empty()) return "IBVS without target_view";
-    if (!known_view(cmd.target_view)) return "unknown target_view '" + cmd.target_view + "'";
-  }
-  if (cmd.type == kImpedance || cmd.type == kBallServo) {
-    if (!std::isfinite(cmd.speed) || cmd.speed < 0.0)
-      return "speed " + num(cmd.speed) + " is not a finite value >= 0";
-    if (!cmd.motion_direction.allFinite()) return "motion_direction has NaN/inf";
-    if (!cmd.target_offset.allFinite()) return "target_offset has NaN/inf";
-    if (!std::isfinite(cmd.motion_delay) || cmd.motion_delay < 0.0)
-      return "motion_delay " + num(cmd.motion_delay) + " is not a finite value >= 0";
-    if (cmd.type == kImpedance && cmd.speed > 0.0 &&
-        std::abs(cmd.motion_direction.norm() - 1.0) > 1e-3)
-      return "motion_direction is not a unit vector (norm " + num(cmd.motion_direction.norm()) +
-             ")";
-    if (!cmd.desired_wrench.allFinite()) return "desired_wrench has NaN/inf";
-    if (!cmd.stiffness.allFinite() || (cmd.stiffness.array() < 0.0).any())
-      return "stiffness has NaN/inf or a negative entry";
-  }
-  return "";
 }
 
 std::string validateParams(const CoreParams& p) {

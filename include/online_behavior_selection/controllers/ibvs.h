@@ -12,7 +12,7 @@
 #include <string>
 #include <vector>
 
-#include "online_behavior_selection/controllers/motion_controllers.h"
+#include "online_behavior_selection/controllers/controller.h"
 #include "online_behavior_selection/controllers/types.h"
 
 namespace obs_controllers {

@@ -4,7 +4,6 @@
 #include <Eigen/Geometry>
 #include <array>
 #include <cstdint>
-#include <functional>
 #include <string>
 #include <vector>
 
@@ -14,9 +13,8 @@
 
 namespace obs_controllers {
 
-// Values of ControllerCommand.type.
+// Values of ControllerCommand.type (the controllers each runs: controller_registry.h).
 enum ControllerType : uint8_t { kHold = 0, kIbvs = 1, kBallServo = 2, kImpedance = 3 };
-const char* controllerTypeName(int type);
 
 // Mirror of online_behavior_selection/ControllerCommand; vectors in the tool frame.
 struct CommandSpec {
@@ -40,10 +38,6 @@ struct CommandSpec {
 
 // Same selection = same controller keeps running (the supervisor re-sends at a low rate).
 bool sameSelection(const CommandSpec& a, const CommandSpec& b);
-
-// Empty if the command can run; else why not (one line). known_view answers for IBVS views.
-std::string validateCommand(const CommandSpec& cmd,
-                            const std::function<bool(const std::string&)>& known_view);
 
 struct ImpedanceParams {
   Vector6d default_stiffness = (Vector6d() << 300, 300, 300, 10, 10, 10).finished();

@@ -707,7 +707,7 @@ void ControllerNodelet::runTick(double now, const ros::Time& stamp) {
     if (out.holding)
       NODELET_INFO("controller: holding (%s)", out.hold_reason.c_str());
     else
-      NODELET_INFO("controller: running %s '%s' (sequence %u)", oc::controllerTypeName(out.type),
+      NODELET_INFO("controller: running %s '%s' (sequence %u)", core_->typeName(out.type),
                    out.controller.c_str(), out.sequence);
     last_reason_ = reason_kind;
     last_controller_ = out.holding ? "hold (" + out.hold_reason + ")" : out.controller;

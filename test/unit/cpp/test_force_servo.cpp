@@ -130,8 +130,7 @@ TEST(Impedance, MotionStartsOnlyAfterTheDelayOfEachActivation) {
   impedance.activate(pull, state, 50.0);
   EXPECT_NEAR(impedance.speedAt(50.0), 0.03, 1e-12);
   pull.motion_delay = -1.0;
-  EXPECT_NE(oc::validateCommand(pull, [](const std::string&) { return true; }).find("motion_delay"),
-            std::string::npos);
+  EXPECT_NE(impedance.checkCommand(pull).find("motion_delay"), std::string::npos);
 }
 
 namespace {

@@ -7,7 +7,9 @@
 #include <memory>
 #include <string>
 
+#include "online_behavior_selection/controllers/ball_servo_controller.h"
 #include "online_behavior_selection/controllers/controller_core.h"
+#include "online_behavior_selection/controllers/impedance_controller.h"
 
 namespace obs_test {
 
