@@ -57,6 +57,9 @@ set_target_properties(obs_controllers_core PROPERTIES POSITION_INDEPENDENT_CODE 
 
 # Thin ROS layer: the nodelet, and a standalone node that loads it through nodelet::Loader.
 add_library(obs_controller_nodelet src/controllers/ros/controller_nodelet.cpp
+  src/controllers/ros/tick_runner.cpp src/controllers/ros/lockstep_client.cpp
+  src/controllers/ros/image_input.cpp src/controllers/ros/ibvs_workers.cpp
+  src/controllers/ros/controller_diagnostics.cpp src/controllers/ros/live_params_server.cpp
   src/controllers/ros/controller_reconfigure.cpp)
 target_include_directories(obs_controller_nodelet SYSTEM PRIVATE ${catkin_INCLUDE_DIRS})
 target_link_libraries(obs_controller_nodelet obs_controllers_core ${catkin_LIBRARIES})

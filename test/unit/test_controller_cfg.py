@@ -111,3 +111,71 @@ def test_the_page_lists_exactly_the_live_parameters():
     section = text.split("\n## Live parameters (dynamic_reconfigure)\n", 1)[1].split("\n## ", 1)[0]
     listed = re.findall(r"^- `(\w+)` \(", section, re.M)
     assert listed == [p["name"] for p in PARAMETERS]
+
+
+# --- config/controller.yaml against the page's declared defaults and ranges -------------------
+def _shipped() -> dict:
+    """{key: value} of config/controller.yaml, nested sections joined with '/'."""
+    out = {}
+
+    def walk(node, prefix):
+        for k, v in node.items():
+            if isinstance(v, dict):
+                walk(v, f"{prefix}{k}/")
+            else:
+                out[prefix + k] = v
+
+    walk(yaml.safe_load((REPO / "config" / "controller.yaml").read_text()), "")
+    return out
+
+
+SHIPPED = _shipped()
+CHECKED: set = set()  # keys whose range was checked
+# "range (a, b]", "> a", "≥ a" (a or b a number or another parameter), after the default
+RANGE = re.compile(r"(?:range ([(\[])([^,]+), ([^)\]]+)([)\]])|(each )?(>|≥) ([\w./-]+))")
+
+
+def _bound(text: str) -> float:
+    text = text.strip()
+    try:
+        return float(text)
+    except ValueError:  # another parameter's shipped value (rate, min_features, ...)
+        return float(SHIPPED[next(k for k in SHIPPED if k.split("/")[-1] == text)])
+
+
+def test_every_shipped_value_is_a_listed_parameter():
+    text = PAGE.read_text().split("\n## Parameters\n", 1)[1].split("\n## ", 1)[0]
+    listed = set(re.findall(r"^- `~([^`]+)` \(", text, re.M))
+    assert set(SHIPPED) <= listed, sorted(set(SHIPPED) - listed)
+
+
+@pytest.mark.parametrize("key", sorted(SHIPPED))
+def test_shipped_value_is_the_page_default_and_within_its_range(key):
+    entry = page_parameter(key)
+    shipped = re.search(r"controller\.yaml: `([^`]+)`", entry)
+    default = re.search(r"default `([^`]*)`", entry).group(1)
+    expected = yaml.safe_load(shipped.group(1) if shipped else default)
+    value = SHIPPED[key]
+    if default == '""':
+        expected = ""
+    assert value == expected or (
+        isinstance(value, list) and [float(x) for x in value] == [float(x) for x in expected]
+    ), f"config/controller.yaml {key} = {value!r}, page {expected!r}"
+    # what follows the default (and the shipped value): the range, if the page declares one
+    tail = entry.split(shipped.group(0) if shipped else f"default `{default}`", 1)[1]
+    for m in RANGE.finditer(tail):
+        CHECKED.add(key)
+        values = value if isinstance(value, list) else [value]
+        for v in values:
+            if m.group(1):
+                lo, hi = _bound(m.group(2)), _bound(m.group(3))
+                assert v > lo if m.group(1) == "(" else v >= lo, f"{key} = {v}: {m.group(0)}"
+                assert v < hi if m.group(4) == ")" else v <= hi, f"{key} = {v}: {m.group(0)}"
+            else:
+                lo = _bound(m.group(7))
+                assert v > lo if m.group(6) == ">" else v >= lo, f"{key} = {v}: {m.group(0)}"
+
+
+def test_the_ranges_were_read():
+    """Run after the ranges test (file order): most shipped values have a range on the page."""
+    assert len(CHECKED) > 60, sorted(set(SHIPPED) - CHECKED)
