@@ -335,16 +335,9 @@ void ControllerNodelet::onInit() {
         getName(), config_.lockstep_detections_from, config_.detection_wait_timeout,
         nh.advertise<std_msgs::Header>("lockstep_ack", 10),
         nh.advertise<std_msgs::Header>("lockstep_frame_ack", 10));
-    // Wall timer: sim time stands still until the simulator has heard from every node.
-    ready_timer_ =
-        nh.createWallTimer(ros::WallDuration(0.2), &ControllerNodelet::announceFrameReady, this);
-    if (lockstep_->waitsForDetections()) {
+    if (lockstep_->waitsForDetections())
       frame_ack_sub_ = nh.subscribe("lockstep_frame_ack", 20, &ControllerNodelet::onFrameAck, this,
                                     ros::TransportHints().tcpNoDelay());
-      detection_wait_timer_ = nh.createWallTimer(
-          ros::WallDuration(0.05),
-          [this](const ros::WallTimerEvent&) { lockstep_->checkDetectionWait(); });
-    }
   }
   images_ = std::make_unique<ImageInput>(
       config_.image_pair_tolerance, config_.lockstep, [this] { return clockNow(); },
@@ -365,15 +358,25 @@ void ControllerNodelet::onInit() {
   ibvs.features_pub = pnh.advertise<IbvsFeatures>("ibvs_features", 2);
   ibvs.frame_time = &diagnostics_->frame_time;
   ibvs_ = std::make_unique<IbvsWorkers>(*kinematics, views_, config_.core, std::move(ibvs));
-  if (config_.diagnostics_period > 0.0)
-    diag_timer_ = nh.createWallTimer(ros::WallDuration(config_.diagnostics_period),
-                                     &ControllerNodelet::publishDiagnostics, this);
   const int state_every =
       std::max(1, static_cast<int>(std::lround(config_.rate / config_.state_rate)));
   tick_ = std::make_unique<TickRunner>(
       TickRunner::Parts{core_.get(), &sources_, images_.get(), ibvs_.get(), live_params_.get(),
                         lockstep_.get(), diagnostics_.get()},
       std::move(pubs), config_.backend == "wam_driver", state_every, getName());
+  // The timers once every part they use exists. Wall timers: sim time stands still until the
+  // simulator has heard from every node, and a stopped sim clock still gets its reports.
+  if (lockstep_) {
+    ready_timer_ =
+        nh.createWallTimer(ros::WallDuration(0.2), &ControllerNodelet::announceFrameReady, this);
+    if (lockstep_->waitsForDetections())
+      detection_wait_timer_ = nh.createWallTimer(
+          ros::WallDuration(0.05),
+          [this](const ros::WallTimerEvent&) { lockstep_->checkDetectionWait(); });
+  }
+  if (config_.diagnostics_period > 0.0)
+    diag_timer_ = nh.createWallTimer(ros::WallDuration(config_.diagnostics_period),
+                                     &ControllerNodelet::publishDiagnostics, this);
 
   ImageInput* images = images_.get();
   joint_sub_ = nh.subscribe("joint_states", 5, &ControllerNodelet::onJointState, this, fast);
@@ -397,7 +400,8 @@ void ControllerNodelet::onInit() {
 }
 
 void ControllerNodelet::stop() {
-  live_params_.reset();  // no reconfigure callback from here on
+  // No reconfigure callback from here on; the parameters it holds stay for the threads below.
+  if (live_params_) live_params_->shutdown();
   running_ = false;
   ready_timer_.stop();
   diag_timer_.stop();

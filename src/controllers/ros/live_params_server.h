@@ -29,7 +29,9 @@ class LiveParamsServer {
   // limits). log_name: the nodelet's logger name.
   LiveParamsServer(const ros::NodeHandle& pnh, const obs_controllers::CoreParams& startup,
                    std::string log_name);
-  ~LiveParamsServer() { server_.reset(); }  // no callback runs on a half-destroyed object
+  ~LiveParamsServer() { shutdown(); }  // no callback runs on a half-destroyed object
+  // Stops the server (no callback after it returns); latest() stays valid.
+  void shutdown() { server_.reset(); }
 
   // The last accepted parameters (null before the first accepted change): atomic, no lock.
   std::shared_ptr<const obs_controllers::CoreParams> latest() const { return slot_.get(); }
