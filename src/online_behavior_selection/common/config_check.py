@@ -30,24 +30,39 @@ def load_yaml(path):
     return data
 
 
-class Checker:
-    """Typed, range-checked access to a nested mapping; every error names file, key and value."""
+def shown(value, limit=80):
+    """A value as an error line shows it: repr, cut to `limit` characters."""
+    text = repr(value)
+    return text if len(text) <= limit else text[: limit - 3] + "..."
 
-    def __init__(self, source, data, prefix=""):
-        self.source = source
+
+class Checker:
+    """Typed, range-checked access to a nested mapping; every error names file, key and value.
+
+    The value-level checks (`check_*`, `mapping`) also serve files whose structure is not a
+    mapping all the way down (a task file's list of states): they take the key and the value.
+    `error` is the ConfigError subclass raised, so a file's reader may name its own kind.
+    """
+
+    def __init__(self, source, data, prefix="", error=ConfigError):
+        self.source = str(source)
         self.data = data
         self.prefix = prefix
         self.used = set()
+        self.error = error
 
     def _key(self, key):
         return f"{self.prefix}{key}"
 
     def fail(self, key, value, why):
-        raise ConfigError(f"{self.source}: key '{self._key(key)}' = {value!r}: {why}")
+        raise self.error(f"{self.source}: key '{self._key(key)}' = {shown(value)}: {why}")
+
+    def missing(self, key):
+        raise self.error(f"{self.source}: key '{self._key(key)}' is missing")
 
     def _get(self, key):
         if key not in self.data:
-            raise ConfigError(f"{self.source}: key '{self._key(key)}' is missing")
+            self.missing(key)
         self.used.add(key)
         return self.data[key]
 
@@ -55,10 +70,10 @@ class Checker:
         value = self._get(key)
         if not isinstance(value, dict):
             self.fail(key, value, "must be a mapping")
-        return Checker(self.source, value, f"{self._key(key)}.")
+        return Checker(self.source, value, f"{self._key(key)}.", self.error)
 
-    def number(self, key, lo=-math.inf, hi=math.inf, integer=False):
-        value = self._get(key)
+    # --- value-level checks: key names the value in the error, value is checked as given
+    def check_number(self, key, value, lo=-math.inf, hi=math.inf, integer=False):
         ok_type = isinstance(value, int) if integer else isinstance(value, int | float)
         if isinstance(value, bool) or not ok_type:
             self.fail(key, value, "must be an integer" if integer else "must be a number")
@@ -66,16 +81,39 @@ class Checker:
             self.fail(key, value, f"must be in [{lo}, {hi}]")
         return int(value) if integer else float(value)
 
-    def vector(self, key, length, lo=-math.inf, hi=math.inf):
-        value = self._get(key)
-        if not isinstance(value, list) or len(value) != length:
+    def check_vector(self, key, value, length, lo=-math.inf, hi=math.inf):
+        if not isinstance(value, list | tuple) or len(value) != length:
             self.fail(key, value, f"must be a list of {length} numbers")
-        for v in value:
-            if isinstance(v, bool) or not isinstance(v, int | float) or not math.isfinite(v):
-                self.fail(key, value, "must contain only finite numbers")
-            if not lo <= v <= hi:
-                self.fail(key, value, f"elements must be in [{lo}, {hi}]")
-        return [float(v) for v in value]
+        return [self.check_number(f"{key}[{i}]", v, lo, hi) for i, v in enumerate(value)]
+
+    def check_name(self, key, value):
+        if not isinstance(value, str) or not value or not value.replace("_", "").isalnum():
+            self.fail(key, value, "must be a non-empty name of letters, digits and '_'")
+        return value
+
+    def mapping(self, key, value, allowed, required=()):
+        """`value` must be a mapping with keys from `allowed`, every one of `required` present;
+        its keys are named `key.k` (just `k` for key '')."""
+        if not isinstance(value, dict):
+            self.fail(key, value, "must be a mapping")
+
+        def inner(k):
+            return f"{key}.{k}" if key else k
+
+        for k in value:
+            if k not in allowed:
+                self.fail(inner(k), value[k], f"unknown key; allowed: {sorted(allowed)}")
+        for k in sorted(required):
+            if k not in value:
+                self.missing(inner(k))
+        return value
+
+    # --- keys of this checker's mapping
+    def number(self, key, lo=-math.inf, hi=math.inf, integer=False):
+        return self.check_number(key, self._get(key), lo, hi, integer)
+
+    def vector(self, key, length, lo=-math.inf, hi=math.inf):
+        return self.check_vector(key, self._get(key), length, lo, hi)
 
     def choice(self, key, options):
         value = self._get(key)

@@ -13,9 +13,8 @@ import pathlib
 from dataclasses import dataclass, field
 
 import numpy as np
-import yaml
 
-from ..common.config_check import ConfigError
+from ..common.config_check import Checker, ConfigError, load_yaml
 from .ft_model import DIM, GaussianFtModel, is_symmetric_positive_definite
 from .hmm import transition_matrix, validate_transition_matrix
 
@@ -119,77 +118,35 @@ class TaskSpec:
         return [s.vision_class for s in self.states]
 
 
-class _Ctx:
-    """Carries the file name so that every error names it."""
-
-    def __init__(self, path):
-        self.path = str(path)
-
-    def fail(self, key, value, problem):
-        shown = repr(value)
-        if len(shown) > 80:
-            shown = shown[:77] + "..."
-        raise TaskFileError(f"{self.path}: {key}: {problem} (got {shown})")
-
-    def mapping(self, key, value, allowed, required=()):
-        if not isinstance(value, dict):
-            self.fail(key, value, "must be a mapping")
-        for k in value:
-            if k not in allowed:
-                self.fail(
-                    f"{key}.{k}" if key else k, value[k], f"unknown key; allowed: {sorted(allowed)}"
-                )
-        for k in sorted(required):
-            if k not in value:
-                self.fail(f"{key}.{k}" if key else k, None, "missing required key")
-        return value
-
-    def number(self, key, value, lo=-math.inf, hi=math.inf):
-        if isinstance(value, bool) or not isinstance(value, (int, float)):
-            self.fail(key, value, "must be a number")
-        if not math.isfinite(value) or not lo <= value <= hi:
-            self.fail(key, value, f"must be finite and in [{lo}, {hi}]")
-        return float(value)
-
-    def vector(self, key, value, n, lo=-math.inf, hi=math.inf):
-        if not isinstance(value, (list, tuple)) or len(value) != n:
-            self.fail(key, value, f"must be a list of {n} numbers")
-        return tuple(self.number(f"{key}[{i}]", v, lo, hi) for i, v in enumerate(value))
-
-    def name(self, key, value):
-        if not isinstance(value, str) or not value or not value.replace("_", "").isalnum():
-            self.fail(key, value, "must be a non-empty name of letters, digits and '_'")
-        return value
+def _checker(path) -> Checker:
+    """The shared checker of the package's YAML files, raising TaskFileError."""
+    return Checker(str(path), {}, error=TaskFileError)
 
 
 def load_task(path) -> TaskSpec:
     """Read and validate a task file; raises TaskFileError (one line) on any problem."""
     path = pathlib.Path(path)
-    ctx = _Ctx(path)
+    ctx = _checker(path)
     try:
-        text = path.read_text()
-    except OSError as exc:
-        raise TaskFileError(f"{path}: cannot read task file ({exc.strerror})") from None
-    try:
-        data = yaml.safe_load(text)
-    except yaml.YAMLError as exc:
-        mark = getattr(exc, "problem_mark", None)
-        where = f"line {mark.line + 1}" if mark else "?"
-        raise TaskFileError(f"{path}: not valid YAML ({where})") from None
+        data = load_yaml(path)
+    except ConfigError as exc:
+        raise TaskFileError(str(exc)) from None
     return parse_task(data, ctx)
 
 
 def parse_task(data, ctx) -> TaskSpec:
-    if not isinstance(ctx, _Ctx):
-        ctx = _Ctx(ctx)
+    if not isinstance(ctx, Checker):
+        ctx = _checker(ctx)
     ctx.mapping("", data, _TOP_KEYS, _REQUIRED_TOP_KEYS)
-    task = ctx.name("task", data["task"])
+    task = ctx.check_name("task", data["task"])
 
     ft = ctx.mapping(
         "ft", data["ft"], {"default_covariance_diagonal"}, {"default_covariance_diagonal"}
     )
     default_cov = np.diag(
-        ctx.vector("ft.default_covariance_diagonal", ft["default_covariance_diagonal"], DIM, 1e-12)
+        _vector(
+            ctx, "ft.default_covariance_diagonal", ft["default_covariance_diagonal"], DIM, 1e-12
+        )
     )
 
     raw_states = data["states"]
@@ -200,7 +157,7 @@ def parse_task(data, ctx) -> TaskSpec:
     for i, raw in enumerate(raw_states):
         key = f"states[{i}]"
         ctx.mapping(key, raw, {"name", "ft", "vision_class", "controller"}, {"name", "ft"})
-        name = ctx.name(f"{key}.name", raw["name"])
+        name = ctx.check_name(f"{key}.name", raw["name"])
         if name in seen:
             ctx.fail(f"{key}.name", name, "duplicate state name")
         seen.add(name)
@@ -208,7 +165,7 @@ def parse_task(data, ctx) -> TaskSpec:
         ft_raw = ctx.mapping(
             f"{key}.ft", raw["ft"], {"mean", "covariance_diagonal", "covariance"}, {"mean"}
         )
-        mean = np.array(ctx.vector(f"{key}.ft.mean", ft_raw["mean"], DIM))
+        mean = np.array(_vector(ctx, f"{key}.ft.mean", ft_raw["mean"], DIM))
         if "covariance" in ft_raw and "covariance_diagonal" in ft_raw:
             ctx.fail(f"{key}.ft", ft_raw, "give covariance or covariance_diagonal, not both")
         if "covariance" in ft_raw:
@@ -216,11 +173,11 @@ def parse_task(data, ctx) -> TaskSpec:
             if not isinstance(rows, list) or len(rows) != DIM:
                 ctx.fail(f"{key}.ft.covariance", rows, "must be 6 rows of 6 numbers")
             cov = np.array(
-                [ctx.vector(f"{key}.ft.covariance[{r}]", row, DIM) for r, row in enumerate(rows)]
+                [_vector(ctx, f"{key}.ft.covariance[{r}]", row, DIM) for r, row in enumerate(rows)]
             )
         elif "covariance_diagonal" in ft_raw:
             cov = np.diag(
-                ctx.vector(f"{key}.ft.covariance_diagonal", ft_raw["covariance_diagonal"], DIM)
+                _vector(ctx, f"{key}.ft.covariance_diagonal", ft_raw["covariance_diagonal"], DIM)
             )
         else:
             cov = default_cov.copy()
@@ -228,7 +185,7 @@ def parse_task(data, ctx) -> TaskSpec:
             ctx.fail(f"{key}.ft.covariance", cov.tolist(), "must be symmetric positive definite")
         vision_class = raw.get("vision_class")
         if vision_class is not None:
-            vision_class = ctx.name(f"{key}.vision_class", vision_class)
+            vision_class = ctx.check_name(f"{key}.vision_class", vision_class)
         if "controller" not in raw:
             ctx.fail(f"{key}.controller", None, "every state needs a controller")
         controller = parse_controller(raw["controller"], f"{key}.controller", ctx)
@@ -257,7 +214,7 @@ def parse_task(data, ctx) -> TaskSpec:
             cls = vis["classes"]
             if not isinstance(cls, list) or not cls:
                 ctx.fail("vision.classes", cls, "must be a non-empty list of class names")
-            vision_classes = [ctx.name(f"vision.classes[{i}]", c) for i, c in enumerate(cls)]
+            vision_classes = [ctx.check_name(f"vision.classes[{i}]", c) for i, c in enumerate(cls)]
             for s in states:
                 if s.vision_class is not None and s.vision_class not in vision_classes:
                     ctx.fail(
@@ -285,7 +242,7 @@ def parse_task(data, ctx) -> TaskSpec:
     if not isinstance(description, str):
         ctx.fail("description", description, "must be text")
     return TaskSpec(
-        path=ctx.path,
+        path=ctx.source,
         task=task,
         states=states,
         transition=A,
@@ -302,7 +259,7 @@ def parse_transition(raw, k, ctx) -> np.ndarray:
     if ("self_probability" in raw) == ("matrix" in raw):
         ctx.fail("transition", raw, "give exactly one of self_probability or matrix")
     if "self_probability" in raw:
-        p = ctx.number("transition.self_probability", raw["self_probability"], 0.0, 1.0)
+        p = ctx.check_number("transition.self_probability", raw["self_probability"], 0.0, 1.0)
         if p == 0.0:
             ctx.fail("transition.self_probability", p, "must be > 0")
         return transition_matrix(k, p)
@@ -310,7 +267,7 @@ def parse_transition(raw, k, ctx) -> np.ndarray:
     if not isinstance(rows, list) or len(rows) != k:
         ctx.fail("transition.matrix", rows, f"must be {k} rows of {k} numbers (one per state)")
     A = np.array(
-        [ctx.vector(f"transition.matrix[{r}]", row, k, 0.0, 1.0) for r, row in enumerate(rows)]
+        [_vector(ctx, f"transition.matrix[{r}]", row, k, 0.0, 1.0) for r, row in enumerate(rows)]
     )
     try:
         return validate_transition_matrix(A, k)
@@ -327,27 +284,31 @@ def parse_controller(raw, key, ctx) -> ControllerSpec:
     allowed = _COMMON_CONTROLLER_KEYS | _CONTROLLER_KEYS[ctype]
     ctx.mapping(key, raw, allowed, {"name", "type"} | _REQUIRED_CONTROLLER_KEYS[ctype])
     fields = {
-        "name": ctx.name(f"{key}.name", raw["name"]),
+        "name": ctx.check_name(f"{key}.name", raw["name"]),
         "type": ctype,
-        "hand_inflation": ctx.number(f"{key}.hand_inflation", raw.get("hand_inflation", 0.0), 0, 1),
+        "hand_inflation": ctx.check_number(
+            f"{key}.hand_inflation", raw.get("hand_inflation", 0.0), 0, 1
+        ),
     }
     if "target_view" in raw:
-        fields["target_view"] = ctx.name(f"{key}.target_view", raw["target_view"])
+        fields["target_view"] = ctx.check_name(f"{key}.target_view", raw["target_view"])
     if "servo_gain" in raw:
-        fields["servo_gain"] = ctx.number(f"{key}.servo_gain", raw["servo_gain"], 0.0, 100.0)
+        fields["servo_gain"] = ctx.check_number(f"{key}.servo_gain", raw["servo_gain"], 0.0, 100.0)
     if "speed" in raw:
-        fields["speed"] = ctx.number(f"{key}.speed", raw["speed"], 0.0, 0.5)
+        fields["speed"] = ctx.check_number(f"{key}.speed", raw["speed"], 0.0, 0.5)
     if "motion_delay" in raw:
-        fields["motion_delay"] = ctx.number(f"{key}.motion_delay", raw["motion_delay"], 0.0, 30.0)
+        fields["motion_delay"] = ctx.check_number(
+            f"{key}.motion_delay", raw["motion_delay"], 0.0, 30.0
+        )
     if "motion_direction" in raw:
-        d = np.array(ctx.vector(f"{key}.motion_direction", raw["motion_direction"], 3))
+        d = np.array(_vector(ctx, f"{key}.motion_direction", raw["motion_direction"], 3))
         n = np.linalg.norm(d)
         if abs(n - 1.0) > 1e-6:
             ctx.fail(f"{key}.motion_direction", raw["motion_direction"], "must be a unit vector")
         fields["motion_direction"] = tuple(d)
     if "target_offset" in raw:
         # beyond 0.5 m the hand would not reach the ball it servos on
-        offset = ctx.vector(f"{key}.target_offset", raw["target_offset"], 3, -0.5, 0.5)
+        offset = _vector(ctx, f"{key}.target_offset", raw["target_offset"], 3, -0.5, 0.5)
         fields["target_offset"] = tuple(offset)
     for flag in ("center_on_ball", "center_on_contact"):
         if flag in raw:
@@ -355,11 +316,11 @@ def parse_controller(raw, key, ctx) -> ControllerSpec:
                 ctx.fail(f"{key}.{flag}", raw[flag], "must be true or false")
             fields[flag] = raw[flag]
     if "desired_wrench" in raw:
-        fields["desired_wrench"] = ctx.vector(
-            f"{key}.desired_wrench", raw["desired_wrench"], DIM, -50, 50
+        fields["desired_wrench"] = _vector(
+            ctx, f"{key}.desired_wrench", raw["desired_wrench"], DIM, -50, 50
         )
     if "stiffness" in raw:
-        fields["stiffness"] = ctx.vector(f"{key}.stiffness", raw["stiffness"], DIM, 0.0)
+        fields["stiffness"] = _vector(ctx, f"{key}.stiffness", raw["stiffness"], DIM, 0.0)
     if "servo_axes" in raw:
         axes = raw["servo_axes"]
         if not isinstance(axes, list) or any(a not in WRENCH_AXES for a in axes):
@@ -400,3 +361,7 @@ def _check_task(argv) -> int:
         else:
             print(f"{f}: ok, task {t.task}, states {', '.join(t.state_names)}")
     return status
+
+
+def _vector(ctx, key, value, n, lo=-math.inf, hi=math.inf) -> tuple:
+    return tuple(ctx.check_vector(key, value, n, lo, hi))

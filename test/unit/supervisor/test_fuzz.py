@@ -15,7 +15,7 @@ from hypothesis import strategies as st
 
 from online_behavior_selection.common.geometry import quaternion_to_matrix
 from online_behavior_selection.supervisor.core import SupervisorCore
-from online_behavior_selection.supervisor.task_spec import TaskFileError, _Ctx, parse_task
+from online_behavior_selection.supervisor.task_spec import TaskFileError, parse_task
 from online_behavior_selection.supervisor.wrench_processing import WrenchPreprocessor
 
 TASKS = pathlib.Path(__file__).resolve().parents[3] / "config" / "tasks"
@@ -66,7 +66,7 @@ def test_mutated_task_files_are_valid_or_refused_in_one_line(mutations):
         except (KeyError, IndexError, TypeError):
             continue
     try:
-        task = parse_task(data, _Ctx("fuzz.yaml"))
+        task = parse_task(data, "fuzz.yaml")
     except TaskFileError as exc:
         msg = str(exc)
         assert msg.startswith("fuzz.yaml: ") and "\n" not in msg
@@ -81,7 +81,7 @@ def test_mutated_task_files_are_valid_or_refused_in_one_line(mutations):
 @given(values)
 def test_arbitrary_documents_never_crash_the_parser(doc):
     try:
-        parse_task(doc, _Ctx("doc.yaml"))
+        parse_task(doc, "doc.yaml")
     except TaskFileError:
         pass
 
@@ -102,7 +102,7 @@ finite_or_not = st.floats(allow_nan=True, allow_infinity=True, width=64)
     st.sampled_from(["reactive", "linear"]),
 )
 def test_any_wrench_and_pose_stream_keeps_belief_a_distribution(samples, method):
-    task = parse_task(copy.deepcopy(BASE), _Ctx("drawer"))
+    task = parse_task(copy.deepcopy(BASE), "drawer")
     core = SupervisorCore(
         task, method, vision_classes=["drawer_far", "pregrasp_view", "front_plate_view"]
     )

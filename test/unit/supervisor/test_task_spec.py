@@ -193,7 +193,7 @@ def _set(path, value):
 CASES = [
     ("unknown top key", _set(["colour"], "red"), "colour", "unknown key"),
     ("unknown state key", _set(["states", 0, "ft", "meen"], [0] * 6), "meen", "unknown key"),
-    ("missing states", lambda d: d.pop("states"), "states", "missing required key"),
+    ("missing states", lambda d: d.pop("states"), "states", "is missing"),
     ("mean wrong shape", _set(["states", 1, "ft", "mean"], [0, 0, 0]), "states.pregrasp.ft.mean"),
     (
         "mean not numbers",
@@ -237,7 +237,7 @@ CASES = [
         "ibvs without view",
         lambda d: d["states"][0]["controller"].pop("target_view"),
         "target_view",
-        "missing required key",
+        "is missing",
     ),
     (
         "non-unit direction",
@@ -294,7 +294,7 @@ def test_full_matrix_accepted(tmp_path):
 
 
 def test_unreadable_and_invalid_yaml(tmp_path):
-    with pytest.raises(TaskFileError, match="cannot read task file"):
+    with pytest.raises(TaskFileError, match="cannot read"):
         load_task(tmp_path / "missing.yaml")
     bad = tmp_path / "broken.yaml"
     bad.write_text("task: [unclosed\n")
