@@ -167,6 +167,8 @@ IMPLIED_TOPICS = {
     "StaticTransformBroadcaster": [("published", "/tf_static")],
     "TransformListener": [("subscribed", "/tf"), ("subscribed", "/tf_static")],
 }
+# The lockstep client (lockstep_client.py) publishes each ack topic its keyword turns on.
+LOCKSTEP_CLIENT_TOPICS = {"step": "/lockstep/ack", "frames": "/lockstep/frame_ack"}
 
 
 # --- what the code uses ------------------------------------------------------------------------
@@ -267,6 +269,10 @@ def python_uses(node: Node, defaults: dict | None = None, types: dict | None = N
                 name = _call_name(call)
                 for kind, topic in IMPLIED_TOPICS.get(name, ()):
                     uses[kind].add(topic)
+                if name == "LockstepClient":
+                    for keyword in call.keywords:
+                        if keyword.arg in LOCKSTEP_CLIENT_TOPICS:
+                            uses["published"].add(LOCKSTEP_CLIENT_TOPICS[keyword.arg])
                 if name in ROSPY_TOPIC_CALLS:
                     kind = ROSPY_TOPIC_CALLS[name]
                 elif name in ROSPY_SERVICE_CALLS:

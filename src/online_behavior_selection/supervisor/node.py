@@ -23,7 +23,6 @@ from diagnostic_msgs.msg import DiagnosticStatus
 from dynamic_reconfigure.server import Server as ReconfigureServer
 from geometry_msgs.msg import PoseStamped, Wrench, WrenchStamped
 from sensor_msgs.msg import Image
-from std_msgs.msg import Header
 from std_srvs.srv import Trigger, TriggerResponse
 
 from online_behavior_selection.cfg import SupervisorConfig
@@ -38,6 +37,7 @@ from online_behavior_selection.srv import (
 from ..common.geometry import quaternion_to_matrix
 from ..common.images import ImageError
 from ..common.images import image_to_bgr as decode_bgr
+from ..lockstep_client import LockstepClient
 from .core import SupervisorCore, command_fields, hold_fields
 from .hmm import transition_matrix
 from .operator import OperatorGate
@@ -137,12 +137,9 @@ class SupervisorNode:
             "~command", ControllerCommand, latch=True, queue_size=None if p.lockstep else 5
         )
         self.pub_wrench = rospy.Publisher("~wrench", WrenchStamped, **queue)
-        self.pub_ack = rospy.Publisher("/lockstep/ack", Header, **queue) if p.lockstep else None
-        # A frame node of the simulator's lockstep (doc/interfaces.md) when it classifies images.
-        self.pub_frame_ack = (
-            rospy.Publisher("/lockstep/frame_ack", Header, **queue)
-            if p.lockstep and self.vision is not None
-            else None
+        # a step node of the simulator's lockstep, and a frame node when it classifies images
+        self.lockstep = LockstepClient(
+            step=p.lockstep, frames=p.lockstep and self.vision is not None
         )
         self._poses = collections.deque(maxlen=50)  # lockstep: (stamp, R) of recent poses
         self._pose_cond = threading.Condition()
@@ -171,8 +168,9 @@ class SupervisorNode:
                 buff_size=2**24,
                 tcp_nodelay=True,
             )
-            if self.pub_frame_ack is not None:
-                threading.Thread(target=self._announce_frame_ready, daemon=True).start()
+            self.lockstep.announce_ready(
+                lambda: self._images_seen > 0, lambda: self._image_sub.get_num_connections() > 0
+            )
         self._command_timer = rospy.Timer(rospy.Duration(1.0 / p.command_rate), self._on_timer)
         self._diag = diagnostic_updater.Updater()
         self._diag.setHardwareID("online_behavior_selection/supervisor")
@@ -292,8 +290,7 @@ class SupervisorNode:
             self.core.add_vision_evidence(log_proba)
         self._image_pending_stamp = None
         self._images_seen += 1
-        if self.pub_frame_ack is not None:  # the next filter update will use this evidence
-            self.pub_frame_ack.publish(Header(stamp=msg.header.stamp, frame_id=rospy.get_name()))
+        self.lockstep.ack_frame(msg.header.stamp)  # the next filter update will use this evidence
         if self._wrench_done_stamp is not None:
             self._ack(self._wrench_done_stamp)
 
@@ -311,14 +308,6 @@ class SupervisorNode:
                 if pose_stamp <= stamp:
                     return R
         return None
-
-    def _announce_frame_ready(self):
-        # Until the first image: "ready" (stamp 0) once connected to the camera; wall-paced,
-        # since sim time stands still until the simulator has heard from every lockstep node.
-        while not rospy.is_shutdown() and self._images_seen == 0:
-            if self._image_sub.get_num_connections() > 0:
-                self.pub_frame_ack.publish(Header(frame_id=rospy.get_name()))
-            time.sleep(0.2)
 
     def _reject(self, what, text):
         self._rejected[what] += 1
@@ -540,13 +529,12 @@ class SupervisorNode:
         self._ack(stamp)
 
     def _ack(self, stamp):
-        if self.pub_ack is None:
+        if not self.lockstep.acks_steps:
             return
         pending = self._image_pending_stamp
         if pending is not None and pending <= stamp:
             return  # an image of this time is still being classified
-        h = Header(stamp=stamp, frame_id=rospy.get_name())
-        self.pub_ack.publish(h)
+        self.lockstep.ack_step(stamp)
 
 
 def main(argv=None):

@@ -15,8 +15,6 @@ config/vision/ball_detector.yaml (see BallDetectorParams).
 from __future__ import annotations
 
 import sys
-import threading
-import time
 import warnings
 from collections import Counter
 from dataclasses import asdict, dataclass
@@ -70,8 +68,8 @@ class BallDetectorNode:
         import rospy
         from cv_bridge import CvBridge
         from sensor_msgs.msg import CameraInfo, Image
-        from std_msgs.msg import Header
 
+        from online_behavior_selection.lockstep_client import LockstepClient
         from online_behavior_selection.msg import BallDetections
 
         self.config = config
@@ -85,11 +83,7 @@ class BallDetectorNode:
         # the controller's socket before the frame ack is written to the simulator's.
         queue = None if config.lockstep else 5
         self.pub = rospy.Publisher("/ball_detector/balls", BallDetections, queue_size=queue)
-        self.ack = (
-            rospy.Publisher("/lockstep/frame_ack", Header, queue_size=None)
-            if config.lockstep
-            else None
-        )
+        self.lockstep = LockstepClient(frames=config.lockstep)
         self.image_subs = []
         rospy.Subscriber("/camera/color/camera_info", CameraInfo, self.on_info, queue_size=2)
         colour_topic = "/camera/color/image_raw"
@@ -109,20 +103,12 @@ class BallDetectorNode:
                     colour_topic, Image, lambda c: self.on_images(c, None), queue_size=5
                 )
             ]
-        if self.ack is not None:
-            threading.Thread(target=self._announce_ready, daemon=True).start()
+        # "ready" once no frame would be missed: subscribed to a publisher of each image topic,
+        # camera_info received
+        self.lockstep.announce_ready(lambda: self.frames > 0, self._ready_for_frames)
 
-    def _announce_ready(self):
-        """Until the first frame, tell the simulator (stamp 0) once no frame would be missed:
-        subscribed to a publisher of each image topic, camera_info received. Wall-clock paced:
-        sim time stands still until the simulator has heard from every lockstep node."""
-        import rospy
-        from std_msgs.msg import Header
-
-        while not rospy.is_shutdown() and self.frames == 0:
-            if self.K is not None and all(s.get_num_connections() > 0 for s in self.image_subs):
-                self.ack.publish(Header(frame_id=rospy.get_name()))
-            time.sleep(0.2)
+    def _ready_for_frames(self) -> bool:
+        return self.K is not None and all(s.get_num_connections() > 0 for s in self.image_subs)
 
     def on_info(self, msg):
         K = np.array(msg.K, float).reshape(3, 3)
@@ -142,19 +128,9 @@ class BallDetectorNode:
         try:
             self._process(colour_msg, depth_msg)
         finally:
-            if self.ack is not None:
-                import rospy
-                from std_msgs.msg import Header
-
-                # seq: the detection sets published so far; the controller waits for them
-                # before acking the frame itself (doc/interfaces.md, Frames)
-                self.ack.publish(
-                    Header(
-                        seq=self.published,
-                        stamp=colour_msg.header.stamp,
-                        frame_id=rospy.get_name(),
-                    )
-                )
+            # seq: the detection sets published so far; the controller waits for them before
+            # acking the frame itself (doc/interfaces.md, Frames)
+            self.lockstep.ack_frame(colour_msg.header.stamp, seq=self.published)
 
     def _process(self, colour_msg, depth_msg):
         from geometry_msgs.msg import Point
