@@ -67,3 +67,13 @@ def joint_velocities(msg):
     little-endian floats."""
     (n,) = struct.unpack_from("<I", msg._buff, 0)
     return struct.unpack_from(f"<{n}f", msg._buff, 4)
+
+
+def wait_until(predicate, seconds, period=0.02):
+    """True once predicate() holds, False after `seconds` of wall time (or at shutdown)."""
+    deadline = time.monotonic() + seconds
+    while time.monotonic() < deadline and not rospy.is_shutdown():
+        if predicate():
+            return True
+        time.sleep(period)
+    return False

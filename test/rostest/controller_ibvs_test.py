@@ -19,7 +19,7 @@ import cv2
 import numpy as np
 import rospy
 import rostest
-from controller_fakes import FakeDriver, joint_velocities
+from controller_fakes import FakeDriver, joint_velocities, wait_until
 from nodelet.srv import NodeletLoad
 from online_behavior_selection.msg import ControllerCommand, ControllerState
 from sensor_msgs.msg import CameraInfo, Image
@@ -161,12 +161,8 @@ class IbvsNodeletTest(unittest.TestCase):
         self.velocities = joint_velocities(msg)
 
     def wait_for(self, predicate, seconds, what):
-        deadline = time.monotonic() + seconds
-        while time.monotonic() < deadline and not rospy.is_shutdown():
-            if predicate():
-                return
-            time.sleep(0.02)
-        self.fail(f"timed out after {seconds} s waiting for {what}; last state: {self.state}")
+        if not wait_until(predicate, seconds):
+            self.fail(f"timed out after {seconds} s waiting for {what}; last state: {self.state}")
 
     def running_ibvs(self):
         s = self.state

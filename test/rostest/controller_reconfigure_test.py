@@ -16,7 +16,7 @@ import unittest
 
 import rospy
 import rostest
-from controller_fakes import FakeDriver, approach_command, joint_velocities
+from controller_fakes import FakeDriver, approach_command, joint_velocities, wait_until
 from diagnostic_msgs.msg import DiagnosticArray
 from dynamic_reconfigure.client import Client
 from online_behavior_selection.msg import ControllerCommand, ControllerState
@@ -66,12 +66,8 @@ class ReconfigureTest(unittest.TestCase):
                 self.errors.append((msg.level, msg.msg))
 
     def wait_for(self, predicate, seconds, what):
-        deadline = time.monotonic() + seconds
-        while time.monotonic() < deadline and not rospy.is_shutdown():
-            if predicate():
-                return
-            time.sleep(0.02)
-        self.fail(f"timed out after {seconds} s waiting for {what}; state {self.state}")
+        if not wait_until(predicate, seconds):
+            self.fail(f"timed out after {seconds} s waiting for {what}; state {self.state}")
 
     def peak_since(self, since):
         with self.lock:
