@@ -11,7 +11,7 @@ source "$REPO/tools/env.sh"
 OUT="${1:-$REPO/out/demo}"
 status=0
 # task condition seed; ball seed 1 lifted all three balls out (58 s), seed 3 one
-# (e6a30c2:results/ball_grasping_2026-12-18_s14)
+# (results/ball_grasping_2026-12-18* in 3383eb9)
 for spec in "drawer_opening strong 1" "ball_grasping none 1"; do
   set -- $spec
   rosrun online_behavior_selection run_episode --task "$1" --method reactive --condition "$2" \
