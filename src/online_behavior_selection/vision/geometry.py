@@ -1,34 +1,11 @@
-"""Camera-pose helpers (4x4 homogeneous transforms, camera optical frame: z forward, y down)."""
+"""Camera helpers: pinhole intrinsics, projection, pose noise (the rigid-body helpers, transform,
+rotation_from_rotvec, look_at, are common/geometry.py's)."""
 
 from __future__ import annotations
 
-import cv2
 import numpy as np
 
-
-def transform(rotation: np.ndarray, translation) -> np.ndarray:
-    T = np.eye(4)
-    T[:3, :3] = rotation
-    T[:3, 3] = np.asarray(translation, float)
-    return T
-
-
-def rotation_from_rotvec(rotvec) -> np.ndarray:
-    R, _ = cv2.Rodrigues(np.asarray(rotvec, float).reshape(3, 1))
-    return R
-
-
-def look_at(eye, target, up=(0.0, 0.0, 1.0)) -> np.ndarray:
-    """Pose of an optical camera frame at `eye` looking at `target`, image 'up' toward `up`."""
-    eye, target, up = (np.asarray(v, float) for v in (eye, target, up))
-    z = target - eye
-    z /= np.linalg.norm(z)
-    x = np.cross(z, up)
-    if np.linalg.norm(x) < 1e-9:  # looking along `up`: any perpendicular image x will do
-        x = np.cross(z, [1.0, 0.0, 0.0] if abs(z[0]) < 0.9 else [0.0, 1.0, 0.0])
-    x /= np.linalg.norm(x)
-    y = np.cross(z, x)
-    return transform(np.column_stack([x, y, z]), eye)
+from ..common.geometry import rotation_from_rotvec, transform
 
 
 def perturb_pose(T: np.ndarray, rng: np.random.Generator, position_m: float, angle_rad: float):

@@ -6,8 +6,9 @@ import cv2
 import numpy as np
 import pytest
 
+from online_behavior_selection.common.geometry import look_at
 from online_behavior_selection.vision.errors import VisionDataError
-from online_behavior_selection.vision.geometry import intrinsics, look_at
+from online_behavior_selection.vision.geometry import intrinsics
 from online_behavior_selection.vision.views import GoalView, read_goal_view, write_goal_view
 
 
