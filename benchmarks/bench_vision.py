@@ -39,22 +39,22 @@ def percentiles(times_s):
 
 
 def bench_likelihoods(frames: int):
-    from online_behavior_selection.vision.record import load_view_sets
     from online_behavior_selection.vision.synthetic import PlaneSceneRenderer, drawer_scene_texture
     from online_behavior_selection.vision.train import load_descriptor_params, train_from_images
-    from online_behavior_selection.vision.training_views import sample_view_poses
+    from online_behavior_selection.vision.view_sets import load_task_views, sample_poses
 
     params = load_descriptor_params(str(REPO / "config/vision/descriptor.yaml"))
-    view_sets = load_view_sets(str(REPO / "config/vision/synthetic_drawer_views.yaml"))
+    task = load_task_views(REPO / "config/vision/synthetic_drawer_views.yaml", "drawer_opening")
+    view_sets = list(task.view_sets.values())
     texture, metres_per_px = drawer_scene_texture()
     render = PlaneSceneRenderer(texture, metres_per_px)
 
     def views(seed, per_set):
         rng = np.random.default_rng(seed)
         return [
-            (render(T, rng), spec["label"])
-            for spec in view_sets
-            for T in sample_view_poses(spec, rng, "bench", count=per_set)
+            (render(T, rng), s.label)
+            for s in view_sets
+            for T in sample_poses(s, per_set, s.seed * 1000 + seed)
         ]
 
     t0 = time.perf_counter()

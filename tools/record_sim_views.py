@@ -7,7 +7,8 @@
         --bags out/training/drawer_opening/held_out.bag
 
 `record` renders every view set of config/views/view_sets.yaml for the task (camera placed by
-IK on the simulated arm, simulation/view_capture.py) into two labelled training bags (the format
+IK on the simulated arm, simulation/view_capture.py; the format, loader and sampler are
+vision/view_sets.py's) into two labelled training bags (the format
 vision/bag_io.py reads: bgr8 images, std_msgs/String labels, camera poses), train.bag and
 held_out.bag (other seeds, other poses, other worlds), under out/training/<task>/, and the goal
 views (vision/views.py format) into config/views/<task>/<view_id>/. `evaluate` prints the
@@ -31,11 +32,6 @@ FRAME_PERIOD_NS = 33_333_333  # 30 Hz bag timestamps
 GOAL_WORLD_SEED = 0
 # how many poses of a set may be tried per requested view before the set counts as unreachable
 MAX_TRIES_PER_VIEW = 3
-
-
-def world_seed(split_seed, sample_index, views_per_world):
-    """Seed of the world (cabinet jitter, ball places) of one sample: new every few views."""
-    return split_seed * 100_000 + sample_index // views_per_world
 
 
 class WorldSession:
@@ -63,12 +59,13 @@ class WorldSession:
 
 def record_split(task_views, params, split, bag_path, limit, preview_dir, bar):
     """Render every set of one split (train | held_out) into one bag; returns class counts."""
-    from online_behavior_selection.simulation.view_capture import (
-        UnreachableError,
+    from online_behavior_selection.simulation.view_capture import UnreachableError
+    from online_behavior_selection.vision.bag_io import LabelledBagWriter
+    from online_behavior_selection.vision.view_sets import (
         sample_inflations,
         sample_poses,
+        world_seed,
     )
-    from online_behavior_selection.vision.bag_io import LabelledBagWriter
 
     session = WorldSession(params, task_views.world_task)
     time_ns = 10**9
@@ -77,8 +74,7 @@ def record_split(task_views, params, split, bag_path, limit, preview_dir, bar):
         with LabelledBagWriter(bag_path) as writer:
             for name, s in task_views.view_sets.items():
                 label = s.label
-                count = s.count if split == "train" else s.held_out_count
-                seed = s.seed if split == "train" else s.held_out_seed
+                count, seed = s.split(split)
                 count = min(count, limit) if limit else count
                 poses = sample_poses(s, count * MAX_TRIES_PER_VIEW, seed)
                 inflations = sample_inflations(s, len(poses), seed)
@@ -139,7 +135,8 @@ def record_goal_views(task_views, params, views_dir):
 def cmd_record(args):
     from online_behavior_selection.common.config_check import ConfigError
     from online_behavior_selection.common.world_description import load_world_params
-    from online_behavior_selection.simulation.view_capture import UnreachableError, load_view_sets
+    from online_behavior_selection.simulation.view_capture import UnreachableError
+    from online_behavior_selection.vision.view_sets import load_view_sets
 
     try:
         tasks = load_view_sets(args.view_sets)
@@ -171,11 +168,9 @@ def cmd_record(args):
     splits = [("train", out_dir / "train.bag"), ("held_out", out_dir / "held_out.bag")]
     for split, bag in splits:
         sets = task_views.view_sets.values()
-        total = sum(s.count if split == "train" else s.held_out_count for s in sets)
+        total = sum(s.split(split)[0] for s in sets)
         if args.limit:
-            total = sum(
-                min(args.limit, s.count if split == "train" else s.held_out_count) for s in sets
-            )
+            total = sum(min(args.limit, s.split(split)[0]) for s in sets)
         with tqdm(total=total, desc=f"{args.task} {split}", unit="view") as bar:
             counts, refused = record_split(
                 task_views, params, split, str(bag), args.limit, args.preview, bar

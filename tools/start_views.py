@@ -19,9 +19,9 @@ import numpy as np
 from online_behavior_selection.common.world_description import load_world_params
 from online_behavior_selection.simulation.camera import CameraRenderer
 from online_behavior_selection.simulation.ground_truth import approach_below_horizontal_deg
-from online_behavior_selection.simulation.view_capture import WORLD_TASKS
 from online_behavior_selection.simulation.world import World
 from online_behavior_selection.vision.classifier import VisionModel
+from online_behavior_selection.vision.view_sets import WORLD_TASKS
 
 REPO = pathlib.Path(__file__).resolve().parents[1]
 

@@ -7,24 +7,12 @@ the arm would go through the furniture), sets qpos, runs mj_forward and renders 
 aligned depth with the simulator's own CameraRenderer. It is what a person moving the arm to a
 view does; no controller ever uses it.
 
-View sets (config/views/view_sets.yaml) are given in the *drawer front frame*: origin at the
-centre of the drawer front plate's outer face, at the cabinet's floor level; x along the face's
-outward normal (toward the robot), z up, y = z x x. In the drawer task it coincides with the
-cabinet front (drawer closed); in the ball task it moves with the opened drawer. The handle bar
-axis is at (handle_proud, 0, Drawer.HANDLE_Z) = (0.035, 0, 0.40), the drawer floor at z 0.34.
-A view set has a centre view (camera `eye`, looked-at `target`, image-up direction `up`; the
-camera optical frame is z toward the target, y = image down) and a kind:
-
-- sphere: eye uniform in a ball of `radius` m, orientation turned by up to `angle_deg`;
-- disk: eye uniform in a disk of `radius` m in the plane spanned by `disk_axes` of the front
-  frame (default y, z: parallel to the plate), orientation turned by up to `angle_deg`;
-- range: eye at a distance in `distance` [lo, hi] m from the target, in a direction turned from
-  the centre's by up to `azimuth_deg` about z and `elevation_deg` up/down, looking at the target
-  moved by up to `target_jitter` m per axis, then turned by up to `angle_deg`; `translate`
-  [dx, dy, dz] moves eye and target together by up to that much per axis (e.g. top-down views
-  over different parts of the drawer).
-
-Sampling is seeded: the same (set, seed) gives the same poses on every machine.
+View sets (config/views/view_sets.yaml; format, loader and sampler: vision/view_sets.py) are
+given in the *drawer front frame*: origin at the centre of the drawer front plate's outer face,
+at the cabinet's floor level; x along the face's outward normal (toward the robot), z up,
+y = z x x. In the drawer task it coincides with the cabinet front (drawer closed); in the ball
+task it moves with the opened drawer. The handle bar axis is at (handle_proud, 0,
+Drawer.HANDLE_Z) = (0.035, 0, 0.40), the drawer floor at z 0.34.
 """
 
 from __future__ import annotations
@@ -36,13 +24,12 @@ import cv2
 import mujoco
 import numpy as np
 
-from online_behavior_selection.common.config_check import Checker, ConfigError, load_yaml
+from online_behavior_selection.common.geometry import rotation_error, transform
 from online_behavior_selection.simulation.camera import CameraRenderer, intrinsics
 from online_behavior_selection.simulation.model_builder import CAMERA_BODY
 from online_behavior_selection.simulation.world import World
+from online_behavior_selection.vision.errors import UnreachableViewError
 
-KINDS = ("sphere", "disk", "range")
-WORLD_TASKS = {"drawer_opening": "drawer", "ball_grasping": "balls"}
 # IK acceptance: well inside the 5 mm / 1 deg a recorded view must match
 POSITION_TOL = 1e-4
 ANGLE_TOL = math.radians(0.01)
@@ -52,7 +39,7 @@ RANDOM_RESTARTS = 16
 RESTART_SEED = 7
 
 
-class UnreachableError(RuntimeError):
+class UnreachableError(UnreachableViewError, RuntimeError):
     """The camera pose cannot be reached within the joint limits without going through things."""
 
 
@@ -65,245 +52,11 @@ class CapturedView:
     q: np.ndarray  # arm joint angles used
 
 
-# --- small rigid-body helpers ----------------------------------------------------------------
-def transform(R, p):
-    T = np.eye(4)
-    T[:3, :3] = R
-    T[:3, 3] = p
-    return T
-
-
-def rotation_about(axis, angle):
-    axis = np.asarray(axis, float)
-    R, _ = cv2.Rodrigues((axis / np.linalg.norm(axis) * angle).reshape(3, 1))
-    return R
-
-
-def rotation_error(R_current, R_target):
-    """Rotation vector (world) turning R_current into R_target."""
-    rotvec, _ = cv2.Rodrigues(R_target @ R_current.T)
-    return rotvec.ravel()
-
-
-def look_at(eye, target, up):
-    """Optical frame at eye: z toward target, y (image down) opposite to `up`."""
-    z = np.asarray(target, float) - np.asarray(eye, float)
-    z /= np.linalg.norm(z)
-    x = np.cross(z, up)
-    if np.linalg.norm(x) < 1e-9:
-        raise ValueError(f"view direction {z} is parallel to up {up}")
-    x /= np.linalg.norm(x)
-    return transform(np.column_stack([x, np.cross(z, x), z]), eye)
-
-
 def pose_error(T_a, T_b):
     """(position error m, angle error rad) between two poses."""
     return float(np.linalg.norm(T_a[:3, 3] - T_b[:3, 3])), float(
         np.linalg.norm(rotation_error(T_a[:3, :3], T_b[:3, :3]))
     )
-
-
-# --- view sets -------------------------------------------------------------------------------
-@dataclass
-class ViewSet:
-    label: str  # the vision class its views are labelled with
-    kind: str
-    eye: np.ndarray  # centre view, drawer front frame
-    target: np.ndarray
-    up: np.ndarray
-    radius: float = 0.0
-    angle_deg: float = 0.0
-    disk_axes: tuple = (1, 2)
-    distance: tuple = (1.0, 1.0)
-    azimuth_deg: float = 0.0
-    elevation_deg: float = 0.0
-    min_off_axis_deg: float = 0.0  # range: no view nearer the centre direction than this
-    target_jitter: float = 0.0
-    translate: tuple = (0.0, 0.0, 0.0)
-    hand_inflation: tuple = (0.0, 0.0)  # [lo, hi]: the soft hand's inflation, uniform
-    count: int = 1
-    seed: int = 0
-    held_out_count: int = 0
-    held_out_seed: int = 1
-
-    def centre_pose(self):
-        """T_front_camera of the centre view."""
-        return look_at(self.eye, self.target, self.up)
-
-
-def _jitter(T, rng, angle_deg):
-    axis = rng.normal(size=3)
-    R = rotation_about(axis, math.radians(angle_deg) * rng.random())
-    return transform(T[:3, :3] @ R, T[:3, 3])
-
-
-def sample_poses(view_set, count, seed):
-    """`count` camera poses T_front_camera of the view set, deterministic in `seed`."""
-    rng = np.random.default_rng(seed)
-    s = view_set
-    poses = []
-    for _ in range(count):
-        if s.kind == "sphere":
-            direction = rng.normal(size=3)
-            offset = direction / np.linalg.norm(direction) * s.radius * rng.random() ** (1 / 3)
-            centre = s.centre_pose()
-            T = transform(centre[:3, :3], s.eye + offset)
-        elif s.kind == "disk":
-            r, phi = s.radius * math.sqrt(rng.random()), rng.uniform(0.0, 2.0 * math.pi)
-            offset = np.zeros(3)
-            offset[s.disk_axes[0]], offset[s.disk_axes[1]] = r * math.cos(phi), r * math.sin(phi)
-            centre = s.centre_pose()
-            T = transform(centre[:3, :3], s.eye + offset)
-        else:
-            direction = s.eye - s.target
-            direction /= np.linalg.norm(direction)
-            azimuth, elevation = _off_axis_angles(s, rng)
-            side = np.cross([0.0, 0.0, 1.0], direction)
-            if np.linalg.norm(side) > 1e-9:  # tilt up/down about the horizontal side axis
-                direction = rotation_about(side, -elevation) @ direction
-            direction = rotation_about([0.0, 0.0, 1.0], azimuth) @ direction
-            shift = rng.uniform(-1.0, 1.0, 3) * np.asarray(s.translate)
-            aim = s.target + shift + rng.uniform(-s.target_jitter, s.target_jitter, 3)
-            eye = s.target + shift + direction * rng.uniform(*s.distance)
-            T = look_at(eye, aim, s.up)
-        poses.append(_jitter(T, rng, s.angle_deg) if s.angle_deg > 0 else T)
-    return poses
-
-
-def _off_axis_angles(s, rng):
-    """(azimuth, elevation) in rad, uniform over the set's box outside its min_off_axis_deg
-    (rejection sampling: deterministic in the rng, and the loader keeps the box's corner
-    beyond the minimum, so it ends)."""
-    while True:
-        azimuth = rng.uniform(-s.azimuth_deg, s.azimuth_deg)
-        elevation = rng.uniform(-s.elevation_deg, s.elevation_deg)
-        if math.hypot(azimuth, elevation) >= s.min_off_axis_deg:
-            return math.radians(azimuth), math.radians(elevation)
-
-
-def sample_inflations(view_set, count, seed):
-    """Hand inflation of each of `count` views (its own stream: poses do not shift with it)."""
-    rng = np.random.default_rng([seed, 1])
-    return rng.uniform(*view_set.hand_inflation, count)
-
-
-def _vector3(checker, key, default=None):
-    if default is not None and key not in checker.data:
-        return np.asarray(default, float)
-    return np.asarray(checker.vector(key, 3, -5.0, 5.0))
-
-
-def _view_set(name, checker, classes):
-    kind = checker.choice("kind", KINDS)
-    # several sets may label their views with one class (e.g. hard negatives of a class)
-    label = checker.choice("class", classes) if "class" in checker.data else name
-    s = ViewSet(
-        label=label,
-        kind=kind,
-        eye=_vector3(checker, "eye"),
-        target=_vector3(checker, "target"),
-        up=_vector3(checker, "up", [0.0, 0.0, 1.0]),
-        count=checker.number("count", 1, 100000, integer=True),
-        seed=checker.number("seed", 0, 2**31, integer=True),
-        held_out_count=checker.number("held_out_count", 0, 100000, integer=True),
-        held_out_seed=checker.number("held_out_seed", 0, 2**31, integer=True),
-    )
-    value = checker.data.get("hand_inflation")
-    if isinstance(value, list):
-        lo, hi = checker.vector("hand_inflation", 2, 0.0, 1.0)
-        if lo > hi:
-            checker.fail("hand_inflation", value, "must be [low, high] with low <= high")
-        s.hand_inflation = (lo, hi)
-    else:
-        u = checker.number("hand_inflation", 0.0, 1.0)
-        s.hand_inflation = (u, u)
-    if s.seed == s.held_out_seed:
-        checker.fail("held_out_seed", s.held_out_seed, "must differ from 'seed'")
-    if "angle_deg" in checker.data:
-        s.angle_deg = checker.number("angle_deg", 0.0, 45.0)
-    if kind in ("sphere", "disk"):
-        s.radius = checker.number("radius", 0.0, 0.5)
-    if kind == "disk" and "disk_axes" in checker.data:
-        axes = checker.data["disk_axes"]
-        checker.used.add("disk_axes")
-        if axes not in (["x", "y"], ["x", "z"], ["y", "z"]):
-            checker.fail("disk_axes", axes, "must be two of x, y, z in order, e.g. [y, z]")
-        s.disk_axes = tuple("xyz".index(a) for a in axes)
-    if kind == "range":
-        lo, hi = checker.vector("distance", 2, 0.01, 5.0)
-        if lo > hi:
-            checker.fail("distance", [lo, hi], "must be [low, high] with low <= high")
-        s.distance = (lo, hi)
-        s.azimuth_deg = checker.number("azimuth_deg", 0.0, 90.0)
-        s.elevation_deg = checker.number("elevation_deg", 0.0, 80.0)
-        if "min_off_axis_deg" in checker.data:
-            s.min_off_axis_deg = checker.number("min_off_axis_deg", 0.0, 90.0)
-            if s.min_off_axis_deg >= 0.95 * math.hypot(s.azimuth_deg, s.elevation_deg):
-                checker.fail(
-                    "min_off_axis_deg",
-                    s.min_off_axis_deg,
-                    "leaves almost none of the azimuth x elevation box (must be below 95 % of "
-                    "its half-diagonal)",
-                )
-        if "target_jitter" in checker.data:
-            s.target_jitter = checker.number("target_jitter", 0.0, 0.5)
-        if "translate" in checker.data:
-            s.translate = tuple(checker.vector("translate", 3, 0.0, 0.5))
-    if np.linalg.norm(s.eye - s.target) < 1e-3:
-        checker.fail("eye", s.eye.tolist(), "must differ from 'target'")
-    try:
-        s.centre_pose()
-    except ValueError as exc:
-        checker.fail("up", s.up.tolist(), str(exc))
-    checker.finish()
-    return s
-
-
-@dataclass
-class TaskViews:
-    task: str  # task file name, e.g. drawer_opening
-    world_task: str  # simulator layout: drawer | balls
-    classes: list  # vision classes, in file order (a set's `class`, or its name)
-    view_sets: dict  # set name -> ViewSet
-    goal_views: dict  # view_id -> name of the view set whose centre is the goal view
-    views_per_world: int  # consecutive samples sharing one seeded world (cabinet, balls)
-
-
-def load_view_sets(path):
-    """Every task's view sets of a view_sets.yaml; ConfigError names file, key and value."""
-    root = Checker(str(path), load_yaml(path))
-    tasks_checker = root.section("tasks")
-    tasks = {}
-    for task in list(tasks_checker.data):
-        if task not in WORLD_TASKS:
-            tasks_checker.fail(task, "...", f"unknown task (known: {sorted(WORLD_TASKS)})")
-        t = tasks_checker.section(task)
-        classes_checker = t.section("classes")
-        # a set with a `class` key labels its views with another set's class (its name)
-        own = [
-            name
-            for name, entry in classes_checker.data.items()
-            if not (isinstance(entry, dict) and "class" in entry)
-        ]
-        sets = {
-            name: _view_set(name, classes_checker.section(name), own)
-            for name in classes_checker.data
-        }
-        if not sets:
-            t.fail("classes", {}, "needs at least one vision class")
-        goals_checker = t.section("goal_views")
-        goals = {}
-        for view_id in list(goals_checker.data):
-            goals[view_id] = goals_checker.choice(view_id, sorted(sets))
-        per_world = t.number("views_per_world", 1, 10000, integer=True)
-        classes_checker.finish()
-        goals_checker.finish()
-        t.finish()
-        classes = list(dict.fromkeys(s.label for s in sets.values()))
-        tasks[task] = TaskViews(task, WORLD_TASKS[task], classes, sets, goals, per_world)
-    tasks_checker.finish()
-    root.finish()
-    return tasks
 
 
 # --- placing the camera ----------------------------------------------------------------------
@@ -462,23 +215,35 @@ class ViewCapture:
 class SimRenderer:
     """The simulator as the "camera pose -> image" renderer of vision/record.py's `render` mode:
 
-        record_views render --view-sets V.yaml --bag B.bag \
-            --renderer online_behavior_selection.simulation.view_capture:sim_renderer
+        record_views render --view-sets config/views/view_sets.yaml --task drawer_opening \
+            --bag B.bag --renderer online_behavior_selection.simulation.view_capture:sim_renderer
 
-    Calling it with T_base_camera returns (BGR image, depth mm); randomize(rng) rebuilds the
-    world with a new seed (cabinet jitter, ball places). Poses there are in wam/base_link.
+    Calling it with a camera pose (and the hand's inflation) returns (BGR image, depth mm,
+    T_base_camera measured after IK); the pose is in the drawer front frame (frame "front",
+    that of config/views/view_sets.yaml) or in wam/base_link (frame "base"). randomize(rng)
+    rebuilds the world with a new seed (cabinet jitter, ball places). UnreachableError (which
+    the recorder skips) for a pose the arm cannot reach.
     """
 
-    def __init__(self, world_task="drawer", seed=0, params=None):
+    FRAMES = ("front", "base")
+    takes_hand_inflation = True  # the recorder passes each view's inflation
+
+    def __init__(self, world_task="drawer", seed=0, params=None, frame="front"):
         from online_behavior_selection.common.world_description import load_world_params
 
+        if frame not in self.FRAMES:
+            raise ValueError(f"frame must be one of {self.FRAMES}, got {frame!r}")
         self.params = load_world_params() if params is None else params
         self.world_task = world_task
+        self.frame = frame
         self.capture = ViewCapture(World(self.params, world_task, seed=seed))
 
-    def __call__(self, T_base_camera):
-        view = self.capture.capture(T_base_camera)
-        return view.image, view.depth_mm
+    def __call__(self, T_camera, hand_inflation=0.0):
+        T_base_camera = np.asarray(T_camera, float)
+        if self.frame == "front":
+            T_base_camera = self.capture.front_frame_in_base() @ T_base_camera
+        view = self.capture.capture(T_base_camera, hand_inflation)
+        return view.image, view.depth_mm, view.T_base_camera
 
     def randomize(self, rng):
         self.capture.close()  # before the next GL context (see ViewCapture)
@@ -487,22 +252,18 @@ class SimRenderer:
 
 
 def sim_renderer(config=None):
-    """Factory for vision/record.py --renderer: config may name `world_task` (drawer|balls)."""
-    renderer = SimRenderer((config or {}).get("world_task", "drawer"))
+    """Factory for vision/record.py --renderer: config may name `world_task` (drawer|balls; the
+    render mode passes the task's) and `frame` (front|base, default front)."""
+    config = config or {}
+    renderer = SimRenderer(config.get("world_task", "drawer"), frame=config.get("frame", "front"))
     return renderer, renderer.randomize
 
 
 __all__ = [
     "CapturedView",
-    "ConfigError",
-    "TaskViews",
+    "SimRenderer",
     "UnreachableError",
     "ViewCapture",
-    "ViewSet",
-    "load_view_sets",
     "pose_error",
-    "sample_inflations",
-    "sample_poses",
     "sim_renderer",
-    "SimRenderer",
 ]

@@ -16,6 +16,11 @@ class VisionDataError(VisionError):
     """A bag, image, histogram or goal-view file cannot be used."""
 
 
+class UnreachableViewError(VisionError):
+    """A renderer cannot show the requested camera pose (e.g. the simulated arm cannot reach
+    it); the recorder skips the pose and draws the set's next one."""
+
+
 def require(condition: bool, source: str, key: str, value, what: str) -> None:
     """Raise VisionParamError('<source>: <key>=<value>: <what>') unless condition holds."""
     if not condition:

@@ -2,10 +2,10 @@
 
 Modes (first argument):
 
-  render      drive a "camera pose -> image" renderer through the paper's training views
-              (view sets in a YAML file, see training_views.py) and write a labelled bag;
-              `--renderer module:factory` plugs in the simulator, the default is the synthetic
-              drawer scene used by the tests. No ROS runtime needed.
+  render      drive a "camera pose -> image" renderer through one task's view sets (the view-set
+              format of view_sets.py: --view-sets FILE --task NAME, the sets' own seeds) and
+              write a labelled bag; `--renderer module:factory` plugs in the simulator, the
+              default is the synthetic drawer scene used by the tests. No ROS runtime needed.
   live        (real robot) record colour images, the label and the camera pose to a bag while
               the user moves the arm; the label comes from --label or from a std_msgs/String
               topic (--label-topic); an empty label pauses.
@@ -28,76 +28,90 @@ from collections.abc import Callable
 
 import cv2
 import numpy as np
-import yaml
 
+from ..common.config_check import ConfigError
 from .bag_io import DEFAULT_IMAGE_TOPIC, LabelledBagWriter
 from .ball_detector import histogram_from_patches, save_histogram
-from .errors import VisionDataError, VisionError, VisionParamError
+from .errors import UnreachableViewError, VisionDataError, VisionError, VisionParamError
 from .patches import write_png_atomic
-from .training_views import sample_view_poses, validate_view_set
+from .view_sets import (
+    SPLITS,
+    TaskViews,
+    load_task_views,
+    sample_inflations,
+    sample_poses,
+    world_seed,
+)
 
 FRAME_PERIOD_NS = 33_333_333  # 30 Hz, the camera's rate, for bag timestamps of rendered views
+# how many poses of a set may be tried per requested view before the set counts as unreachable
+MAX_TRIES_PER_VIEW = 3
 
 Renderer = Callable[[np.ndarray], np.ndarray]
 
 
 # --- renderer-driven recording (simulator or synthetic) -----------------------------------------
-def load_view_sets(path: str) -> list[dict]:
-    try:
-        with open(path) as f:
-            data = yaml.safe_load(f)
-    except OSError as e:
-        raise VisionDataError(f"{path}: cannot read view sets: {e.strerror}") from None
-    except yaml.YAMLError as e:
-        raise VisionDataError(f"{path}: not YAML: {str(e).splitlines()[0]}") from None
-    view_sets = data.get("view_sets") if isinstance(data, dict) else None
-    if not isinstance(view_sets, list) or not view_sets:
-        raise VisionParamError(f"{path}: view_sets: need a non-empty list")
-    for spec in view_sets:
-        validate_view_set(spec, path)
-    return view_sets
-
-
 def record_rendered_views(
     render: Renderer,
-    view_sets: list[dict],
+    task_views: TaskViews,
     bag_path: str,
-    seed: int = 0,
+    split: str = "train",
     randomize_scene: Callable[[np.random.Generator], None] | None = None,
-    source: str = "view sets",
     progress: bool = False,
+    limit: int = 0,
 ) -> dict:
-    """Render every view of every set and write them to a labelled bag; returns class counts.
+    """Render every view of every set of one task (view_sets.TaskViews) and write them to a
+    labelled bag; returns class counts.
 
-    render(T_base_camera) returns a BGR uint8 image (or a tuple whose first item is one).
-    randomize_scene(rng), if given, is called before each view of a set with
-    `randomize_scene` true (top-down views default to true): new ball places and heights.
+    The poses are the sets' own (sample_poses with the split's seed: train | held_out), `limit`
+    (if > 0) views per set at most. render(T_camera) returns a BGR uint8 image, or a tuple
+    led by one; a tuple's third item, if any, is the camera pose the bag stores (e.g. measured
+    after IK), else the bag stores the pose given. A renderer with `takes_hand_inflation` true
+    is called render(T_camera, inflation) (sample_inflations). One raising
+    UnreachableViewError skips the pose for the set's next (at most MAX_TRIES_PER_VIEW poses
+    per view), as tools/record_sim_views.py does. randomize_scene(rng), if given, is called
+    before the first view of every `views_per_world` block of a set (the simulator's new
+    world), with an rng seeded by view_sets.world_seed.
     """
     from tqdm import tqdm
 
-    for spec in view_sets:
-        validate_view_set(spec, source)
-    rng = np.random.default_rng(seed)
+    sets = list(task_views.view_sets.items())
+    counts = [min(s.split(split)[0], limit) if limit else s.split(split)[0] for _, s in sets]
+    per_world = task_views.views_per_world
+    with_inflation = getattr(render, "takes_hand_inflation", False)
     time_ns = 10**9
-    total = sum(spec["count"] for spec in view_sets)
-    with LabelledBagWriter(bag_path) as writer, tqdm(total=total, disable=not progress) as bar:
-        for spec in view_sets:
-            shuffle = spec.get("randomize_scene", spec["kind"] == "top_down")
-            for T in sample_view_poses(spec, rng, source):
-                if shuffle and randomize_scene is not None:
-                    randomize_scene(rng)
-                image = render(T)
-                if isinstance(image, tuple):
-                    image = image[0]
+    bar = tqdm(total=sum(counts), disable=not progress)
+    with LabelledBagWriter(bag_path) as writer, bar:
+        for (name, s), count in zip(sets, counts, strict=True):
+            seed = s.split(split)[1]
+            poses = sample_poses(s, count * MAX_TRIES_PER_VIEW, seed)
+            inflations = sample_inflations(s, len(poses), seed)
+            done, world = 0, None
+            for T, inflation in zip(poses, inflations, strict=True):
+                if done == count:
+                    break
+                if randomize_scene is not None and world != done // per_world:
+                    world = done // per_world
+                    randomize_scene(np.random.default_rng(world_seed(seed, done, per_world)))
+                try:
+                    out = render(T, float(inflation)) if with_inflation else render(T)
+                except UnreachableViewError:
+                    continue
+                image = out[0] if isinstance(out, tuple) else out
+                pose = out[2] if isinstance(out, tuple) and len(out) > 2 else T
                 if not (isinstance(image, np.ndarray) and image.dtype == np.uint8):
-                    raise VisionDataError(
-                        f"renderer returned no BGR uint8 image for {spec['label']}"
-                    )
-                writer.write_view(time_ns, spec["label"], image, T)
+                    raise VisionDataError(f"renderer returned no BGR uint8 image for {s.label}")
+                writer.write_view(time_ns, s.label, image, pose)
                 time_ns += FRAME_PERIOD_NS
+                done += 1
                 bar.update()
-        counts = dict(writer.counts)
-    return counts
+            if done < count:
+                raise VisionDataError(
+                    f"{task_views.task}.{name}: only {done} of {count} {split} views "
+                    f"renderable in {len(poses)} poses (seed {seed})"
+                )
+        written = dict(writer.counts)
+    return written
 
 
 def synthetic_drawer_renderer(_config: dict | None = None) -> Renderer:
@@ -173,9 +187,11 @@ def _parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="record_views", description=__doc__.split("\n")[0])
     sub = parser.add_subparsers(dest="mode", required=True)
     render = sub.add_parser("render", help="renderer-driven training views -> bag")
-    render.add_argument("--view-sets", required=True, help="YAML with a view_sets list")
+    render.add_argument("--view-sets", required=True, help="view-set file (view_sets.py format)")
+    render.add_argument("--task", required=True, help="the task of the file to render")
     render.add_argument("--bag", required=True)
-    render.add_argument("--seed", type=int, default=0)
+    render.add_argument("--split", choices=SPLITS, default="train", help="which seeds and counts")
+    render.add_argument("--limit", type=int, default=0, help="at most this many views per set")
     render.add_argument(
         "--renderer",
         default="online_behavior_selection.vision.record:synthetic_drawer_renderer",
@@ -227,10 +243,13 @@ def main(argv=None) -> int:
     args = _parser().parse_args(argv)
     try:
         if args.mode == "render":
-            view_sets = load_view_sets(args.view_sets)
-            render, randomize = load_renderer(args.renderer, {"view_sets": args.view_sets})
+            task_views = load_task_views(args.view_sets, args.task)
+            config = {"view_sets": args.view_sets, "task": args.task}
+            render, randomize = load_renderer(
+                args.renderer, config | {"world_task": task_views.world_task}
+            )
             counts = record_rendered_views(
-                render, view_sets, args.bag, args.seed, randomize, args.view_sets, True
+                render, task_views, args.bag, args.split, randomize, True, args.limit
             )
             print(f"wrote {args.bag}: {counts}")
         elif args.mode == "render-patches":
@@ -244,7 +263,7 @@ def main(argv=None) -> int:
             from .record_live import run_live
 
             run_live(args)
-    except VisionError as e:
+    except (VisionError, ConfigError) as e:
         print(f"record_views: {e}", file=sys.stderr)
         return 1
     return 0

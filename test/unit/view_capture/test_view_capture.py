@@ -1,6 +1,7 @@
 """The simulator's view recorder: IK camera placement, rendering, view-set sampling, goal-view
 files (simulation/view_capture.py, tools/record_sim_views.py, config/views/view_sets.yaml)."""
 
+import dataclasses
 import importlib.util
 import math
 import pathlib
@@ -10,17 +11,19 @@ import pytest
 import yaml
 
 from online_behavior_selection.common.config_check import ConfigError
+from online_behavior_selection.common.geometry import look_at
 from online_behavior_selection.common.world_description import load_world_params
 from online_behavior_selection.simulation.view_capture import (
     UnreachableError,
     ViewCapture,
-    load_view_sets,
-    look_at,
     pose_error,
+)
+from online_behavior_selection.simulation.world import World
+from online_behavior_selection.vision.view_sets import (
+    load_view_sets,
     sample_inflations,
     sample_poses,
 )
-from online_behavior_selection.simulation.world import World
 from online_behavior_selection.vision.views import read_goal_view
 
 REPO = pathlib.Path(__file__).resolve().parents[3]
@@ -214,7 +217,8 @@ def test_off_axis_sets_keep_every_view_beyond_their_minimum_angle(view_sets):
         angles.append(math.degrees(math.acos(np.clip(d @ centre / np.linalg.norm(d), -1, 1))))
     assert min(angles) > near.min_off_axis_deg - 12  # 0.04 m jitter at >= 0.16 m: < 14 deg
     assert np.median(angles) > near.min_off_axis_deg
-    assert max(angles) < math.hypot(near.azimuth_deg, near.elevation_deg) + 15
+    corner = math.hypot(max(map(abs, near.azimuth_deg)), max(map(abs, near.elevation_deg)))
+    assert max(angles) < corner + 15
 
 
 def test_bad_class_reference_and_off_axis_minimum_are_refused(tmp_path):
@@ -262,20 +266,40 @@ def test_recorded_bags_are_read_by_the_vision_reader(tmp_path, params, view_sets
         assert not np.array_equal(a.image, b.image)
 
 
-def test_simulator_plugs_into_the_vision_recorder(tmp_path):
+def test_simulator_plugs_into_the_vision_recorder(tmp_path, view_sets, params):
+    """record_views render on the simulator's own view sets: poses in the drawer front frame,
+    the bag holding the pose measured after IK in wam/base_link, a new world every block."""
     from online_behavior_selection.simulation.view_capture import sim_renderer
     from online_behavior_selection.vision.bag_io import read_labelled_images
     from online_behavior_selection.vision.record import record_rendered_views
 
-    render, randomize = sim_renderer({"world_task": "drawer"})
+    task = view_sets["drawer_opening"]
+    render, randomize = sim_renderer({"world_task": task.world_task})
+    worlds = []
+
+    def new_world(rng):
+        worlds.append(rng)
+        randomize(rng)
+
     try:
-        # in wam/base_link: about the pre-grasp view of the nominal cabinet
-        spec = {"label": "pregrasp_view", "kind": "sphere", "count": 3, "radius_m": 0.01}
-        spec.update(eye=[0.83, 0.0, 0.145], target=[1.03, 0.0, 0.145], randomize_scene=True)
+        pregrasp = task.view_sets["pregrasp_view"]
         bag = tmp_path / "views.bag"
-        counts = record_rendered_views(render, [spec], str(bag), 0, randomize)
+        one = dataclasses.replace(task, view_sets={"pregrasp_view": pregrasp}, views_per_world=2)
+        counts = record_rendered_views(render, one, str(bag), "held_out", new_world, limit=3)
+        front = render.capture.front_frame_in_base()  # of the last world: that of the 3rd view
     finally:
         render.capture.close()
     assert counts == {"pregrasp_view": 3}
-    images = [s.image for s in read_labelled_images([str(bag)])]
-    assert len(images) == 3 and all(image.any() for image in images)
+    assert len(worlds) == 2  # views 0-1 in one world, view 2 in the next
+    samples = list(read_labelled_images([str(bag)]))
+    assert len(samples) == 3 and all(s.image.any() for s in samples)
+    from rosbags.highlevel import AnyReader
+
+    from online_behavior_selection.common.geometry import pose_matrix
+
+    with AnyReader([bag]) as reader:
+        conns = [c for c in reader.connections if c.topic == "/vision/camera_pose"]
+        poses = [reader.deserialize(raw, c.msgtype).pose for c, _, raw in reader.messages(conns)]
+    # one of the set's held-out poses (unreachable ones are skipped), measured after IK
+    errors = [pose_error(pose_matrix(poses[2]), front @ T) for T in sample_poses(pregrasp, 9, 112)]
+    assert any(dp < 0.005 and math.degrees(da) < 1.0 for dp, da in errors)

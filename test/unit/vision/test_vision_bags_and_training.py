@@ -12,13 +12,14 @@ import rospy
 import yaml
 from sensor_msgs.msg import CompressedImage, Image
 from std_msgs.msg import String
-from vision_synthetic_views import VIEW_SETS
+from vision_synthetic_views import CLASSES, TASK_VIEWS, VIEW_SETS_FILE
 
-from online_behavior_selection.common.geometry import quaternion_to_matrix
+from online_behavior_selection.common.geometry import pose_matrix
 from online_behavior_selection.vision import patches, record, train
 from online_behavior_selection.vision.bag_io import ReadReport, read_labelled_images
 from online_behavior_selection.vision.classifier import VisionModel
-from online_behavior_selection.vision.errors import VisionDataError
+from online_behavior_selection.vision.errors import UnreachableViewError, VisionDataError
+from online_behavior_selection.vision.view_sets import parse_view_sets, sample_poses
 
 TOPIC, LABELS = "/camera/color/image_raw", "/vision/label"
 
@@ -76,15 +77,14 @@ def test_unreadable_bag_and_missing_topic_are_named(tmp_path):
 
 @pytest.fixture(scope="module")
 def recorded_bags(tmp_path_factory):
-    """Two bags from the renderer-driven recorder (poses and noise from different seeds)."""
+    """Two bags from the renderer-driven recorder (the sets' training and held-out seeds)."""
     directory = tmp_path_factory.mktemp("bags")
-    view_sets = [dict(spec, count=12) for spec in VIEW_SETS]
     render = record.synthetic_drawer_renderer()
     paths = []
-    for seed in (1, 2):
+    for seed, split in ((1, "train"), (2, "held_out")):
         path = str(directory / f"drawer_{seed}.bag")
-        counts = record.record_rendered_views(render, view_sets, path, seed=seed)
-        assert counts == {spec["label"]: 12 for spec in VIEW_SETS}
+        counts = record.record_rendered_views(render, TASK_VIEWS, path, split, limit=12)
+        assert counts == {label: 12 for label in CLASSES}
         paths.append(path)
     params = directory / "descriptor.yaml"
     params.write_text(yaml.safe_dump({"vocabulary_size": 60, "image_scale": 0.5}))
@@ -102,9 +102,9 @@ def test_train_vision_cli_end_to_end(recorded_bags, capsys):
     assert "class balance" in printed and "cross-validated accuracy (3 folds)" in printed
     assert "images read: 72, unlabelled: 0" in printed
     model = VisionModel.load(out)
-    assert sorted(model.classes) == sorted(s["label"] for s in VIEW_SETS)
+    assert sorted(model.classes) == CLASSES
     assert model.metadata["bags"] == [os.path.basename(b) for b in bags]
-    assert model.metadata["class_counts"] == {s["label"]: 24 for s in VIEW_SETS}
+    assert model.metadata["class_counts"] == {label: 24 for label in CLASSES}
     assert model.metadata["cv_accuracy"] >= 0.9
     png = cv2.imread(str(directory / "drawer_model.confusion.png"))
     assert png is not None and png.shape[0] > 100
@@ -153,38 +153,86 @@ def test_histogram_mode_builds_the_detector_file_from_patch_pngs(tmp_path):
 
 
 def test_renderer_hooks_poses_and_scene_randomisation(tmp_path):
-    """The simulator plugs in as render(T) -> image (or a tuple led by it) plus
-    randomize_scene(rng) before each top-down view; the bag holds the poses it was given."""
+    """The simulator plugs in as render(T) -> image (or a tuple led by it, its third item the
+    pose to store) plus randomize_scene(rng) before each views_per_world block of a set (the
+    simulator's new world); the bag holds the poses it was given, or the renderer's."""
     seen, shuffles = [], []
 
     def render(T):
         seen.append(T)
         return np.full((48, 64, 3), len(seen) % 256, np.uint8), np.zeros((48, 64), np.uint16)
 
-    view_sets = [
-        {"label": "top_down", "kind": "top_down", "count": 3, "centre": [0.8, 0.0, 0.2]}
-        | {"height_m": [0.2, 0.3], "half_extent_m": [0.05, 0.05]},
-        {"label": "view_front", "kind": "sphere", "count": 2, "eye": [0.3, 0.0, 0.6]}
-        | {"target": [0.8, 0.0, 0.3], "radius_m": 0.02},
-    ]
+    seeds = {"held_out_count": 1, "held_out_seed": 99}
+    top_down = {"kind": "range", "eye": [0.8, 0.0, 0.5], "target": [0.8, 0.0, 0.2]}
+    top_down |= {"up": [-1, 0, 0], "distance": [0.2, 0.3], "azimuth_deg": 0}
+    top_down |= {"elevation_deg": 0, "translate": [0.05, 0.05, 0], "count": 3, "seed": 1}
+    front = {"kind": "sphere", "eye": [0.3, 0.0, 0.6], "target": [0.8, 0.0, 0.3]}
+    front |= {"radius": 0.02, "count": 2, "seed": 2}
+    sets = {"top_down": top_down | seeds, "view_front": front | seeds}
+    data = {"ball_grasping": {"views_per_world": 2, "goal_views": {}, "classes": sets}}
+    task = parse_view_sets({"tasks": data}, "hooks.yaml")["ball_grasping"]
     bag = str(tmp_path / "hooks.bag")
-    counts = record.record_rendered_views(render, view_sets, bag, 5, shuffles.append)
+    counts = record.record_rendered_views(render, task, bag, "train", shuffles.append)
     assert counts == {"top_down": 3, "view_front": 2}
-    assert len(shuffles) == 3  # only before the top-down views
+    assert len(shuffles) == 3  # views 0-1 and 2 of top_down, 0-1 of view_front
+    again = []
+    record.record_rendered_views(render, task, str(tmp_path / "again.bag"), "train", again.append)
+    assert [r.random() for r in shuffles] == [r.random() for r in again]  # seeded worlds
     samples = list(read_labelled_images([bag]))
     assert [s.label for s in samples] == ["top_down"] * 3 + ["view_front"] * 2
     assert [int(s.image[0, 0, 0]) for s in samples] == [1, 2, 3, 4, 5]
-    from rosbags.highlevel import AnyReader
-
-    with AnyReader([pathlib.Path(bag)]) as reader:
-        conns = [c for c in reader.connections if c.topic == "/vision/camera_pose"]
-        poses = [reader.deserialize(raw, c.msgtype).pose for c, _, raw in reader.messages(conns)]
-    for pose, T in zip(poses, seen, strict=True):
-        np.testing.assert_allclose([pose.position.x, pose.position.y, pose.position.z], T[:3, 3])
-        q = pose.orientation
-        R = quaternion_to_matrix(q.x, q.y, q.z, q.w)
-        np.testing.assert_allclose(R, T[:3, :3], atol=1e-9)
+    for T, expected in zip(seen, sample_poses(task.view_sets["top_down"], 3, 1), strict=False):
+        assert np.array_equal(T, expected)  # the set's own seed
+    for pose, T in zip(bag_poses(bag), seen[:5], strict=True):
+        np.testing.assert_allclose(pose[:3, 3], T[:3, 3])
+        np.testing.assert_allclose(pose[:3, :3], T[:3, :3], atol=1e-9)
+    # a renderer giving the pose it reached (e.g. after IK): the bag stores that one
+    moved = np.eye(4)
+    moved[:3, 3] = [0.1, 0.2, 0.3]
+    path = str(tmp_path / "measured.bag")
+    record.record_rendered_views(lambda T: (np.zeros((8, 8, 3), np.uint8), None, moved), task, path)
+    assert all(np.allclose(p, moved) for p in bag_poses(path))
     with pytest.raises(VisionDataError, match="no BGR uint8 image for top_down"):
-        record.record_rendered_views(lambda T: None, view_sets, str(tmp_path / "bad.bag"))
+        record.record_rendered_views(lambda T: None, task, str(tmp_path / "bad.bag"))
     assert not os.path.exists(tmp_path / "bad.bag")
     assert not os.path.exists(tmp_path / "bad.bag.partial")
+
+
+def test_unreachable_views_are_skipped_and_too_many_stop_the_recording(tmp_path):
+    calls = []
+
+    def render(T):
+        calls.append(T)
+        if len(calls) % 2:  # every other pose cannot be shown
+            raise UnreachableViewError("not reachable")
+        return np.zeros((8, 8, 3), np.uint8)
+
+    counts = record.record_rendered_views(render, TASK_VIEWS, str(tmp_path / "a.bag"), limit=2)
+    assert counts == {label: 2 for label in CLASSES} and len(calls) == 12
+
+    def never(T):
+        raise UnreachableViewError("not reachable")
+
+    with pytest.raises(VisionDataError, match=r"drawer_far: only 0 of 2 train views renderable"):
+        record.record_rendered_views(never, TASK_VIEWS, str(tmp_path / "b.bag"), limit=2)
+
+
+def test_render_mode_reads_the_view_set_file_and_task(tmp_path, capsys):
+    bag = str(tmp_path / "cli.bag")
+    views = str(VIEW_SETS_FILE)
+    argv = ["render", "--view-sets", views, "--task", "drawer_opening", "--bag", bag]
+    assert record.main([*argv, "--limit", "2", "--split", "held_out"]) == 0
+    assert "{'drawer_far': 2, 'pregrasp_view': 2, 'front_plate_view': 2}" in capsys.readouterr().out
+    assert record.main([*argv[:4], "ball_grasping", "--bag", bag]) == 1
+    err = capsys.readouterr().err.strip()
+    assert err.startswith("record_views: ") and "key 'tasks.ball_grasping' is missing" in err
+    assert "\n" not in err
+
+
+def bag_poses(path):
+    from rosbags.highlevel import AnyReader
+
+    with AnyReader([pathlib.Path(path)]) as reader:
+        conns = [c for c in reader.connections if c.topic == "/vision/camera_pose"]
+        poses = [reader.deserialize(raw, c.msgtype).pose for c, _, raw in reader.messages(conns)]
+    return [pose_matrix(p) for p in poses]

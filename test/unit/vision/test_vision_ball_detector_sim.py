@@ -9,18 +9,14 @@ import pytest
 import yaml
 
 from online_behavior_selection.common.world_description import load_world_params
-from online_behavior_selection.simulation.view_capture import (
-    UnreachableError,
-    ViewCapture,
-    load_view_sets,
-    sample_poses,
-)
+from online_behavior_selection.simulation.view_capture import UnreachableError, ViewCapture
 from online_behavior_selection.simulation.world import World
 from online_behavior_selection.vision.ball_detector import (
     BallDetector,
     BallDetectorParams,
     load_histogram,
 )
+from online_behavior_selection.vision.view_sets import load_view_sets, sample_poses
 
 REPO = pathlib.Path(__file__).resolve().parents[3]
 WORLDS, VIEWS_PER_WORLD = 30, 2
