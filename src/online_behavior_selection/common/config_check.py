@@ -31,7 +31,10 @@ def load_yaml(path):
 
 
 class Checker:
-    """Typed, range-checked access to a nested mapping; every error names file, key and value."""
+    """Typed, range-checked access to a nested mapping; every error names file, key and value.
+    Errors are of type `error` (a ConfigError subclass in subclasses of the checker)."""
+
+    error = ConfigError
 
     def __init__(self, source, data, prefix=""):
         self.source = source
@@ -43,11 +46,11 @@ class Checker:
         return f"{self.prefix}{key}"
 
     def fail(self, key, value, why):
-        raise ConfigError(f"{self.source}: key '{self._key(key)}' = {value!r}: {why}")
+        raise self.error(f"{self.source}: key '{self._key(key)}' = {value!r}: {why}")
 
     def _get(self, key):
         if key not in self.data:
-            raise ConfigError(f"{self.source}: key '{self._key(key)}' is missing")
+            raise self.error(f"{self.source}: key '{self._key(key)}' is missing")
         self.used.add(key)
         return self.data[key]
 
@@ -55,7 +58,7 @@ class Checker:
         value = self._get(key)
         if not isinstance(value, dict):
             self.fail(key, value, "must be a mapping")
-        return Checker(self.source, value, f"{self._key(key)}.")
+        return type(self)(self.source, value, f"{self._key(key)}.")
 
     def number(self, key, lo=-math.inf, hi=math.inf, integer=False):
         value = self._get(key)

@@ -6,13 +6,14 @@ from __future__ import annotations
 
 import datetime
 import json
+import math
 from dataclasses import asdict, dataclass
 
 import cv2
 import numpy as np
 
 from ..common.atomic_write import atomic_output
-from .errors import VisionDataError, require
+from .errors import VisionChecker, VisionDataError
 
 HISTOGRAM_FORMAT_VERSION = 1
 HUE_RANGE = (0, 180)  # OpenCV 8-bit hue
@@ -40,52 +41,39 @@ class BallDetectorParams:
 
     @classmethod
     def from_dict(cls, values: dict, source: str) -> BallDetectorParams:
-        known = set(asdict(cls()))
-        for key in values:
-            require(key in known, source, key, values[key], f"unknown key (known: {sorted(known)})")
-        values = dict(values)
-        if "radius_ratio_range" in values:
-            rr = values["radius_ratio_range"]
-            require(
-                isinstance(rr, list | tuple) and len(rr) == 2,
-                source,
-                "radius_ratio_range",
-                rr,
-                "need [low, high]",
-            )
-            values["radius_ratio_range"] = (float(rr[0]), float(rr[1]))
-        params = cls(**values)
-        params.validate(source)
-        return params
+        """Parameters from a mapping (defaults for absent keys); VisionParamError names the
+        source, the key and the value of a bad or unknown one."""
+        c = VisionChecker(source, values)
+        defaults = asdict(cls())
 
-    def validate(self, source: str) -> None:
-        def check(key, ok, what):
-            require(ok, source, key, getattr(self, key), what)
+        def number(key, lo=-math.inf, hi=math.inf, integer=False, above=None):
+            if key not in values:
+                return defaults[key]
+            v = c.number(key, lo, hi, integer)
+            if above is not None and v <= above:
+                c.fail(key, values[key], f"must be > {above}")
+            return v
 
-        def is_num(v):
-            return isinstance(v, int | float) and not isinstance(v, bool)
-
-        t = self.backprojection_threshold
-        check("backprojection_threshold", isinstance(t, int) and 1 <= t <= 254, "need 1..254")
-        st = self.seed_threshold
-        check("seed_threshold", isinstance(st, int) and t <= st <= 254, "need threshold..254")
+        out = {"backprojection_threshold": number("backprojection_threshold", 1, 254, True)}
+        out["seed_threshold"] = number("seed_threshold", out["backprojection_threshold"], 254, True)
         for key in ("smoothing_px", "erode_iterations", "dilate_iterations"):
-            v = getattr(self, key)
-            check(key, isinstance(v, int) and 0 <= v <= 50, "need an integer 0..50")
-        check("kernel_px", isinstance(self.kernel_px, int) and self.kernel_px >= 1, "need >= 1")
-        check("min_radius_px", is_num(self.min_radius_px) and self.min_radius_px > 0, "need > 0")
-        check(
-            "max_radius_px",
-            is_num(self.max_radius_px) and self.max_radius_px > self.min_radius_px,
-            "need > min_radius_px",
-        )
-        check("min_fill", is_num(self.min_fill) and 0 < self.min_fill <= 1, "need 0 < x <= 1")
-        check("ball_radius_m", is_num(self.ball_radius_m) and self.ball_radius_m > 0, "need > 0")
-        lo, hi = self.radius_ratio_range
-        check("radius_ratio_range", 0 < lo < 1 < hi, "need 0 < low < 1 < high")
+            out[key] = number(key, 0, 50, True)
+        out["kernel_px"] = number("kernel_px", 1, integer=True)
+        out["min_radius_px"] = number("min_radius_px", above=0.0)
+        out["max_radius_px"] = number("max_radius_px", above=out["min_radius_px"])
+        out["min_fill"] = number("min_fill", 0.0, 1.0, above=0.0)
+        out["ball_radius_m"] = number("ball_radius_m", above=0.0)
+        if "radius_ratio_range" in values:
+            lo, hi = c.vector("radius_ratio_range", 2)
+            if not 0 < lo < 1 < hi:
+                c.fail(
+                    "radius_ratio_range", values["radius_ratio_range"], "need 0 < low < 1 < high"
+                )
+            out["radius_ratio_range"] = (lo, hi)
         for key in ("min_saturation", "min_value"):
-            v = getattr(self, key)
-            check(key, isinstance(v, int) and 0 <= v <= 255, "need 0..255")
+            out[key] = number(key, 0, 255, True)
+        c.finish()
+        return cls(**out)
 
 
 @dataclass

@@ -3,13 +3,14 @@ vocabulary, and an L1-normalised histogram of visual words (Yang et al. 2008, as
 
 from __future__ import annotations
 
+import math
 from dataclasses import asdict, dataclass
 
 import cv2
 import numpy as np
 from sklearn.cluster import MiniBatchKMeans
 
-from .errors import require
+from .errors import VisionChecker
 
 SIFT_DESCRIPTOR_SIZE = 128
 
@@ -27,30 +28,18 @@ class DescriptorParams:
 
     @classmethod
     def from_dict(cls, values: dict, source: str) -> DescriptorParams:
-        known = set(asdict(cls()))
-        for key in values:
-            require(key in known, source, key, values[key], f"unknown key (known: {sorted(known)})")
-        params = cls(**{k: values[k] for k in values})
-        params.validate(source)
-        return params
-
-    def validate(self, source: str) -> None:
-        s = self.image_scale
-        require(
-            isinstance(s, int | float) and 0.05 <= s <= 1.0,
-            source,
-            "image_scale",
-            s,
-            "need 0.05..1",
-        )
-        for key in ("max_keypoints", "vocabulary_size"):
-            v = getattr(self, key)
-            require(isinstance(v, int) and v >= 2, source, key, v, "need an integer >= 2")
-        v = self.min_keypoints
-        require(isinstance(v, int) and v >= 1, source, "min_keypoints", v, "need an integer >= 1")
-        for key in ("expected_width", "expected_height"):
-            v = getattr(self, key)
-            require(isinstance(v, int) and v >= 0, source, key, v, "need an integer >= 0")
+        """Parameters from a mapping (defaults for absent keys); VisionParamError names the
+        source, the key and the value of a bad or unknown one."""
+        c = VisionChecker(source, values)
+        out = asdict(cls())
+        limits = {"image_scale": (0.05, 1.0, False), "max_keypoints": (2, math.inf, True)}
+        limits |= {"vocabulary_size": (2, math.inf, True), "min_keypoints": (1, math.inf, True)}
+        limits |= {"expected_width": (0, math.inf, True), "expected_height": (0, math.inf, True)}
+        for key, (lo, hi, integer) in limits.items():
+            if key in values:
+                out[key] = c.number(key, lo, hi, integer)
+        c.finish()
+        return cls(**out)
 
 
 def image_rejection(image, params: DescriptorParams) -> str | None:

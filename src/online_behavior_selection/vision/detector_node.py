@@ -24,7 +24,7 @@ from dataclasses import asdict, dataclass
 import numpy as np
 
 from .ball_detector import BallDetector, BallDetectorParams, load_histogram
-from .errors import VisionError, require
+from .errors import VisionChecker, VisionError
 
 # Lockstep publishes synchronously (queue_size=None) on purpose; rospy warns about it.
 warnings.filterwarnings("ignore", message="The publisher should be created with an explicit")
@@ -43,24 +43,24 @@ class NodeConfig:
 
 def parse_config(private: dict, source: str = "~") -> NodeConfig:
     """All private parameters, validated in one place (pure, testable without ROS)."""
-    detector_keys = set(asdict(BallDetectorParams()))
-    for key, value in private.items():
-        require(key in NODE_KEYS or key in detector_keys, source, key, value, "unknown parameter")
-    values = {k: private.get(k, d) for k, d in NODE_KEYS.items()}
-    require(
-        isinstance(values["histogram_file"], str) and values["histogram_file"] != "",
-        source,
-        "histogram_file",
-        values["histogram_file"],
-        "need the path of a ball histogram (.npz)",
-    )
+    c = VisionChecker(source, private)
+    values = dict(NODE_KEYS)
+    path = private.get("histogram_file", "")
+    if not isinstance(path, str) or path == "":
+        c.fail("histogram_file", path, "need the path of a ball histogram (.npz)")
+    values["histogram_file"] = path
+    c.used.add("histogram_file")
     for key in ("use_depth", "lockstep"):
-        require(isinstance(values[key], bool), source, key, values[key], "need true/false")
-    slop = values["sync_slop_s"]
-    require(isinstance(slop, int | float) and 0 < slop < 1, source, "sync_slop_s", slop, "0..1 s")
-    detector = BallDetectorParams.from_dict(
-        {k: v for k, v in private.items() if k in detector_keys}, source
-    )
+        if key in private:
+            values[key] = c.flag(key)
+    if "sync_slop_s" in private:
+        values["sync_slop_s"] = slop = c.number("sync_slop_s", 0.0, 1.0)
+        if not 0 < slop < 1:
+            c.fail("sync_slop_s", private["sync_slop_s"], "must be in (0, 1) s")
+    detector_keys = set(asdict(BallDetectorParams())) & set(private)
+    c.used |= detector_keys
+    c.finish()  # unknown parameters
+    detector = BallDetectorParams.from_dict({k: private[k] for k in detector_keys}, source)
     return NodeConfig(detector=detector, **values)
 
 

@@ -1,6 +1,6 @@
 """Errors of the vision package; each message is one line naming the file, key, topic or class."""
 
-from ..common.config_check import ConfigError
+from ..common.config_check import Checker, ConfigError
 
 
 class VisionError(Exception):
@@ -21,7 +21,8 @@ class UnreachableViewError(VisionError):
     it); the recorder skips the pose and draws the set's next one."""
 
 
-def require(condition: bool, source: str, key: str, value, what: str) -> None:
-    """Raise VisionParamError('<source>: <key>=<value>: <what>') unless condition holds."""
-    if not condition:
-        raise VisionParamError(f"{source}: {key}={value!r}: {what}")
+class VisionChecker(Checker):
+    """common.config_check's Checker raising VisionParamError: one line naming the file (or
+    node), the key and the value."""
+
+    error = VisionParamError

@@ -41,5 +41,5 @@ def test_the_robot_side_and_vision_files_raise_the_same_type(tmp_path):
     path.write_text("max_joint_velocity: 1.0\n")
     with pytest.raises(ConfigError, match=r"safety.yaml: key 'workspace' is missing"):
         load_envelope(path)
-    with pytest.raises(ConfigError, match=r"^ball.yaml: min_fill=2\.0"):
+    with pytest.raises(ConfigError, match=r"^ball.yaml: key 'min_fill' = 2\.0"):
         BallDetectorParams.from_dict({"min_fill": 2.0}, "ball.yaml")

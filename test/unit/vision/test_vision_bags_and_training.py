@@ -128,7 +128,7 @@ def test_train_vision_errors_are_one_line(recorded_bags, capsys, tmp_path):
     bad_params = tmp_path / "bad.yaml"
     bad_params.write_text("image_scale: 3.0\n")
     assert train.main(["--bags", bags[0], "--out", out, "--params", str(bad_params)]) == 1
-    assert "bad.yaml: image_scale=3.0" in capsys.readouterr().err
+    assert "bad.yaml: key 'image_scale' = 3.0: must be in" in capsys.readouterr().err
     assert not os.path.exists(out)
 
 

@@ -139,11 +139,13 @@ def test_histogram_file_round_trip_and_refusals(tmp_path):
 
 
 def test_bad_parameters_name_the_source_key_and_value():
-    with pytest.raises(VisionParamError, match=r"ball.yaml: min_fill=2\.0"):
+    with pytest.raises(VisionParamError, match=r"^ball.yaml: key 'min_fill' = 2\.0: must be in"):
         BallDetectorParams.from_dict({"min_fill": 2.0}, "ball.yaml")
-    with pytest.raises(VisionParamError, match=r"ball.yaml: colour=1: unknown key"):
+    with pytest.raises(VisionParamError, match=r"^ball.yaml: key 'colour' = 1: unknown key"):
         BallDetectorParams.from_dict({"colour": 1}, "ball.yaml")
-    with pytest.raises(VisionParamError, match="seed_threshold"):
+    with pytest.raises(
+        VisionParamError, match=r"key 'seed_threshold' = 10: must be in \[90, 254\]"
+    ):
         BallDetectorParams.from_dict({"seed_threshold": 10}, "ball.yaml")
 
 

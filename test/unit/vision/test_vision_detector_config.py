@@ -16,11 +16,12 @@ def test_defaults_and_detector_keys_are_parsed():
 @pytest.mark.parametrize(
     "private, message",
     [
-        ({}, r"/ball_detector: histogram_file='': need the path"),
-        ({"histogram_file": "h.npz", "use_depth": "yes"}, r"use_depth='yes': need true/false"),
-        ({"histogram_file": "h.npz", "sync_slop_s": 5}, r"sync_slop_s=5"),
-        ({"histogram_file": "h.npz", "threshold": 3}, r"threshold=3: unknown parameter"),
-        ({"histogram_file": "h.npz", "kernel_px": 0}, r"kernel_px=0: need >= 1"),
+        ({}, r"^/ball_detector: key 'histogram_file' = '': need the path"),
+        ({"histogram_file": "h.npz", "use_depth": "yes"}, r"'use_depth' = 'yes': must be true or"),
+        ({"histogram_file": "h.npz", "sync_slop_s": 5}, r"'sync_slop_s' = 5: must be in"),
+        ({"histogram_file": "h.npz", "sync_slop_s": 0}, r"'sync_slop_s' = 0: must be in \(0, 1\)"),
+        ({"histogram_file": "h.npz", "threshold": 3}, r"'threshold' = 3: unknown key"),
+        ({"histogram_file": "h.npz", "kernel_px": 0}, r"'kernel_px' = 0: must be in \[1, inf\]"),
     ],
 )
 def test_bad_parameters_stop_with_one_line(private, message):
