@@ -41,15 +41,19 @@ class Checker:
 
     The value-level checks (`check_*`, `mapping`) also serve files whose structure is not a
     mapping all the way down (a task file's list of states): they take the key and the value.
-    `error` is the ConfigError subclass raised, so a file's reader may name its own kind.
+    Errors are of type `error`, a ConfigError subclass, so a file's reader may name its own
+    kind: given to the constructor, or a subclass's class attribute.
     """
 
-    def __init__(self, source, data, prefix="", error=ConfigError):
+    error = ConfigError
+
+    def __init__(self, source, data, prefix="", error=None):
         self.source = str(source)
         self.data = data
         self.prefix = prefix
         self.used = set()
-        self.error = error
+        if error is not None:
+            self.error = error
 
     def _key(self, key):
         return f"{self.prefix}{key}"
@@ -70,7 +74,7 @@ class Checker:
         value = self._get(key)
         if not isinstance(value, dict):
             self.fail(key, value, "must be a mapping")
-        return Checker(self.source, value, f"{self._key(key)}.", self.error)
+        return type(self)(self.source, value, f"{self._key(key)}.", self.error)
 
     # --- value-level checks: key names the value in the error, value is checked as given
     def check_number(self, key, value, lo=-math.inf, hi=math.inf, integer=False):

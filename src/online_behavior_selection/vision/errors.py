@@ -1,6 +1,6 @@
 """Errors of the vision package; each message is one line naming the file, key, topic or class."""
 
-from ..common.config_check import ConfigError
+from ..common.config_check import Checker, ConfigError
 
 
 class VisionError(Exception):
@@ -16,7 +16,13 @@ class VisionDataError(VisionError):
     """A bag, image, histogram or goal-view file cannot be used."""
 
 
-def require(condition: bool, source: str, key: str, value, what: str) -> None:
-    """Raise VisionParamError('<source>: <key>=<value>: <what>') unless condition holds."""
-    if not condition:
-        raise VisionParamError(f"{source}: {key}={value!r}: {what}")
+class UnreachableViewError(VisionError):
+    """A renderer cannot show the requested camera pose (e.g. the simulated arm cannot reach
+    it); the recorder skips the pose and draws the set's next one."""
+
+
+class VisionChecker(Checker):
+    """common.config_check's Checker raising VisionParamError: one line naming the file (or
+    node), the key and the value."""
+
+    error = VisionParamError
