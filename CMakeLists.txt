@@ -36,6 +36,18 @@ find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs features2d calib3
 find_package(VISP REQUIRED COMPONENTS visp_core visp_vs visp_visual_features)
 find_package(wam_msgs QUIET)
 
+# The controller's parameters, declared once (cfg/controller_parameters.yaml): the header with
+# their built-in defaults, the list the nodelet reads and the range checks.
+set(OBS_GENERATED_INCLUDE ${CMAKE_CURRENT_BINARY_DIR}/generated/include)
+set(OBS_PARAMETER_TABLE
+  ${OBS_GENERATED_INCLUDE}/${PROJECT_NAME}/controllers/controller_parameter_table.h)
+add_custom_command(OUTPUT ${OBS_PARAMETER_TABLE}
+  COMMAND ${PYTHON_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/tools/controller_parameters.py
+    header ${OBS_PARAMETER_TABLE}
+  DEPENDS cfg/controller_parameters.yaml tools/controller_parameters.py
+  COMMENT "Generating the controller's parameter table from cfg/controller_parameters.yaml")
+add_custom_target(obs_controller_parameter_table DEPENDS ${OBS_PARAMETER_TABLE})
+
 # Pure core: Eigen, KDL (+ kdl_parser/urdfdom to read the URDF), ViSP, OpenCV; no roscpp.
 add_library(obs_controllers_core
   src/controllers/kinematics.cpp src/controllers/safety.cpp src/controllers/types.cpp
@@ -45,7 +57,8 @@ add_library(obs_controllers_core
   src/controllers/motion_common.cpp src/controllers/impedance_controller.cpp
   src/controllers/ball_servo_controller.cpp src/controllers/ibvs_controller.cpp
   src/controllers/controller_core.cpp)
-target_include_directories(obs_controllers_core PUBLIC include)
+target_include_directories(obs_controllers_core PUBLIC include ${OBS_GENERATED_INCLUDE})
+add_dependencies(obs_controllers_core obs_controller_parameter_table)
 target_include_directories(obs_controllers_core SYSTEM PUBLIC
   ${EIGEN3_INCLUDE_DIR} ${orocos_kdl_INCLUDE_DIRS} ${kdl_parser_INCLUDE_DIRS}
   ${urdfdom_INCLUDE_DIRS} ${OpenCV_INCLUDE_DIRS} ${VISP_INCLUDE_DIRS})
@@ -90,6 +103,7 @@ install(TARGETS controller_node bench_controller
   RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 install(DIRECTORY include/${PROJECT_NAME}/controllers
   DESTINATION ${CATKIN_PACKAGE_INCLUDE_DESTINATION})
+install(FILES ${OBS_PARAMETER_TABLE} DESTINATION ${CATKIN_PACKAGE_INCLUDE_DESTINATION}/controllers)
 install(FILES nodelet_plugins.xml DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
 
 if(CATKIN_ENABLE_TESTING)

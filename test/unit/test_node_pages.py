@@ -2,7 +2,8 @@
 it subscribes to and publishes, the services it offers and calls, the parameters it reads and
 those it sets; and where the code gives them, the parameters' defaults and the message and
 service types are the page's. Static: the Python sources are parsed (ast), the C++ sources are
-matched with patterns of the roscpp calls the nodelet uses; nothing is imported or run.
+matched with patterns of the roscpp calls the nodelet uses, and the controller's parameters come
+from their declaration (cfg/controller_parameters.yaml); nothing else is imported or run.
 
 A page entry is a list item `- `name` (type) — meaning` under its section; parameters carry
 their default in the parentheses. Names are written as the code writes them (relative, private
@@ -12,8 +13,10 @@ their default in the parentheses. Names are written as the code writes them (rel
 from __future__ import annotations
 
 import ast
+import importlib.util
 import pathlib
 import re
+import sys
 from dataclasses import dataclass, field
 
 import pytest
@@ -49,6 +52,9 @@ class Node:
     # on the page, or None when the expression is a helper's own argument (its callers'
     # literals are the names)}.
     runtime: dict = field(default_factory=dict)
+    # The C++ nodelet reads its private parameters from a declaration (every entry the reader
+    # takes: `forEach...Parameter`), not from literal calls: the declared keys and defaults.
+    declared: bool = False
 
 
 NODES = {
@@ -140,6 +146,7 @@ NODES = {
             "src/controllers/ros/controller_nodelet.cpp",
             "src/controllers/ros/controller_node.cpp",
         ],
+        declared=True,  # cfg/controller_parameters.yaml
         runtime={
             ("parameters", "key"): None,  # inside ParamReader, whose callers name the keys
             ("parameters", "config_.robot_description"): "robot_description",
@@ -326,72 +333,31 @@ PRIVATE_HANDLES = ("pnh", "getPrivateNodeHandle()")
 PUBLIC_HANDLES = ("nh", "getNodeHandle()", "")
 
 
-CPP_HEADERS = REPO / "include" / "online_behavior_selection" / "controllers"
-
-
-def _cpp_structs(text: str) -> dict:
-    """{struct: ({member: initializer text or "" when default-constructed}, {member: type})}."""
-    structs = {}
-    for name, body in re.findall(r"\bstruct\s+(\w+)\s*(?::[^{]*)?\{(.*?)\n\};", text, re.S):
-        values, types = {}, {}
-        for statement in body.split(";"):
-            statement = " ".join(statement.split())
-            m = re.fullmatch(r"(?:[\w:]+::)?([\w<>:, ]+?)\s+(\w+)(?:\s*=\s*(.+))?", statement)
-            if m and "(" not in m.group(1):
-                types[m.group(2)] = m.group(1).split("::")[-1]
-                values[m.group(2)] = m.group(3) or ""
-        structs[name] = (values, types)
-    return structs
-
-
-def _cpp_value(text: str, member_type: str):
-    """A C++ default initializer as a Python value (a number, string, bool or list)."""
-    inf = "-std::numeric_limits<double>::infinity()"
-    text = text.replace(inf, "-inf").replace(inf[1:], "inf")
-    constant = re.fullmatch(r"[\w:]*Vector(\d)d::Constant\((.+)\)", text)
-    if constant:
-        return [float(constant.group(2))] * int(constant.group(1))
-    if text.startswith(("{", "(")):
-        return [float(x) for x in re.findall(r"-?\d+(?:\.\d+)?(?:e-?\d+)?", text.split("<<")[-1])]
-    if text == "":
-        return "" if "string" in member_type else [] if "vector" in member_type else ABSENT
-    if text in ("true", "false"):
-        return text == "true"
-    if text.startswith('"'):
-        return text.strip('"')
-    return float(text)
+def declared_parameters() -> list:
+    """The controller's parameter declaration, as tools/controller_parameters.py reads it."""
+    spec = importlib.util.spec_from_file_location(
+        "controller_parameters", REPO / "tools" / "controller_parameters.py"
+    )
+    module = importlib.util.module_from_spec(spec)
+    sys.modules[spec.name] = module  # its dataclasses look their module up
+    spec.loader.exec_module(module)
+    return module.parameters()
 
 
 def cpp_uses(node: Node, defaults: dict | None = None):
     defaults = {} if defaults is None else defaults
     uses = {k: set() for k in KINDS}
     runtime = set()
-    headers = "".join(_cpp_source(h) for h in sorted(CPP_HEADERS.glob("*.h")))
+    if node.declared:
+        for p in declared_parameters():
+            if p.read:
+                uses["parameters"].add("~" + p.key)
+                defaults["~" + p.key] = p.default
     for path in node.cpp:
         text = _cpp_source(path)
-        structs = _cpp_structs(headers + text)
-        # The parameter defaults: p.get("key", &c.a.b) reads into member b of c.a, whose
-        # initializer is the default. The roots are the reading function's locals (NodeConfig
-        # c, and the CoreParams& k = c.core).
-        functions = re.findall(r"^\S[^\n]*\{\n(.*?)^\}", text, re.S | re.M)
-        reading = "".join(f for f in functions if re.search(r"\bParamReader\s+\w+\s*\(", f))
-        roots = {v: t for t, v in re.findall(r"\b(?:\w+::)?([A-Z]\w*)&?\s+(\w+)\s*[;=]", reading)}
         readers = dict(re.findall(r"\bParamReader\s+(\w+)\s*\(\s*(\w+)\s*\)", text))
-        reads = (
-            rf'\b(?:{"|".join(readers) or "$^"})\.get(?:Vector)?\s*\(\s*"([^"]+)"\s*,\s*&([\w.]+)'
-        )
-        for key, target in re.findall(reads, reading):
-            root, *members = target.split(".")
-            struct = roots.get(root)
-            assert struct in structs, f"{path}: {key} is read into {target}, of no known struct"
-            for member in members[:-1]:
-                struct = structs[struct][1][member]
-            values, types = structs[struct]
-            defaults["~" + key] = _cpp_value(values[members[-1]], types[members[-1]])
-        # ParamReader p(pnh): p.get("key", ...) / p.getVector("key", ...) read ~key
-        patterns = CPP_CALLS + [
-            (rf"\b({r})\.get(?:Vector)?\s*\(\s*([^,)]+)", "parameters") for r in readers
-        ]
+        # ParamReader p(pnh): p.get("key", ...) reads ~key
+        patterns = CPP_CALLS + [(rf"\b({r})\.get\s*\(\s*([^,)]+)", "parameters") for r in readers]
         for pattern, kind in patterns:
             for handle, arg in re.findall(pattern, text):
                 arg = arg.strip()
@@ -473,6 +439,8 @@ def test_runtime_names_are_the_code_defaults():
     for node_name, node in NODES.items():
         sources = "".join((PY / p).read_text() for p, _ in node.python)
         sources += "".join((REPO / p).read_text() for p in node.cpp)
+        if node.declared:  # a declared default, which the C++ takes from the generated header
+            sources += "".join(f'"{p.default}"' for p in declared_parameters() if p.read)
         for name in node.runtime.values():
             if name is not None and not name.startswith("<"):
                 assert f'"{name}"' in sources, f"{node_name}: {name} is not in its code"

@@ -13,15 +13,17 @@
 #include <kdl/jacobian.hpp>
 #include <kdl/jntarray.hpp>
 
+#include "online_behavior_selection/controllers/controller_parameter_table.h"
+
 namespace obs_controllers {
 
 using Matrix6Xd = Eigen::Matrix<double, 6, Eigen::Dynamic>;
 using Vector6d = Eigen::Matrix<double, 6, 1>;
 
 struct KinematicsFrames {
-  std::string base = "wam/base_link";
-  std::string tool = "wam/tool";
-  std::string camera = "camera_color_optical_frame";
+  std::string base = parameters::defaults::base_frame;
+  std::string tool = parameters::defaults::tool_frame;
+  std::string camera = parameters::defaults::camera_frame;
 };
 
 // Joint limits of the chain's movable joints, in chain order (from the URDF <limit> tags).

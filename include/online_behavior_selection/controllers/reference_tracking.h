@@ -29,6 +29,8 @@
 #include <string>
 #include <vector>
 
+#include "online_behavior_selection/controllers/controller_parameter_table.h"
+
 namespace obs_controllers {
 
 // For a driver that only tracks joint velocities (the WAM: wam_node's jnt_vel_cmd), set
@@ -41,17 +43,21 @@ inline const std::vector<double> kVelocityLoopPositionGain = {6.0, 6.0, 6.0, 6.0
 struct ReferenceTrackingParams {
   // 1/s per joint (chain order); an empty list (the default) or all zeros: the tracker is off
   // and the other lists are not used.
-  std::vector<double> position_gain;
-  std::vector<double> integral_gain = {9.0, 9.0, 9.0, 9.0, 4.0, 9.0, 0.25};   // 1/s^2
-  std::vector<double> max_error = {0.02, 0.02, 0.03, 0.03, 0.05, 0.05, 0.1};  // rad
-  std::vector<double> max_integral = {0.2, 0.2, 0.3, 0.3, 0.4, 0.4, 0.4};     // rad/s
-  double leak = 0.2;  // 1/s, q_ref relaxes toward the measured joints at this rate
+  std::vector<double> position_gain = parameters::defaults::reference_tracking_position_gain;
+  // 1/s^2
+  std::vector<double> integral_gain = parameters::defaults::reference_tracking_integral_gain;
+  // rad
+  std::vector<double> max_error = parameters::defaults::reference_tracking_max_error;
+  // rad/s
+  std::vector<double> max_integral = parameters::defaults::reference_tracking_max_integral;
+  // 1/s, q_ref relaxes toward the measured joints at this rate
+  double leak = parameters::defaults::reference_tracking_leak;
   // Share of the nominal command sent straight through (the rest reaches the arm through the
   // reference). Against a stiff contact the loop turns a commanded velocity into force at once
   // (its Cartesian damping, up to ~1000 N s/m along the shoulder's axes, times the speed), so a
   // force servo's 0.004 m/s per N fed through in full is a loop gain of ~4, and it rang; through
   // the reference it is the integral of the force error. 1: all of it (no reference lag).
-  double feedforward = 0.1;
+  double feedforward = parameters::defaults::reference_tracking_feedforward;
 };
 
 // Empty if valid for a chain of dof joints; else "reference_tracking/<key> ...: <why>".

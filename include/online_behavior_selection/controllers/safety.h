@@ -7,57 +7,62 @@
 #include <Eigen/Core>
 #include <limits>
 
+#include "online_behavior_selection/controllers/controller_parameter_table.h"
 #include "online_behavior_selection/controllers/kinematics.h"
 
 namespace obs_controllers {
 
 struct SafetyParams {
-  double max_joint_velocity = 0.5;   // rad/s, additionally capped by each joint's URDF limit
-  double max_linear_speed = 0.15;    // m/s at the tool origin
-  double max_angular_speed = 0.5;    // rad/s
-  double joint_limit_margin = 0.05;  // rad kept free before each URDF limit
+  // rad/s, additionally capped by each joint's URDF limit
+  double max_joint_velocity = parameters::defaults::max_joint_velocity;
+  // m/s at the tool origin
+  double max_linear_speed = parameters::defaults::max_linear_speed;
+  // rad/s
+  double max_angular_speed = parameters::defaults::max_angular_speed;
+  // rad kept free before each URDF limit
+  double joint_limit_margin = parameters::defaults::joint_limit_margin;
   // A joint found inside its margin (a load deflected it past where the command stopped it) is
   // moved back out at this rate times its depth in the margin (1/s). 0 = off.
-  double joint_limit_recovery_gain = 6.0;
-  double dls_damping = 0.02;  // lambda of damped least squares (m, rad)
+  double joint_limit_recovery_gain = parameters::defaults::joint_limit_recovery_gain;
+  // lambda of damped least squares (m, rad)
+  double dls_damping = parameters::defaults::dls_damping;
   // Singularity-adaptive damping: where the smallest singular value of J is below
   // dls_singular_region, lambda^2 grows by (1 - (sigma_min / region)^2) * dls_damping_max^2
   // (Nakamura & Hanafusa; Chiaverini). Near J2 = 0 (J1 and J3 nearly aligned) the constant
   // lambda let the DLS ask J1 and J3 for large opposite velocities that barely move the tool.
   // 0 = off. Shipped on for every task (ball seeds 1-3 and pushed drawer episodes).
-  double dls_singular_region = 0.08;
-  double dls_damping_max = 0.1;
+  double dls_singular_region = parameters::defaults::dls_singular_region;
+  double dls_damping_max = parameters::defaults::dls_damping_max;
   // Joint-limit avoidance in the null space: a joint within this of a URDF limit (rad) is moved
   // away at limit_avoidance_gain times its depth in the band (1/s), projected onto the
   // Jacobian's null space, so the tool twist is kept. Clamped at a limit, a joint's share of the
   // twist is lost (ball seeds 1 and 3: J1 and J3 wound up during the IBVS, and the
   // pointing-down hand turned about its axis). Alone it did not stop that wind-up, where the
   // null space was mostly the wrist; the adaptive damping does. 0 = off.
-  double limit_avoidance_band = 0.4;
-  double limit_avoidance_gain = 1.0;
+  double limit_avoidance_band = parameters::defaults::limit_avoidance_band;
+  double limit_avoidance_gain = parameters::defaults::limit_avoidance_gain;
   // A joint over its velocity cap or the margin ramp is fixed there and the twist solved again
   // with the others (up to dof passes), instead of one uniform scale for all joints. Off: on,
   // the drawer's IBVS paths changed and pushed drawer episodes were lost; for the ball task's
   // J1/J3 wind-up the adaptive damping above is the fix.
-  bool resolve_clamped_joints = false;
+  bool resolve_clamped_joints = parameters::defaults::resolve_clamped_joints;
   // Contact force guard: above this |F| (N) the tool stops pushing into the contact and backs
   // off along the force. 0 = off. When on, every controller needs a fresh wrench to move.
-  double max_contact_force = 0.0;
-  double force_backoff_speed = 0.02;  // m/s, away from the contact while the guard is active
+  double max_contact_force = parameters::defaults::max_contact_force;
+  // m/s, away from the contact while the guard is active
+  double force_backoff_speed = parameters::defaults::force_backoff_speed;
   // Workspace box for the tool origin (base frame, m). Within workspace_band of a face the tool's
   // speed toward it ramps down to zero at the face; outside, it moves back in at no less than
   // workspace_recovery_gain times its distance out (1/s). Motion along a face stays free, and
   // rotation about the tool origin does not move it. The default (infinite) box is off.
-  Eigen::Vector3d workspace_min =
-      Eigen::Vector3d::Constant(-std::numeric_limits<double>::infinity());
-  Eigen::Vector3d workspace_max =
-      Eigen::Vector3d::Constant(std::numeric_limits<double>::infinity());
-  double workspace_band = 0.05;
-  double workspace_recovery_gain = 2.0;
+  Eigen::Vector3d workspace_min = Eigen::Vector3d(parameters::defaults::workspace_min.data());
+  Eigen::Vector3d workspace_max = Eigen::Vector3d(parameters::defaults::workspace_max.data());
+  double workspace_band = parameters::defaults::workspace_band;
+  double workspace_recovery_gain = parameters::defaults::workspace_recovery_gain;
   // Largest change of any joint's velocity command per second (rad/s^2). 0 = off, as shipped:
   // 4 rad/s^2 removed the undisturbed tool-speed overshoot but lost pushed drawer episodes
   // (doc/controllers.md). A stop (HOLD) is never ramped: it zeroes the command at once.
-  double max_joint_acceleration = 0.0;
+  double max_joint_acceleration = parameters::defaults::max_joint_acceleration;
 };
 
 struct SaturationFlags {

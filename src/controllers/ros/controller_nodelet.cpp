@@ -48,22 +48,25 @@ namespace online_behavior_selection {
 
 namespace oc = obs_controllers;
 
+// The nodelet's own parameters (those of the core are CoreParams); the built-in defaults, like
+// every parameter's, are declared in cfg/controller_parameters.yaml.
+namespace defaults = oc::parameters::defaults;
 struct NodeConfig {
   oc::CoreParams core;
   oc::KinematicsFrames frames;
-  double rate = 500.0;
-  double state_rate = 50.0;
-  bool lockstep = false;
-  std::string backend = "wam_driver";  // wam_driver | ros_control
-  std::string views_dir;
-  std::string robot_description = "robot_description";
-  std::string wrench_frame = "wam/tool";
-  double image_pair_tolerance = 0.02;  // s between colour and depth stamps
-  double diagnostics_period = 1.0;     // wall s between /diagnostics messages (0 = none)
+  double rate = defaults::rate;
+  double state_rate = defaults::state_rate;
+  bool lockstep = defaults::lockstep;
+  std::string backend = defaults::backend;  // wam_driver | ros_control
+  std::string views_dir = defaults::views_dir;
+  std::string robot_description = defaults::robot_description_param;
+  std::string wrench_frame = defaults::wrench_frame;
+  double image_pair_tolerance = defaults::image_pair_tolerance;  // s between colour and depth
+  double diagnostics_period = defaults::diagnostics_period;  // wall s between reports (0 = none)
   // Lockstep: the node whose ball detections steer this controller ('' = none). A colour frame
   // is then acked only once the detections of it have arrived here (doc/interfaces.md, Frames).
-  std::string lockstep_detections_from;
-  double detection_wait_timeout = 0.25;  // wall s; then the frame is acked anyway (counted)
+  std::string lockstep_detections_from = defaults::lockstep_detections_from;
+  double detection_wait_timeout = defaults::detection_wait_timeout;  // wall s; then acked anyway
 };
 
 // Why a parameter is unusable: one line naming it and its value.
@@ -80,8 +83,9 @@ class ParamReader {
     if (!nh_.getParam(key, *value))
       throw ParamError("parameter " + nh_.resolveName(key) + " = " + raw(key) + ": wrong type");
   }
+  // A fixed-size vector: a list of exactly N numbers.
   template <int N>
-  void getVector(const std::string& key, Eigen::Matrix<double, N, 1>* value) const {
+  void get(const std::string& key, Eigen::Matrix<double, N, 1>* value) const {
     std::vector<double> v;
     if (!nh_.hasParam(key)) return;
     if (!nh_.getParam(key, v) || v.size() != static_cast<size_t>(N))
@@ -102,127 +106,27 @@ class ParamReader {
   ros::NodeHandle nh_;
 };
 
+// Every declared parameter (cfg/controller_parameters.yaml) that is set is read into its member
+// (else the built-in default stays), then the declared ranges and what relates several
+// parameters are checked.
 NodeConfig readConfig(const ros::NodeHandle& pnh) {
   NodeConfig c;
   const ParamReader p(pnh);
-  p.get("rate", &c.rate);
-  p.get("state_rate", &c.state_rate);
-  p.get("lockstep", &c.lockstep);
-  p.get("backend", &c.backend);
-  p.get("views_dir", &c.views_dir);
-  p.get("robot_description_param", &c.robot_description);
-  p.get("wrench_frame", &c.wrench_frame);
-  p.get("image_pair_tolerance", &c.image_pair_tolerance);
-  p.get("diagnostics_period", &c.diagnostics_period);
-  p.get("lockstep_detections_from", &c.lockstep_detections_from);
-  p.get("detection_wait_timeout", &c.detection_wait_timeout);
-  p.get("base_frame", &c.frames.base);
-  p.get("tool_frame", &c.frames.tool);
-  p.get("camera_frame", &c.frames.camera);
-  oc::CoreParams& k = c.core;
-  p.get("joint_state_timeout", &k.joint_state_timeout);
-  p.get("wrench_timeout", &k.wrench_timeout);
-  p.get("image_timeout", &k.image_timeout);
-  p.get("command_timeout", &k.command_timeout);
-  p.get("max_joint_velocity", &k.safety.max_joint_velocity);
-  p.get("max_linear_speed", &k.safety.max_linear_speed);
-  p.get("max_angular_speed", &k.safety.max_angular_speed);
-  p.get("joint_limit_margin", &k.safety.joint_limit_margin);
-  p.get("joint_limit_recovery_gain", &k.safety.joint_limit_recovery_gain);
-  p.get("dls_damping", &k.safety.dls_damping);
-  p.get("dls_singular_region", &k.safety.dls_singular_region);
-  p.get("dls_damping_max", &k.safety.dls_damping_max);
-  p.get("limit_avoidance_band", &k.safety.limit_avoidance_band);
-  p.get("limit_avoidance_gain", &k.safety.limit_avoidance_gain);
-  p.get("resolve_clamped_joints", &k.safety.resolve_clamped_joints);
-  p.get("max_contact_force", &k.safety.max_contact_force);
-  p.get("force_backoff_speed", &k.safety.force_backoff_speed);
-  p.get("max_joint_acceleration", &k.safety.max_joint_acceleration);
-  p.getVector("workspace/min", &k.safety.workspace_min);
-  p.getVector("workspace/max", &k.safety.workspace_max);
-  p.get("workspace_band", &k.safety.workspace_band);
-  p.get("workspace_recovery_gain", &k.safety.workspace_recovery_gain);
-  p.getVector("impedance/default_stiffness", &k.impedance.default_stiffness);
-  p.get("impedance/linear_damping", &k.impedance.linear_damping);
-  p.get("impedance/angular_damping", &k.impedance.angular_damping);
-  p.get("impedance/force_gain", &k.impedance.force_gain);
-  p.get("impedance/torque_gain", &k.impedance.torque_gain);
-  p.get("impedance/force_deadband", &k.impedance.force_deadband);
-  p.get("impedance/torque_deadband", &k.impedance.torque_deadband);
-  p.get("impedance/center_reach", &k.impedance.center_reach);
-  p.get("impedance/center_window", &k.impedance.center_window);
-  p.get("impedance/contact_center_gain", &k.impedance.contact_center_gain);
-  p.get("impedance/contact_center_min_force", &k.impedance.contact_center_min_force);
-  p.get("impedance/contact_center_deadband", &k.impedance.contact_center_deadband);
-  p.get("impedance/contact_center_max_speed", &k.impedance.contact_center_max_speed);
-  p.get("impedance/contact_center_max_lead", &k.impedance.contact_center_max_lead);
-  p.get("ball_servo/xy_gain", &k.ball.xy_gain);
-  p.get("ball_servo/orientation_gain", &k.ball.orientation_gain);
-  p.get("ball_servo/max_xy_speed", &k.ball.max_xy_speed);
-  p.get("ball_servo/force_guard", &k.ball.force_guard);
-  p.get("ball_servo/detection_timeout", &k.ball.detection_timeout);
-  p.get("ball_servo/descend_within", &k.ball.descend_within);
-  p.get("ball_servo/approach_height", &k.ball.approach_height);
-  p.get("ball_servo/approach_band", &k.ball.approach_band);
-  p.get("ball_servo/search_height", &k.ball.search_height);
-  p.get("ball_servo/search_forward", &k.ball.search_forward);
-  p.get("ball_servo/search_sweep", &k.ball.search_sweep);
-  p.get("ball_servo/search_step", &k.ball.search_step);
-  p.get("ball_servo/seen_memory", &k.ball.seen_memory);
-  p.get("ball_servo/looked_for", &k.ball.looked_for);
-  p.get("ball_servo/seen_max_tilt", &k.ball.seen_max_tilt);
-  p.get("ball_servo/foremost_along_offset", &k.ball.foremost_along_offset);
-  p.get("ball_servo/hold_heading", &k.ball.hold_heading);
-  p.get("ball_servo/target_memory", &k.ball.target_memory);
-  p.get("ball_servo/same_ball", &k.ball.same_ball);
-  p.get("ball_servo/blocked_after", &k.ball.blocked_after);
-  p.get("ball_servo/blocked_memory", &k.ball.blocked_memory);
-  p.get("ball_servo/ball_radius", &k.ball.ball_radius);
-  p.get("ibvs/default_gain", &k.ibvs.default_gain);
-  p.get("ibvs/ratio_test", &k.ibvs.ratio_test);
-  p.get("ibvs/outlier_check", &k.ibvs.outlier_check);
-  p.get("ibvs/inlier_reprojection_px", &k.ibvs.inlier_reprojection_px);
-  p.get("ibvs/image_scale", &k.ibvs.image_scale);
-  p.get("ibvs/sift_features", &k.ibvs.sift_features);
-  p.get("ibvs/max_features", &k.ibvs.max_features);
-  p.get("ibvs/min_features", &k.ibvs.min_features);
-  p.get("ibvs/memory_max_age", &k.ibvs.memory_max_age);
-  p.get("ibvs/min_depth", &k.ibvs.min_depth);
-  p.get("ibvs/law_timeout", &k.ibvs.law_timeout);
-  p.get("ibvs/twist_time_constant", &k.ibvs.twist_time_constant);
-  p.get("ibvs/law_damping", &k.ibvs.law_damping);
-  p.get("ibvs/max_joint_acceleration", &k.ibvs.max_joint_acceleration);
-  p.get("reference_tracking/position_gain", &k.tracking.position_gain);
-  p.get("reference_tracking/integral_gain", &k.tracking.integral_gain);
-  p.get("reference_tracking/max_error", &k.tracking.max_error);
-  p.get("reference_tracking/max_integral", &k.tracking.max_integral);
-  p.get("reference_tracking/leak", &k.tracking.leak);
-  p.get("reference_tracking/feedforward", &k.tracking.feedforward);
+  auto read = [&p](const char* key, auto& member) { p.get(key, &member); };
+  oc::parameters::forEachNodeParameter(c, read);
+  oc::parameters::forEachCoreParameter(c.core, read);
 
-  auto bad = [&pnh](const std::string& key, const std::string& value, const std::string& why) {
-    return ParamError("parameter " + pnh.resolveName(key) + " = " + value + ": " + why);
-  };
-  if (!(c.rate > 0.0 && c.rate <= 2000.0))
-    throw bad("rate", std::to_string(c.rate), "must be in (0, 2000] Hz");
-  if (!(c.state_rate > 0.0 && c.state_rate <= c.rate))
-    throw bad("state_rate", std::to_string(c.state_rate), "must be in (0, rate]");
-  if (c.backend != "wam_driver" && c.backend != "ros_control")
-    throw bad("backend", c.backend, "must be wam_driver or ros_control");
-  if (!(c.image_pair_tolerance > 0.0))
-    throw bad("image_pair_tolerance", std::to_string(c.image_pair_tolerance), "must be > 0");
-  if (!(c.diagnostics_period >= 0.0 && c.diagnostics_period <= 60.0))
-    throw bad("diagnostics_period", std::to_string(c.diagnostics_period), "must be in [0, 60] s");
-  if (!(c.detection_wait_timeout > 0.0 && c.detection_wait_timeout <= 10.0))
-    throw bad("detection_wait_timeout", std::to_string(c.detection_wait_timeout),
-              "must be in (0, 10] s");
+  const std::string node_error = oc::parameters::checkNodeRanges(c);
+  if (!node_error.empty()) throw ParamError("parameter " + pnh.getNamespace() + "/" + node_error);
   // Compared with the frame_id of the detector's acks, which is its resolved node name: a
   // relative or malformed name would never match, and every frame would wait out the timeout.
   std::string name_error;
   if (!c.lockstep_detections_from.empty() &&
       (c.lockstep_detections_from.front() != '/' ||
        !ros::names::validate(c.lockstep_detections_from, name_error)))
-    throw bad("lockstep_detections_from", c.lockstep_detections_from,
-              "must be the detector's global node name (e.g. /ball_detector) or empty");
+    throw ParamError("parameter " + pnh.resolveName("lockstep_detections_from") + " = " +
+                     c.lockstep_detections_from +
+                     ": must be the detector's global node name (e.g. /ball_detector) or empty");
   const std::string core_error = oc::validateParams(c.core);
   if (!core_error.empty()) throw ParamError("parameter " + pnh.getNamespace() + "/" + core_error);
   return c;
