@@ -20,6 +20,10 @@ add_service_files(FILES Hold.srv JointMove.srv StateRequest.srv OperatorRequest.
 generate_messages(DEPENDENCIES std_msgs geometry_msgs)
 # parameters that may change while a node runs (cfg/*.cfg; Python and C++ config types)
 generate_dynamic_reconfigure_options(cfg/Supervisor.cfg cfg/Controller.cfg)
+# Controller.cfg reads its defaults and minimums from the parameters' declaration
+add_custom_command(OUTPUT
+  ${CATKIN_DEVEL_PREFIX}/${CATKIN_PACKAGE_INCLUDE_DESTINATION}/ControllerConfig.h APPEND
+  DEPENDS cfg/controller_parameters.yaml tools/controller_parameters.py)
 
 catkin_package(
   INCLUDE_DIRS include

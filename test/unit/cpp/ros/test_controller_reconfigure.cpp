@@ -6,6 +6,8 @@
 #include <cmath>
 #include <limits>
 #include <set>
+#include <string>
+#include <type_traits>
 
 #include "controller_reconfigure.h"
 
@@ -35,6 +37,37 @@ TEST(ControllerCfg, EveryCfgParameterIsInTheTableUnderItsOwnMember) {
     boost::any value;
     d->getValue(c, value);
     EXPECT_EQ(boost::any_cast<double>(value), 12345.5) << d->name << ": another member";
+  }
+}
+
+TEST(ControllerCfg, EachLiveParameterIsTheDeclaredStartUpParameterItNames) {
+  // The key a live parameter's refusals name, and the member it sets, are the declaration's
+  // (cfg/controller_parameters.yaml, through the generated forEachCoreParameter).
+  for (const LiveParam& p : liveParams()) {
+    oc::CoreParams params;
+    const double* member = &p.field(params);
+    std::string key = p.key;
+    int index = -1;
+    if (const auto open = key.find('['); open != std::string::npos) {
+      index = std::stoi(key.substr(open + 1));
+      key.resize(open);
+    }
+    int found = 0;
+    oc::parameters::forEachCoreParameter(params, [&](const char* declared, auto& field) {
+      if (key != declared) return;
+      ++found;
+      using Field = std::decay_t<decltype(field)>;
+      if constexpr (std::is_same_v<Field, double>) {
+        EXPECT_EQ(index, -1) << p.name;
+        EXPECT_EQ(member, &field) << p.name << ": not the member of " << declared;
+      } else if constexpr (std::is_same_v<Field, oc::Vector6d>) {
+        ASSERT_GE(index, 0) << p.name;
+        EXPECT_EQ(member, &field[index]) << p.name << ": not the member of " << declared;
+      } else {
+        ADD_FAILURE() << p.name << ": " << declared << " is not a double or a 6-vector";
+      }
+    });
+    EXPECT_EQ(found, 1) << p.name << ": " << key << " is not a declared parameter";
   }
 }
 
