@@ -8,8 +8,8 @@ if(NOT CMAKE_BUILD_TYPE)
 endif()
 
 find_package(catkin REQUIRED COMPONENTS
-  roscpp rospy std_msgs std_srvs sensor_msgs geometry_msgs diagnostic_msgs message_generation
-  nodelet pluginlib cv_bridge kdl_parser dynamic_reconfigure)
+  roscpp rospy std_msgs std_srvs sensor_msgs geometry_msgs diagnostic_msgs diagnostic_updater
+  message_generation nodelet pluginlib cv_bridge kdl_parser dynamic_reconfigure)
 
 catkin_python_setup()
 
@@ -28,7 +28,7 @@ add_custom_command(OUTPUT
 catkin_package(
   INCLUDE_DIRS include
   CATKIN_DEPENDS roscpp rospy std_msgs sensor_msgs geometry_msgs message_runtime nodelet
-    dynamic_reconfigure
+    dynamic_reconfigure diagnostic_updater
 )
 
 # --- C++ controllers: core library, nodelet, node, gtests ------------------------------------

@@ -29,6 +29,7 @@
   <depend>sensor_msgs</depend>
   <depend>geometry_msgs</depend>
   <depend>diagnostic_msgs</depend>
+  <depend>diagnostic_updater</depend>
   <depend>dynamic_reconfigure</depend>
   <depend>nodelet</depend>
   <depend>pluginlib</depend>
@@ -55,7 +56,6 @@
   <exec_depend>message_filters</exec_depend>
   <exec_depend>tf2_ros</exec_depend>
   <exec_depend>visualization_msgs</exec_depend>
-  <exec_depend>diagnostic_updater</exec_depend>
   <exec_depend>robot_state_publisher</exec_depend>
   <exec_depend>rviz</exec_depend>
   <exec_depend>python3-yaml</exec_depend>

@@ -18,7 +18,7 @@ import unittest
 import numpy as np
 import rospy
 import rostest
-from diagnostic_msgs.msg import DiagnosticArray
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from geometry_msgs.msg import WrenchStamped
 from online_behavior_selection.msg import ControllerCommand, ControllerState
 from rosgraph_msgs.msg import Clock
@@ -28,6 +28,8 @@ from std_msgs.msg import Header
 JOINTS = [f"wam_j{i}" for i in range(1, 8)]
 Q_WORKING = [0.0, 0.6, 0.0, 1.9, 0.0, -0.9, 0.0]
 DT = 0.002
+# diagnostic_updater names a status "<node name without the leading />: <task>"
+DIAGNOSTIC_STATUS = "controller: inputs and tick"
 DIAGNOSTIC_KEYS = [
     "joint_states rate (Hz)",
     "wrench rate (Hz)",
@@ -95,7 +97,7 @@ class LockstepHarness(unittest.TestCase):
 
     def on_diagnostics(self, msg):
         with self.cond:
-            self.diagnostics.extend(s for s in msg.status if s.name.startswith("/controller"))
+            self.diagnostics.extend(s for s in msg.status if s.name == DIAGNOSTIC_STATUS)
             self.cond.notify_all()
 
     def wait_until(self, predicate, seconds, what):
@@ -265,6 +267,9 @@ class LockstepTest(LockstepHarness):
         with self.cond:
             status = self.diagnostics[-1]
         values = {kv.key: kv.value for kv in status.values}
+        self.assertEqual(status.hardware_id, "online_behavior_selection/controller")
+        self.assertEqual(status.level, DiagnosticStatus.WARN)  # the image is stale
+        self.assertTrue(status.message.startswith("stale: "), status.message)
         for key in DIAGNOSTIC_KEYS:
             self.assertIn(key, values, f"{key!r} missing from {sorted(values)}")
         self.assertGreater(float(values["joint_states rate (Hz)"]), 0.0, values)

@@ -56,7 +56,7 @@ class ReconfigureTest(unittest.TestCase):
 
     def on_diagnostics(self, msg):
         for status in msg.status:
-            if status.name.startswith("/controller"):
+            if status.name == "controller: inputs and tick":  # the Updater's "<node>: <task>"
                 with self.lock:
                     self.diagnostics = {kv.key: kv.value for kv in status.values}
 

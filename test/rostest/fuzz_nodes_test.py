@@ -202,7 +202,7 @@ class NodeFuzz(unittest.TestCase):
                 if c.controller != "fuzz" and c.controller != "":  # the supervisor's own
                     self.assertTrue(finite(c.desired_wrench) and finite(c.stiffness))
             sup = next(v for n, v in self.diagnostics.items() if n.startswith("supervisor"))
-            ctl = next(v for n, v in self.diagnostics.items() if n.startswith("/controller"))
+            ctl = next(v for n, v in self.diagnostics.items() if n == "controller: inputs and tick")
         for key in ("wrench rejected (total)", "pose rejected (total)", "image rejected (total)"):
             self.assertGreater(int(sup[key]), 0, f"supervisor {key}")
         for key in (

@@ -329,6 +329,8 @@ CPP_CALLS = [
     ),
     (r"\bros::param::(?:get|has|param)\s*\(\s*()([^,)]+)", "parameters"),
 ]
+# C++ helper objects that use a topic of their own (as IMPLIED_TOPICS for Python).
+CPP_IMPLIED_TOPICS = {r"\bdiagnostic_updater::Updater\b": [("published", "/diagnostics")]}
 PRIVATE_HANDLES = ("pnh", "getPrivateNodeHandle()")
 PUBLIC_HANDLES = ("nh", "getNodeHandle()", "")
 
@@ -356,6 +358,10 @@ def cpp_uses(node: Node, defaults: dict | None = None):
     for path in node.cpp:
         text = _cpp_source(path)
         readers = dict(re.findall(r"\bParamReader\s+(\w+)\s*\(\s*(\w+)\s*\)", text))
+        for pattern, implied in CPP_IMPLIED_TOPICS.items():
+            if re.search(pattern, text):
+                for kind, topic in implied:
+                    uses[kind].add(topic)
         # ParamReader p(pnh): p.get("key", ...) reads ~key
         patterns = CPP_CALLS + [(rf"\b({r})\.get\s*\(\s*([^,)]+)", "parameters") for r in readers]
         for pattern, kind in patterns:

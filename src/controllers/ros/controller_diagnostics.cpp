@@ -1,10 +1,29 @@
 #include "controller_diagnostics.h"
 
-#include <diagnostic_msgs/DiagnosticArray.h>
+#include <diagnostic_msgs/DiagnosticStatus.h>
 
 #include <sstream>
 
 namespace online_behavior_selection {
+
+ControllerDiagnostics::ControllerDiagnostics(std::string node_name,
+                                             std::unique_ptr<diagnostic_updater::Updater> updater,
+                                             double now,
+                                             std::function<DiagnosticsSnapshot()> snapshot)
+    : node_name_(std::move(node_name)),
+      snapshot_(std::move(snapshot)),
+      last_time_(now),
+      updater_(std::move(updater)) {
+  if (!updater_) return;
+  updater_->setHardwareID("online_behavior_selection/controller");
+  updater_->add("inputs and tick", this, &ControllerDiagnostics::fill);
+}
+
+void ControllerDiagnostics::report() {
+  // force_update: the Updater's own update() waits for ros::Time, which a stopped sim clock
+  // never advances; the report timer is a wall timer.
+  if (updater_) updater_->force_update();
+}
 
 void ControllerDiagnostics::reject(const char* input, RejectCounter* counter,
                                    const std::string& why) {
@@ -17,19 +36,14 @@ void ControllerDiagnostics::reject(const char* input, RejectCounter* counter,
                  static_cast<unsigned long>(n), why.c_str());
 }
 
-void ControllerDiagnostics::publish(const DiagnosticsSnapshot& s) {
+void ControllerDiagnostics::fill(diagnostic_updater::DiagnosticStatusWrapper& status) {
+  const DiagnosticsSnapshot s = snapshot_();
   static const std::array<const char*, 6> kInputs = {"joint_states", "wrench",      "command",
                                                      "color_image",  "depth_image", "balls"};
   const double dt = std::max(s.now - last_time_, 1e-9);
   last_time_ = s.now;
-  diagnostic_msgs::DiagnosticStatus status;
-  status.name = node_name_ + ": inputs and tick";
-  status.hardware_id = "online_behavior_selection/controller";
   auto add = [&status](const std::string& key, const std::string& value) {
-    diagnostic_msgs::KeyValue kv;
-    kv.key = key;
-    kv.value = value;
-    status.values.push_back(kv);
+    status.add(key, value);
   };
   auto number = [](double v, int precision) {
     std::ostringstream text;
@@ -64,13 +78,9 @@ void ControllerDiagnostics::publish(const DiagnosticsSnapshot& s) {
   add("last reconfigure", s.last_reconfigure);
   add("reconfigures accepted (total)", std::to_string(s.reconfigures_accepted));
   add("reconfigures refused (total)", std::to_string(s.reconfigures_refused));
-  status.level = s.stale.empty() ? diagnostic_msgs::DiagnosticStatus::OK
-                                 : diagnostic_msgs::DiagnosticStatus::WARN;
-  status.message = s.stale.empty() ? "inputs fresh" : "stale: " + stale_text;
-  diagnostic_msgs::DiagnosticArray array;
-  array.header.stamp = ros::Time::now();
-  array.status.push_back(status);
-  publisher_.publish(array);
+  status.summary(s.stale.empty() ? diagnostic_msgs::DiagnosticStatus::OK
+                                 : diagnostic_msgs::DiagnosticStatus::WARN,
+                 s.stale.empty() ? "inputs fresh" : "stale: " + stale_text);
 }
 
 }  // namespace online_behavior_selection

@@ -1,16 +1,20 @@
 // The controller's /diagnostics report: counts and timings written on the hot paths (atomics,
-// or a short lock), read and reset by a wall timer that publishes one status.
+// or a short lock), read and reset when a wall timer has the diagnostic_updater::Updater publish
+// its one status (the Updater names it "<node name without the leading />: inputs and tick").
 #pragma once
 
 #include <array>
 #include <atomic>
 #include <chrono>
 #include <cstdint>
+#include <functional>
+#include <memory>
 #include <mutex>
 #include <string>
 #include <tuple>
 #include <vector>
 
+#include <diagnostic_updater/diagnostic_updater.h>
 #include <ros/ros.h>
 
 namespace online_behavior_selection {
@@ -59,26 +63,33 @@ struct DiagnosticsSnapshot {
 
 class ControllerDiagnostics {
  public:
-  // node_name: the status is "<node_name>: inputs and tick". now: the controller clock at start.
-  ControllerDiagnostics(std::string node_name, ros::Publisher publisher, double now)
-      : node_name_(std::move(node_name)), publisher_(std::move(publisher)), last_time_(now) {}
+  // node_name: the nodelet's (the Updater prefixes it to the status name "inputs and tick").
+  // updater: publishes the reports; null = no reports (rejections are still counted and warned).
+  // now: the controller clock at start. snapshot: what the nodelet reports besides the counters,
+  // called on the report timer's thread.
+  ControllerDiagnostics(std::string node_name, std::unique_ptr<diagnostic_updater::Updater> updater,
+                        double now, std::function<DiagnosticsSnapshot()> snapshot);
 
   // Counts a rejected message of `input` and warns (at most once a second per input).
   void reject(const char* input, RejectCounter* counter, const std::string& why);
 
-  // One status on /diagnostics: rates per second of the controller clock since the last one.
-  // Called from one thread (the report timer).
-  void publish(const DiagnosticsSnapshot& snapshot);
+  // One status on /diagnostics now: rates per second of the controller clock since the last one.
+  // Called from one thread (the report timer); nothing if there is no updater.
+  void report();
 
   RejectCounter bad_joint_states, bad_wrenches, bad_images, bad_camera_infos;
   DurationStats tick_time, frame_time;
 
  private:
+  // The Updater's task: fills its status from the snapshot and the counters.
+  void fill(diagnostic_updater::DiagnosticStatusWrapper& status);
+
   const std::string node_name_;
-  ros::Publisher publisher_;
+  const std::function<DiagnosticsSnapshot()> snapshot_;
   std::array<uint64_t, 6> last_counts_{};
   double last_time_;
   const std::chrono::steady_clock::time_point clock_zero_ = std::chrono::steady_clock::now();
+  std::unique_ptr<diagnostic_updater::Updater> updater_;  // last: its task uses the above
 };
 
 }  // namespace online_behavior_selection

@@ -17,7 +17,7 @@
 #include <string>
 #include <thread>
 
-#include <diagnostic_msgs/DiagnosticArray.h>
+#include <diagnostic_updater/diagnostic_updater.h>
 #include <geometry_msgs/WrenchStamped.h>
 #include <nodelet/nodelet.h>
 #include <ros/names.h>
@@ -147,7 +147,7 @@ class ControllerNodelet : public nodelet::Nodelet {
     if (lockstep_) lockstep_->frameDone(stamp);
   }
   void announceFrameReady(const ros::WallTimerEvent&);
-  void publishDiagnostics(const ros::WallTimerEvent&);
+  DiagnosticsSnapshot diagnosticsSnapshot() const;
 
   void onJointState(const sensor_msgs::JointState::ConstPtr& msg);
   void onWrench(const geometry_msgs::WrenchStamped::ConstPtr& msg);
@@ -230,10 +230,12 @@ void ControllerNodelet::onInit() {
   }
   pubs.hand = nh.advertise<std_msgs::Float64>("hand_inflation", 5, true);
   pubs.state = pnh.advertise<ControllerState>("state", 5);
-  ros::Publisher diag_pub;  // rejections are counted (and warned) even without reports
-  if (config_.diagnostics_period > 0.0)
-    diag_pub = nh.advertise<diagnostic_msgs::DiagnosticArray>("/diagnostics", 5);
-  diagnostics_ = std::make_unique<ControllerDiagnostics>(getName(), diag_pub, clockNow());
+  std::unique_ptr<diagnostic_updater::Updater> updater;  // rejections are counted (and warned)
+  if (config_.diagnostics_period > 0.0)                  // even without reports
+    updater = std::make_unique<diagnostic_updater::Updater>(nh, pnh, getName());
+  // The snapshot is taken on the report timer, which starts once every part it reads exists.
+  diagnostics_ = std::make_unique<ControllerDiagnostics>(getName(), std::move(updater), clockNow(),
+                                                         [this] { return diagnosticsSnapshot(); });
   if (config_.lockstep) {
     lockstep_ = std::make_unique<LockstepClient>(
         getName(), config_.lockstep_detections_from, config_.detection_wait_timeout,
@@ -279,8 +281,9 @@ void ControllerNodelet::onInit() {
           [this](const ros::WallTimerEvent&) { lockstep_->checkDetectionWait(); });
   }
   if (config_.diagnostics_period > 0.0)
-    diag_timer_ = nh.createWallTimer(ros::WallDuration(config_.diagnostics_period),
-                                     &ControllerNodelet::publishDiagnostics, this);
+    diag_timer_ =
+        nh.createWallTimer(ros::WallDuration(config_.diagnostics_period),
+                           [this](const ros::WallTimerEvent&) { diagnostics_->report(); });
 
   ImageInput* images = images_.get();
   joint_sub_ = nh.subscribe("joint_states", 5, &ControllerNodelet::onJointState, this, fast);
@@ -427,7 +430,7 @@ void ControllerNodelet::announceFrameReady(const ros::WallTimerEvent&) {
     ready_timer_.stop();
 }
 
-void ControllerNodelet::publishDiagnostics(const ros::WallTimerEvent&) {
+DiagnosticsSnapshot ControllerNodelet::diagnosticsSnapshot() const {
   // On a wall timer, so a crawling or stopped sim clock still gets its report; rates are per
   // second of the controller clock (sim time in lockstep).
   DiagnosticsSnapshot s;
@@ -453,7 +456,7 @@ void ControllerNodelet::publishDiagnostics(const ros::WallTimerEvent&) {
   s.last_reconfigure = r.last;
   s.reconfigures_accepted = r.accepted;
   s.reconfigures_refused = r.refused;
-  diagnostics_->publish(s);
+  return s;
 }
 
 }  // namespace online_behavior_selection
