@@ -1,20 +1,20 @@
 # Supervisor parameters (validated in src/online_behavior_selection/supervisor/params.py).
 # Tool = everything the sensor carries: its tool-side plate, adapter, palm, fingers and camera.
-# KNOWN WRONG, kept on purpose for now: measured through the simulated sensor at rest in nine
-# poses and inflations (tools/sim_tracking_probe.py --tool-load) the load is 0.786 kg at
-# [0.009, -0.006, 0.072] m. With the measured values the reactive drawer episodes failed 4 of 4
-# (seeds 1 and 11, light and strong) that succeed with these: this value's phantom -0.6 N Fz at
-# the plate keeps front_plate_contact apart from handle_grasped, whose FT models (the paper's
-# 0.45 N std) the sliding contact straddles. To be fixed by fitting the contact models, not here.
-# It is also the ball task's 1.8 N phantom Fx with the tool down. Measure yours as above.
-tool_mass: 0.48             # kg
-tool_com: [0.0, 0.0, 0.08]   # m, in the sensor frame
+# Measured through the simulated sensor at rest in nine poses and inflations
+# (tools/sim_tracking_probe.py --tool-load): 0.786 kg at [0.009, -0.006, 0.072] m. The tasks'
+# FT models are fitted to wrenches compensated with these values
+# (python -m online_behavior_selection.supervisor.ft_fit; doc/design_notes.md, "Fitted FT
+# models"): measure yours as above, then refit the models from your own bags.
+tool_mass: 0.786            # kg
+tool_com: [0.009, -0.006, 0.072]   # m, in the sensor frame
 sensor_to_tool: [0.0, 0.0, 0.125]   # wam/tool origin in the sensor frame (URDF: TOOL_OFFSET)
 lowpass_cutoff_hz: 25.0      # first-order low-pass on the compensated wrench; 0 = off
 # Hz of HMM updates (A per update), each on the mean wrench of its cycle; 0 = one update per FT
-# sample (500 Hz). Off: at 30 Hz, 3 of 3 paired reactive drawer episodes that succeed per sample
-# failed (seeds 2 none, 1 and 11 light; README "Filter rate").
-filter_rate: 0.0
+# sample (500 Hz, the paper). 30 Hz, the camera's rate: per sample, the IBVS's own shake (up to
+# 1 N at 500 Hz) outvoted the 30 Hz vision and flipped the MAP into the fitted contact states
+# during the approach (undisturbed seed 1 stayed in free space, 117 MAP changes); on the cycle
+# mean it opened with 10 (doc/design_notes.md, "Filter rate").
+filter_rate: 30.0
 tare_samples: 50             # samples averaged when taring (at start and on ~tare)
 ft_max_abs_reading: 1000.0   # N or N*m; larger raw components are rejected as sensor faults
 wrench_timeout: 0.1          # s without FT -> HOLD

@@ -12,10 +12,10 @@ description: >
   origin 0.13 m behind the ball, not centred on it, so the curling fingertips get under the
   ball; it comes down to 0.2 m above the ball before centring over it (in reach pointing down);
   it slides toward the plate pressing 3 N down (recipe 2 N) by a force servo toward 12 N on
-  the plate (beyond the plate model's 8 N, so that the model is reached in finite time), and it
+  the plate (beyond the plate model's 5.4 N, so that the model is reached in finite time), and it
   lifts at inflation 0.7 (fully inflated fingers curl past the ball) pushing 8 N toward the
   plate (5 N lets the hand back off as the fingers close); the plate-contact model is at
-  Fx = -8 N so that fingertip friction on the floor (a few N of -Fx) does not read as the plate.
+  Fx = -5.4 N, Fz +0.4 N (fitted), the floor's at Fz -4.4 N: the push down tells them apart.
 frame_convention: >
   doc/interfaces.md. FT means are the environment's force on the tool (ATI convention) after tare
   and gravity compensation, in the tool frame wam/tool at its origin: z = approach (down into the
@@ -31,21 +31,31 @@ vision:
   model: config/vision/ball_grasping.pkl    # doc/vision_training_sim.md; null = FT only
   classes: [view_front, view_high, view_steep, top_down]
 views_dir: config/views/ball_grasping
+# FT models fitted to recorded wrenches (each marked below with its samples), by
+#   python -m online_behavior_selection.supervisor.ft_fit --task ball_grasping --covariance
+#   diagonal --settle 0.1 --min-std-from-task --persist pushing_front_plate=pushing_down
+#   --skip-after push_ee=1.0 --pool view_front,view_high,view_steep,top_down none/seed_00002.bag
+#   light/seed_00001.bag
 states:
   - name: view_front
-    ft: {mean: [0, 0, 0, 0, 0, 0]}
+    # The four views: one model fitted to all of them (no contact; vision tells them apart).
+    # fitted: 29700 samples; std 1.414 1.414 1.414 0.707 0.707 0.707
+    ft: {mean: [0.04, 0, -0.01, 0, -0.04, 0], covariance_diagonal: [2, 2, 2, 0.5, 0.5, 0.5]}
     vision_class: view_front
     controller: {name: ibvs_to_view_high, type: ibvs, target_view: view_high, hand_inflation: 0.0}
   - name: view_high
-    ft: {mean: [0, 0, 0, 0, 0, 0]}
+    # fitted: 29700 samples; std 1.414 1.414 1.414 0.707 0.707 0.707
+    ft: {mean: [0.04, 0, -0.01, 0, -0.04, 0], covariance_diagonal: [2, 2, 2, 0.5, 0.5, 0.5]}
     vision_class: view_high
     controller: {name: ibvs_to_view_steep, type: ibvs, target_view: view_steep, hand_inflation: 0.0}
   - name: view_steep
-    ft: {mean: [0, 0, 0, 0, 0, 0]}
+    # fitted: 29700 samples; std 1.414 1.414 1.414 0.707 0.707 0.707
+    ft: {mean: [0.04, 0, -0.01, 0, -0.04, 0], covariance_diagonal: [2, 2, 2, 0.5, 0.5, 0.5]}
     vision_class: view_steep
     controller: {name: ibvs_to_top_down, type: ibvs, target_view: top_down, hand_inflation: 0.0}
   - name: top_down
-    ft: {mean: [0, 0, 0, 0, 0, 0]}
+    # fitted: 29700 samples; std 1.414 1.414 1.414 0.707 0.707 0.707
+    ft: {mean: [0.04, 0, -0.01, 0, -0.04, 0], covariance_diagonal: [2, 2, 2, 0.5, 0.5, 0.5]}
     vision_class: top_down        # top-down views, balls at various places and heights
     controller:
       name: descend_behind_closest_ball
@@ -56,9 +66,12 @@ states:
       stiffness: [300, 300, 300, 15, 15, 15]
       hand_inflation: 0.21        # pre-curled: fingertips 63 mm ahead, 87 mm below the tool
   - name: pushing_down
-    # Sliding on the floor reads Fx -3.8 +- 1.0 N (fingertip friction, the ball pushed ahead),
-    # Fz -2.6 +- 1.3 N (the 3 N servo; ball seed 1 bag). Paper (0, 0, -5).
-    ft: {mean: [-4, 0, -3, 0, 0, 0]}
+    # Fitted to sliding on the floor: fingertip friction and the ball pushed ahead (Fx), the 3 N
+    # servo pressing down (with the measured tool load it reads Fz -4.4). Paper (0, 0, -5). Each
+    # std floored at the task's free-space noise (ft.default_covariance_diagonal), as every
+    # state here: the fitted spreads are below it, except the plate's Fz.
+    # fitted: 11186 samples; std 1.414 1.414 1.414 0.707 0.707 0.707
+    ft: {mean: [-3.25, 0.05, -4.41, 0, -0.13, 0], covariance_diagonal: [2, 2, 2, 0.5, 0.5, 0.5]}
     vision_class: top_down
     controller:
       name: push_toward_front_plate
@@ -66,8 +79,8 @@ states:
       # The slide is a force servo on Fx (0.004 m/s/N: 4.8 cm/s in free space, 3 cm/s against
       # the floor's 4 N of friction, like the recipe). A speed along tool x instead stops where
       # speed x damping + deadband balance (4 N at 3 cm/s): short of the plate model, so the MAP
-      # never reached it. Its target is beyond the plate model's -8 N: servoing to
-      # -8 itself approaches it ever slower (the soft fingers are a soft contact), and the MAP
+      # never reached it. Its target is beyond the plate model's Fx (then -8 N): servoing to
+      # the model's Fx itself approaches it ever slower (the soft fingers are a soft contact), and the MAP
       # took 5 s to follow the hand onto the plate (ball seed 2). The lift takes
       # over once the MAP reads the plate.
       motion_direction: [1, 0, 0]
@@ -87,9 +100,11 @@ states:
       center_on_contact: true
       hand_inflation: 0.21        # paper: half inflated; the pre-curl of the descent
   - name: pushing_front_plate
-    ft:
-      mean: [-8, 0, 0, 0, 0, 0]   # paper -5; see description
-      covariance_diagonal: [2, 2, 150, 0.5, 0.5, 0.5]   # Fz hardly predictable here
+    # Fitted to the hand on the plate or on a ball against it, and lifting the ball out (the
+    # truth calls the lift pushing_down: the hand touches a ball; the fit counts it here). Paper
+    # Fx = -5. Before: Fx -8, Fz std 12 (hand-set).
+    # fitted: 17144 samples; std 1.414 1.414 3.307 0.707 0.707 0.707
+    ft: {mean: [-5.36, -0.12, 0.38, 0, -0.31, 0.02], covariance_diagonal: [2, 2, 10.938, 0.5, 0.5, 0.5]}
     vision_class: top_down
     controller:
       name: grasp_and_lift

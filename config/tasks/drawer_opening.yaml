@@ -23,9 +23,27 @@ vision:
   model: config/vision/drawer_opening.pkl   # doc/vision_training_sim.md; null = FT only
   classes: [drawer_far, pregrasp_view, front_plate_view]
 views_dir: config/views/drawer_opening
+# FT models fitted to recorded wrenches (each marked below with its samples), by
+#   python -m online_behavior_selection.supervisor.ft_fit --task drawer_opening --covariance
+#   diagonal --settle 0.1 --min-std-from-task --relabel front_plate_contact:f<=1=none --relabel
+#   front_plate_contact:fx<=-4=handle_grasped --relabel
+#   front_plate_contact:fz>=0.5=handle_grasped --lead handle_grasped=0.5 --persist
+#   handle_grasped=front_plate_contact,drawer_open --skip-after push_ee=1.0 --pool
+#   free_space,pregrasp --states free_space pregrasp front_plate_contact handle_grasped
+#   none/seed_00001.bag none/seed_00002.bag none/seed_00003.bag light/seed_00001.bag
+#   light/seed_00002.bag light/seed_00003.bag strong/seed_00001.bag strong/seed_00002.bag
+#   strong/seed_00003.bag none/seed_00001.bag
+# (reactive drawer episodes recorded with `run_episode --bag`: seeds 1-3 of each condition on
+# the models before this fit, and undisturbed seed 1 on a first fit, whose slide stayed on the
+# bar for 52 s; doc/design_notes.md, "Fitted FT models")
 states:
   - name: free_space
-    ft: {mean: [0, 0, 0, 0, 0, 0]}
+    # Fitted with pregrasp (one model: the sensor reads the same; vision tells them apart): the
+    # measured tool load leaves Fx +0.16 N, Ty -0.06 N m; each std floored at the paper's
+    # free-space noise (ft.default_covariance_diagonal), which the IBVS's shake (up to 1 N)
+    # exceeds in Fy only.
+    # fitted: 38396 samples; std 0.447 0.629 0.447 0.224 0.224 0.224
+    ft: {mean: [0.16, 0, -0.03, 0, -0.06, 0], covariance_diagonal: [0.2, 0.3951, 0.2, 0.05, 0.05, 0.05]}
     vision_class: drawer_far      # views of the drawer from about 1 m
     controller:
       name: ibvs_to_pregrasp
@@ -34,7 +52,8 @@ states:
       servo_gain: 1.0             # 1/s; the controller's default 0.5 took ~30 s in the simulator
       hand_inflation: 0.35        # pre-curl: finger tips point toward +x (down)
   - name: pregrasp
-    ft: {mean: [0, 0, 0, 0, 0, 0]}
+    # fitted: 38396 samples; std 0.447 0.629 0.447 0.224 0.224 0.224
+    ft: {mean: [0.16, 0, -0.03, 0, -0.06, 0], covariance_diagonal: [0.2, 0.3951, 0.2, 0.05, 0.05, 0.05]}
     vision_class: pregrasp_view   # small sphere around the pre-grasp view
     controller:
       name: approach_front_plate
@@ -44,7 +63,12 @@ states:
       stiffness: [300, 300, 300, 15, 15, 15]
       hand_inflation: 0.35
   - name: front_plate_contact
-    ft: {mean: [0, 0, -5, 0, 0, 0]}
+    # Fitted to the hand pushing the plate (approach, slide): the slide's Fz servo of -5 N reads
+    # about -2 N while it moves. Touches below 1 N (what the sensor cannot tell from free space)
+    # are left out; so are the pulls (Fz > 0) and the blocked slide (Fx < -4), the bar's.
+    # Paper: Fz = -5.
+    # fitted: 11799 samples; std 0.934 0.447 0.841 0.224 0.224 0.224
+    ft: {mean: [-0.45, 0.07, -2.04, 0.01, 0.03, 0], covariance_diagonal: [0.8729, 0.2, 0.7067, 0.05, 0.05, 0.05]}
     vision_class: front_plate_view  # disk above the handle, touching the plate
     controller:
       name: slide_down_to_handle
@@ -58,12 +82,14 @@ states:
       stiffness: [300, 300, 300, 15, 15, 15]
       hand_inflation: 0.35
   - name: handle_grasped
-    # The paper's mean is Fx = -5, Fz = 0. Here Fz is spread (std 3 N about -2): the fingers land
-    # on the bar while slide_down_to_handle still servoes Fz = -5, and pulling the rolling drawer
-    # reads about +1. With Fz = 0 +- 0.45 the pressed-and-pushing wrench (Fx -5.5, Fz -7.5) stayed
-    # front_plate_contact, and the slide pressed the bar without grasping: undisturbed seeds 3, 5,
-    # 8 failed that now succeed (doc/design_notes.md, "Handle model").
-    ft: {mean: [-5, 0, -2, 0, -0.1, 0], covariance_diagonal: [0.2, 0.2, 9.0, 0.05, 0.05, 0.05]}
+    # Fitted to the fingers on the bar: pressed by the blocked slide (Fx -7, Fz -5: the slide's
+    # speed x damping + deadband, and its Fz servo) and pulling (Fx -5 servoed, up to -30 when
+    # the arm presses harder as the drawer opens; Fz +1...+3). The truth names this state only
+    # once the hand has inflated, so the fit's label rules (above `states:`) count the pressed
+    # bar, the inflation and the truth's chatter while pulling as this state's
+    # (doc/design_notes.md, "Fitted FT models"). Paper: Fx = -5, Fz = 0.
+    # fitted: 80335 samples; std 7.692 1.102 3.698 0.224 0.224 0.245
+    ft: {mean: [-7.59, 0.08, -0.12, -0.03, -0.01, 0.2], covariance_diagonal: [59.1686, 1.2154, 13.6779, 0.05, 0.05, 0.0599]}
     vision_class: front_plate_view
     controller:
       # The paper's text says "maintain Fz = -5 N" here, but its expected input is Fx = -5 N:
@@ -79,6 +105,9 @@ states:
       stiffness: [300, 300, 300, 15, 15, 15]
       hand_inflation: 1.0
   - name: drawer_open
+    # Not fitted: an episode ends 1 s after the drawer is 0.27 m open, so the bags hold at most
+    # 0.15 s at the stop (40 samples in 2 of 10 bags). The paper's pull against the stop; the
+    # truth's drawer_open (opening >= 0.20 m) is the pull, this state's only at the stop.
     ft: {mean: [-5, 0, 5, 0, -0.1, 0]}
     vision_class: front_plate_view
     controller:

@@ -26,11 +26,12 @@ def test_reactive_follows_ft_signatures_of_drawer_states():
     task = load_task(TASKS / "drawer_opening.yaml")
     core = SupervisorCore(task, "reactive")
     rng = np.random.default_rng(0)
+    # measured contact wrenches (test_task_spec.py names them)
     sequence = [
-        ([0, 0, -5, 0, 0, 0], "front_plate_contact"),
-        ([-5, 0, 0, 0, -0.1, 0], "handle_grasped"),
+        ([-0.45, 0.07, -2.04, 0, 0, 0], "front_plate_contact"),  # the slide
+        ([-7, 0, -5, 0, 0.1, 0.14], "handle_grasped"),  # the slide blocked by the bar
         ([-5, 0, 5, 0, -0.1, 0], "drawer_open"),
-        ([0, 0, -5, 0, 0, 0], "front_plate_contact"),  # out of order: reactive follows
+        ([-0.45, 0.07, -2.04, 0, 0, 0], "front_plate_contact"),  # out of order: reactive follows
     ]
     for wrench, expected in sequence:
         d = drive(core, wrench, 25, noise=0.3, rng=rng)
@@ -48,13 +49,16 @@ def test_linear_baseline_gets_stuck_after_out_of_order_contact():
     core.add_vision_evidence(np.log([0.1, 0.8, 0.1]))
     drive(core, np.zeros(6), 1)
     assert task.state_names[core.selected] == "pregrasp"
-    # the push: FT looks like front-plate contact, the plan advances and never comes back
-    drive(core, [0, 0, -5, 0, 0, 0], 5)
-    drive(core, np.zeros(6), 100)
+    # the push: FT looks like front-plate contact, the plan advances and never comes back (with
+    # the fitted models, whose handle_grasped is spread wide, free space then advances it on)
+    push = [0, 0.2, -4.7, 0.05, 0, 0]  # pushing the plate, measured (test_task_spec.py)
+    drive(core, push, 5)
     assert task.state_names[core.selected] == "front_plate_contact"
+    drive(core, np.zeros(6), 100)
+    assert core.selected >= task.state_names.index("front_plate_contact")
     # the reactive supervisor returns to the approach once the push is over
     reactive = SupervisorCore(task, "reactive", vision_classes=classes)
-    drive(reactive, [0, 0, -5, 0, 0, 0], 5)
+    drive(reactive, push, 5)
     d = drive(reactive, np.zeros(6), 100)
     assert task.state_names[d.selected_index] in ("free_space", "pregrasp")
 

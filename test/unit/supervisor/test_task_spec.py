@@ -25,11 +25,15 @@ def test_shipped_tasks_load(name):
 @pytest.mark.parametrize(
     "wrench, state",
     [
-        # wrenches read in simulated episodes (benchmarks/bag_wrench_map.py), tool frame
+        # wrenches read in simulated episodes, compensated with the measured tool load
+        # (python -m online_behavior_selection.supervisor.ft_fit ... --agreement), tool frame
         ([0.2, 0.0, -0.2, 0.0, -0.05, 0.0], "free_space"),  # free space (vision splits pregrasp)
         ([0.0, 0.2, -4.7, 0.05, 0.0, 0.0], "front_plate_contact"),  # pushing the plate
+        ([-0.45, 0.07, -2.04, 0.0, 0.0, 0.0], "front_plate_contact"),  # the slide, servo -5 N
+        ([-7.0, 0.0, -5.0, 0.0, 0.1, 0.14], "handle_grasped"),  # the slide blocked by the bar
         ([-5.5, 0.1, -7.5, 0.0, -0.1, 0.0], "handle_grasped"),  # landed on the bar, still pushing
-        ([-3.5, 0.3, 0.8, 0.03, -0.17, 0.09], "handle_grasped"),  # pulling the rolling drawer
+        ([-5.3, 2.0, 1.8, 0.07, -0.11, 0.25], "handle_grasped"),  # pulling the rolling drawer
+        ([-3.5, 0.3, 0.8, 0.03, -0.17, 0.09], "handle_grasped"),  # pulling, fingers hooked
         ([-5.6, 0.1, 5.3, 0.06, -0.13, 0.2], "drawer_open"),  # pulling against the open stop
     ],
 )
@@ -41,7 +45,7 @@ def test_drawer_ft_models_name_the_measured_contacts(wrench, state):
     assert best == state or {best, state} == {"free_space", "pregrasp"}
 
 
-def test_drawer_task_has_the_papers_states_and_forces():
+def test_drawer_task_has_the_papers_states_and_fitted_forces():
     task = load_task(TASKS / "drawer_opening.yaml")
     assert task.state_names == [
         "free_space",
@@ -51,12 +55,19 @@ def test_drawer_task_has_the_papers_states_and_forces():
         "drawer_open",
     ]
     by = {s.name: s for s in task.states}
-    assert np.allclose(by["front_plate_contact"].ft_mean, [0, 0, -5, 0, 0, 0])
-    # the paper's Fx = -5 N and Ty = -0.1 N m; Fz spread about -2 N (see the task file)
-    assert np.allclose(by["handle_grasped"].ft_mean, [-5, 0, -2, 0, -0.1, 0])
-    assert np.isclose(by["handle_grasped"].ft_covariance[2, 2], 9.0)
+    std = {name: np.sqrt(np.diag(s.ft_covariance)) for name, s in by.items()}
+    # fitted (supervisor/ft_fit.py): no std below the paper's free-space noise I6(1/5, 1/20)
+    for name in ("free_space", "pregrasp", "front_plate_contact", "handle_grasped"):
+        assert np.all(std[name] >= np.sqrt([0.2] * 3 + [0.05] * 3) - 1e-3), name
+    # free space and pre-grasp: one model, near zero with the measured tool load
+    assert np.allclose(by["free_space"].ft_mean, by["pregrasp"].ft_mean)
+    assert np.all(np.abs(by["free_space"].ft_mean) < 0.3)
+    # the plate pushes back (Fz < 0) by less than the slide's -5 N servo asks while sliding
+    assert -3.0 < by["front_plate_contact"].ft_mean[2] < -1.0
+    # the bar: pressed (Fz -5) and pulled (Fz > 0), so spread in Fz; palm side loaded (Fx < 0)
+    assert by["handle_grasped"].ft_mean[0] < -4.0 and std["handle_grasped"][2] > 3.0
+    # not fitted (too few samples at the stop): the paper's pull against the stop
     assert np.allclose(by["drawer_open"].ft_mean, [-5, 0, 5, 0, -0.1, 0])
-    assert np.allclose(np.diag(by["free_space"].ft_covariance), [0.2] * 3 + [0.05] * 3)
     assert by["free_space"].controller.type == "ibvs"
     assert by["front_plate_contact"].controller.servo_axes == (
         False,
@@ -68,11 +79,37 @@ def test_drawer_task_has_the_papers_states_and_forces():
     )
 
 
-def test_grasp_task_front_plate_covariance():
+def test_grasp_task_fitted_models():
     task = load_task(TASKS / "ball_grasping.yaml")
     by = {s.name: s for s in task.states}
-    assert np.allclose(np.diag(by["pushing_front_plate"].ft_covariance), [2, 2, 150, 0.5, 0.5, 0.5])
-    assert np.allclose(np.diag(by["view_front"].ft_covariance), [2, 2, 2, 0.5, 0.5, 0.5])
+    floor = np.array([2, 2, 2, 0.5, 0.5, 0.5])  # the task's free-space covariance
+    for s in task.states:
+        assert np.all(np.diag(s.ft_covariance) >= floor - 1e-6), s.name
+    # the plate's Fz is spread (the ball pinched and lifted), the views share one model
+    assert np.diag(by["pushing_front_plate"].ft_covariance)[2] > 4.0
+    views = [by[n].ft_mean for n in ("view_front", "view_high", "view_steep", "top_down")]
+    assert all(np.allclose(v, views[0]) for v in views) and np.all(np.abs(views[0]) < 0.3)
+    # pushing down presses on the floor; on the plate the palm side is loaded
+    assert by["pushing_down"].ft_mean[2] < -2.0 and by["pushing_front_plate"].ft_mean[0] < -4.0
+
+
+@pytest.mark.parametrize(
+    "wrench, state",
+    [
+        # measured in simulated ball episodes (undisturbed seed 2), compensated with the
+        # measured tool load (supervisor/ft_fit.py read_bag), 0.5 s means
+        ([0.04, 0.0, -0.01, 0.0, -0.04, 0.0], "top_down"),  # looking down, no contact
+        ([-3.51, 0.51, -4.29, -0.1, -0.15, 0.06], "pushing_down"),  # sliding on the floor
+        ([-6.11, -0.14, 3.15, 0.02, -0.47, 0.02], "pushing_front_plate"),  # lifting the ball
+        ([-5.52, -0.03, -1.04, -0.02, -0.53, 0.04], "pushing_front_plate"),  # squeezing it
+    ],
+)
+def test_grasp_ft_models_name_the_measured_contacts(wrench, state):
+    task = load_task(TASKS / "ball_grasping.yaml")
+    ll = task.ft_model().log_likelihood(wrench)
+    best = task.state_names[int(np.argmax(ll))]
+    views = {"view_front", "view_high", "view_steep", "top_down"}  # one FT model
+    assert best == state or {best, state} <= views
 
 
 def test_grasp_task_servos_the_hand_behind_the_ball():
@@ -209,12 +246,12 @@ CASES = [
     (
         "covariance not symmetric",
         _set(
-            ["states", 2, "ft", "covariance"],
+            ["states", 4, "ft", "covariance"],  # drawer_open: a state with no covariance
             [[1 if i == j else (0.5 if i < j else 0) for j in range(6)] for i in range(6)],
         ),
         "symmetric positive definite",
     ),
-    ("covariance wrong shape", _set(["states", 2, "ft", "covariance"], [[1, 0], [0, 1]]), "6 rows"),
+    ("covariance wrong shape", _set(["states", 4, "ft", "covariance"], [[1, 0], [0, 1]]), "6 rows"),
     (
         "state without controller",
         lambda d: d["states"][3].pop("controller"),
