@@ -33,9 +33,9 @@ views_dir: config/views/drawer_opening
 #   none/seed_00001.bag none/seed_00002.bag none/seed_00003.bag light/seed_00001.bag
 #   light/seed_00002.bag light/seed_00003.bag strong/seed_00001.bag strong/seed_00002.bag
 #   strong/seed_00003.bag none/seed_00001.bag
-# (reactive drawer episodes recorded with `run_episode --bag`: seeds 1-3 of each condition on
-# the models before this fit, and undisturbed seed 1 on a first fit, whose slide stayed on the
-# bar for 52 s; doc/design_notes.md, "Fitted FT models")
+#   (reactive drawer episodes recorded with `run_episode --bag`: seeds 1-3 of each condition
+#   on the models before this fit, and undisturbed seed 1 on a first fit, whose slide stayed
+#   on the bar for 52 s; doc/design_notes.md, "Fitted FT models")
 states:
   - name: free_space
     # Fitted with pregrasp (one model: the sensor reads the same; vision tells them apart): the
