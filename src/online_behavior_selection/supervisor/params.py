@@ -10,11 +10,13 @@ import math
 import pathlib
 from dataclasses import dataclass
 
+from ..common.config_check import ConfigError
+
 PACKAGE_ROOT = pathlib.Path(__file__).resolve().parents[3]
 TASK_DIR = PACKAGE_ROOT / "config" / "tasks"
 
 
-class ParameterError(ValueError):
+class ParameterError(ConfigError):
     pass
 
 
@@ -42,8 +44,55 @@ class SupervisorParams:
     reactive_min_dwell: float
     linear_confirmations: int
     linear_window: float
+    self_probability: float  # 0 = the task file's transition model
+    autonomy: str  # full | confirm (operator.py)
+    confirm_timeout: float
     lockstep: bool
     tool_frame: str
+
+
+# The parameters an operator may change while the node runs: name -> (dynamic_reconfigure
+# group, description). Their type, default and range are read_parameters' (`declarations()`),
+# which cfg/Supervisor.cfg builds its config from, so each is declared once. The others name
+# topics, files and the sensor set-up, which the graph is wired by.
+LIVE = {
+    "self_probability": (
+        "filter",
+        "HMM transition A_ii for every state, the rest spread evenly; 0 = as the task file says",
+    ),
+    "filter_rate": ("filter", "Hz of HMM updates on the cycle-mean wrench; 0 = every FT sample"),
+    "lowpass_cutoff_hz": ("filter", "first-order low-pass on the compensated wrench; 0 = off"),
+    "reactive_margin": ("selection", "hysteresis: probability a new MAP state must lead by"),
+    "reactive_min_dwell": ("selection", "hysteresis: s a state runs before another takes over"),
+    "linear_confirmations": ("selection", "linear baseline: comparisons in a row to advance"),
+    "linear_window": ("selection", "linear baseline: s of sample time per comparison; 0 = each"),
+    "wrench_timeout": ("inputs", "s without FT before the arm holds"),
+    "pose_timeout": ("inputs", "s without the tool pose before the arm holds"),
+    "image_timeout": ("inputs", "s without images before vision gives no evidence"),
+    "command_rate": ("inputs", "Hz of the steady repeat of the current ControllerCommand"),
+    "autonomy": ("operator", "full: the selected controller runs; confirm: a change waits"),
+    "confirm_timeout": ("operator", "s a change waits for ~confirm before the supervisor pauses"),
+}
+RECONFIGURABLE = tuple(LIVE)
+
+
+@dataclass(frozen=True)
+class Declaration:
+    """One parameter as read_parameters reads it."""
+
+    name: str
+    kind: str  # str | double | int | bool | vector3
+    default: object
+    lo: float | None = None
+    hi: float | None = None
+    choices: tuple = ()
+
+
+def declarations() -> dict:
+    """name -> Declaration of every parameter, from read_parameters itself."""
+    found = {}
+    read_parameters(lambda _key, default: default, declare=lambda d: found.setdefault(d.name, d))
+    return found
 
 
 def resolve_task_file(value: str) -> pathlib.Path:
@@ -60,11 +109,15 @@ def resolve_package_path(value: str) -> pathlib.Path:
     return p if p.is_absolute() else PACKAGE_ROOT / p
 
 
-def read_parameters(get, namespace: str = "~") -> SupervisorParams:
+def read_parameters(get, namespace: str = "~", declare=None) -> SupervisorParams:
+    """`declare(Declaration)`, if given, is told each parameter's type, default and range."""
+    declare = declare or (lambda _declaration: None)
+
     def fail(name, value, problem):
         raise ParameterError(f"{namespace}{name}: {problem} (got {value!r})")
 
     def text(name, default, choices=None):
+        declare(Declaration(name, "str", default, choices=tuple(choices or ())))
         v = get(name, default)
         if not isinstance(v, str) or not v:
             fail(name, v, "must be a non-empty string")
@@ -73,6 +126,7 @@ def read_parameters(get, namespace: str = "~") -> SupervisorParams:
         return v
 
     def number(name, default, lo=-math.inf, hi=math.inf, integer=False):
+        declare(Declaration(name, "int" if integer else "double", default, lo, hi))
         v = get(name, default)
         if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
             fail(name, v, "must be a finite number")
@@ -83,6 +137,7 @@ def read_parameters(get, namespace: str = "~") -> SupervisorParams:
         return int(v) if integer else float(v)
 
     def vector3(name, default):
+        declare(Declaration(name, "vector3", list(default)))
         v = get(name, default)
         if (
             not isinstance(v, (list, tuple))
@@ -94,6 +149,7 @@ def read_parameters(get, namespace: str = "~") -> SupervisorParams:
         return tuple(float(x) for x in v)
 
     def flag(name, default):
+        declare(Declaration(name, "bool", default))
         v = get(name, default)
         if not isinstance(v, bool):
             fail(name, v, "must be true or false")
@@ -103,6 +159,7 @@ def read_parameters(get, namespace: str = "~") -> SupervisorParams:
     task_file = resolve_task_file(task_value)
     if not task_file.is_file():
         fail("task", task_value, f"no task file {task_file}")
+    declare(Declaration("vision_model", "str", ""))
     vision_model = get("vision_model", "")
     if not isinstance(vision_model, str):
         fail("vision_model", vision_model, "must be a path string ('' = as the task file says)")
@@ -129,6 +186,33 @@ def read_parameters(get, namespace: str = "~") -> SupervisorParams:
         reactive_min_dwell=number("reactive_min_dwell", 0.0, 0.0, 60.0),
         linear_confirmations=number("linear_confirmations", 1, 1, 10000, integer=True),
         linear_window=number("linear_window", 0.0, 0.0, 10.0),
+        self_probability=number("self_probability", 0.0, 0.0, 1.0),
+        autonomy=text("autonomy", "full", ("full", "confirm")),
+        confirm_timeout=number("confirm_timeout", 30.0, 0.1, 3600.0),
         lockstep=flag("lockstep", False),
         tool_frame=text("tool_frame", "wam/tool"),
     )
+
+
+def check_self_probability(value: float, n_states: int, namespace: str = "~") -> None:
+    """A_ii below 1/K would make staying less likely than moving to some one other state:
+    the filter would forget every state within an update. 0 keeps the task file's A."""
+    if value != 0.0 and n_states > 1 and value < 1.0 / n_states:
+        raise ParameterError(
+            f"{namespace}self_probability: must be 0 (the task file's) or in [1/{n_states}, 1] "
+            f"for this task's {n_states} states (got {value!r})"
+        )
+
+
+def reconfigured(
+    current: SupervisorParams, changes: dict, n_states: int, namespace: str = "~"
+) -> SupervisorParams:
+    """`current` with the RECONFIGURABLE values of `changes`, validated exactly as at start-up;
+    ParameterError names the first bad one and nothing is changed."""
+    values = {name: getattr(current, name) for name in SupervisorParams.__dataclass_fields__}
+    values["task"] = values.pop("task_file")
+    values["vision_model"] = values["vision_model"] or ""
+    values.update({k: changes[k] for k in RECONFIGURABLE if k in changes})
+    new = read_parameters(lambda key, default: values.get(key, default), namespace)
+    check_self_probability(new.self_probability, n_states, namespace)
+    return new

@@ -15,9 +15,10 @@ import numpy as np
 import yaml
 from sim_helpers import frame, set_hand_curl
 
+from online_behavior_selection.common.world_description import Drawer
 from online_behavior_selection.simulation import ground_truth
 from online_behavior_selection.simulation.kinematics import solve_tool_pose
-from online_behavior_selection.simulation.world import Drawer, World
+from online_behavior_selection.simulation.world import World
 
 DOWN_STARTS = [
     [0.0, 0.14, 0.0, 2.5, 0.0, -0.27, 0.0],
@@ -85,7 +86,7 @@ def picked_up(world, ball, stage, height):
 def scripted_ball_pickup(world, ball, lateral_offset=0.0, center_on_contact=False):
     """Returns (stage reached, ball centre height above the drawer floor at the end).
     lateral_offset (m): the approach is moved this far sideways of the ball, along the plate
-    (benchmarks/ball_pickup_reach.py --lateral). center_on_contact: the hand slides sideways by
+    (tools/ball_pickup_reach.py --lateral). center_on_contact: the hand slides sideways by
     the torque of the ball pressed on the plate while squeezing and before it rises, as the
     task's controllers do."""
     params = world.params

@@ -1,4 +1,4 @@
-"""Fitting the FT models to recorded wrenches (supervisor/ft_fit.py) on synthetic bags."""
+"""Fitting the FT models to recorded wrenches (supervisor/ft_fit/) on synthetic bags."""
 
 import pathlib
 import shutil

@@ -56,7 +56,7 @@ def test_drawer_task_has_the_papers_states_and_fitted_forces():
     ]
     by = {s.name: s for s in task.states}
     std = {name: np.sqrt(np.diag(s.ft_covariance)) for name, s in by.items()}
-    # fitted (supervisor/ft_fit.py): no std below the paper's free-space noise I6(1/5, 1/20)
+    # fitted (supervisor/ft_fit/): no std below the paper's free-space noise I6(1/5, 1/20)
     for name in ("free_space", "pregrasp", "front_plate_contact", "handle_grasped"):
         assert np.all(std[name] >= np.sqrt([0.2] * 3 + [0.05] * 3) - 1e-3), name
     # free space and pre-grasp: one model, near zero with the measured tool load
@@ -97,7 +97,7 @@ def test_grasp_task_fitted_models():
     "wrench, state",
     [
         # measured in simulated ball episodes (undisturbed seed 2), compensated with the
-        # measured tool load (supervisor/ft_fit.py read_bag), 0.5 s means
+        # measured tool load (supervisor/ft_fit read_bag), 0.5 s means
         ([0.04, 0.0, -0.01, 0.0, -0.04, 0.0], "top_down"),  # looking down, no contact
         ([-3.51, 0.51, -4.29, -0.1, -0.15, 0.06], "pushing_down"),  # sliding on the floor
         ([-6.11, -0.14, 3.15, 0.02, -0.47, 0.02], "pushing_front_plate"),  # lifting the ball
