@@ -121,7 +121,8 @@ class SupervisorNode:
         self._update_seconds = []  # wall time of each filter update since the last report
         self._image_pending_stamp = None  # stamp of a received image not yet classified
         self._wrench_done_stamp = None
-        self._filtered_stamp = None  # lockstep: newest sample stamp filtered (with a pose)
+        self._filtered_stamp = None  # newest sample stamp filtered (with a pose)
+        self._sim_time = bool(rospy.get_param("/use_sim_time", False))
         self._last_decision = None
         self._last_gated = None
         self._command_msg = None
@@ -223,18 +224,20 @@ class SupervisorNode:
     def _on_wrench(self, msg):
         # Header stamps are kept as rospy.Time: a float round trip truncates nanoseconds, and
         # the simulator's lockstep compares ack stamps exactly.
-        if self.params.wrench_type == "stamped" and not msg.header.stamp.is_zero():
+        # On sim time a zero stamp is the simulation's t = 0 (the simulator's first samples), a
+        # sample stamp like any other; on the wall clock it means "not stamped".
+        sample_stamped = self.params.wrench_type == "stamped" and (
+            self._sim_time or not msg.header.stamp.is_zero()
+        )
+        if sample_stamped:
             stamp_ros, w = msg.header.stamp, msg.wrench
         else:
             stamp_ros = rospy.Time.now()
             w = msg.wrench if self.params.wrench_type == "stamped" else msg
         stamp = stamp_ros.to_sec()
-        if self.params.lockstep and self._filtered_stamp is not None:
-            if stamp_ros <= self._filtered_stamp:
-                # the simulator repeats the t = 0 samples until every node has acked: filter
-                # each sample once, or the start would depend on how many repeats there were
-                self._ack(self._wrench_done_stamp)
-                return
+        if self._already_filtered(stamp_ros, sample_stamped):
+            self._ack(self._wrench_done_stamp)
+            return
         raw = [w.force.x, w.force.y, w.force.z, w.torque.x, w.torque.y, w.torque.z]
         self._last["wrench"] = self._sample_time(stamp_ros)
         self._received["wrench"] += 1
@@ -296,6 +299,18 @@ class SupervisorNode:
             self.pub_frame_ack.publish(Header(stamp=msg.header.stamp, frame_id=rospy.get_name()))
         if self._wrench_done_stamp is not None:
             self._ack(self._wrench_done_stamp)
+
+    def _already_filtered(self, stamp, sample_stamped: bool) -> bool:
+        """A sample whose stamp is not newer than the newest filtered one: a repeat, filtered
+        once. The simulator repeats its t = 0 samples until every lockstep node has acked, and
+        bags of it hold the repeats; filtered (and tared over) each time, they made the start
+        depend on how many there were, and a tare over 50 copies of the t = 0 reading left a
+        6 N bias on a replay outside lockstep. In every mode for sample stamps; receipt stamps
+        (an unstamped stream) only in lockstep, where the clock is the simulator's step: outside
+        it two readings may arrive at one clock tick, and are two readings."""
+        if self._filtered_stamp is None or not (sample_stamped or self.params.lockstep):
+            return False
+        return stamp <= self._filtered_stamp
 
     def _pose_at(self, stamp):
         """Lockstep: the pose of the same sample as the wrench. It travels on another connection
