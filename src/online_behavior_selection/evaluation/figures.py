@@ -16,6 +16,7 @@ from .switching import (
     controller_states,
     episode_end,
     segments,
+    true_states,
 )
 
 CONDITIONS = ("none", "light", "strong")
@@ -307,7 +308,7 @@ def plot_belief(record, path, states_of=None):
         gridspec_kw={"height_ratios": [0.45, 0.45, 0.45, 0.5, 4.0], "hspace": 0.08},
     )
     ax_truth, ax_map, ax_ctrl, ax_events, ax = axes
-    truth = [[tt, phase_to_state.get(p, p)] for tt, p in tl.get("true_phase") or []]
+    truth = true_states(record, phase_to_state)
     _band(ax_truth, truth, end, t0, colours, "true phase")
     _band(ax_map, tl["map_state"], end, t0, colours, "MAP state")
     _band(

@@ -24,8 +24,10 @@ hysteresis on or during holds).
 
 True phases against task states. The simulator's phase names (simulation/ground_truth.py) are
 the task files' state names in both tasks, and TRUE_PHASE_TO_STATE maps them one to one (a
-different naming is mapped there). The rules do not mark the same moment as the task states'
-models (FT means, vision classes, config/tasks/*.yaml), so some disagreement is by definition:
+different naming is mapped there). The simulator's rules do not all mark the moments the task's
+states mean; where a record can tell the task's moment, `true_states` moves the boundary there
+(TASK_MOMENTS, applied to every agreement and confusion figure; `phase_agreement` keeps the
+comparison with the phases by name alone). Where it cannot, some disagreement is by definition:
 
 Drawer opening
 - free_space: none of the rules below; the task state is "sees the drawer from afar" (vision
@@ -34,14 +36,21 @@ Drawer opening
   task state is the pre-grasp view (a 2.5 cm sphere around a view 0.12 m from the plate, no
   force), so the truth says pregrasp while the IBVS is still converging.
 - front_plate_contact: any hand contact with the plate or the handle, from the first touch; the
-  task state's FT model is the 5 N push (Fz = -5), reached a moment later.
+  task state's FT model is the plate pushed by the slide, reached a moment later.
 - handle_grasped: >= 2 finger links on the handle and inflation >= 0.5; the task state is the
-  hand pressing down on the handle (Fx = -5) and its controller is the one that inflates the
-  hand, so the task state begins as the fingers land on the bar, the truth only once the hand
-  has inflated.
-- drawer_open: opening >= 0.20 m; the task state is the pull against the fully opened drawer's
-  stop (Fz = +5, at 0.30 m), so from 0.20 m to the stop the truth says drawer_open while the
-  supervisor rightly still pulls in handle_grasped.
+  hand on the handle (pressing on it, then pulling) and its controller is the one that inflates
+  the hand, so the task state begins as the fingers land on the bar, the truth only once the
+  hand has inflated. Moved (TASK_MOMENTS): once the truth has said handle_grasped, its
+  front_plate_contact counts as handle_grasped until the truth says free_space or pregrasp:
+  while the hand pulls, its >= 2 finger links on the bar come and go, and the truth falls back
+  to contact with the hand still holding the handle (the FT fit's `--persist` rule, the same
+  reason).
+- drawer_open: the simulator's rule is opening >= 0.20 m; the task state is the drawer open,
+  whose FT model is the pull against the stop (Fz = +5, at 0.30 m), and the task is done at
+  the success opening (evaluation/monitor.py: 0.9 of the travel, 0.27 m). Moved
+  (TASK_MOMENTS): drawer_open before the record's success moment counts as handle_grasped (the
+  hand is still pulling, which is what the task calls handle_grasped), from it on as
+  drawer_open; a trial that never succeeds never reaches drawer_open.
 
 Ball grasping
 - view_front, view_high, view_steep, top_down: the tool's approach below horizontal (< 25,
@@ -81,6 +90,16 @@ TRUE_PHASE_TO_STATE = {
         "top_down": "top_down",
         "pushing_down": "pushing_down",
         "pushing_front_plate": "pushing_front_plate",
+    },
+}
+
+# Where the simulator's phase boundaries are moved to the task's moments (module notes):
+# until_success {phase: state}: before the record's success moment the phase counts as state;
+# persist {state: (phase, ...)}: after the state, these phases count as it until another comes.
+TASK_MOMENTS = {
+    "drawer_opening": {
+        "until_success": {"drawer_open": "handle_grasped"},
+        "persist": {"handle_grasped": ("front_plate_contact",)},
     },
 }
 
@@ -169,6 +188,52 @@ def episode_end(record) -> float | None:
     return min(firsts) + float(duration)
 
 
+def success_moment(record) -> float | None:
+    """The trial's success in the timelines' clock (the monitor's start, as in episode_end,
+    plus `outcome.success_time_s`); None without success."""
+    end = episode_end(record)
+    outcome = record.get("outcome") or {}
+    success_s, duration = outcome.get("success_time_s"), outcome.get("sim_duration_s")
+    if end is None or success_s is None or duration is None:
+        return None
+    return end - float(duration) + float(success_s)
+
+
+def true_states(record, phase_to_state=None, moments=None) -> list:
+    """The true phase as task states, [[t, state]]: each phase by name (phase_to_state), with the
+    boundaries the record can place at the task's moments moved there (`moments`, by default
+    TASK_MOMENTS of the record's task; {} = by name only)."""
+    tl = record.get("timeline") or {}
+    if phase_to_state is None:
+        phase_to_state = TRUE_PHASE_TO_STATE.get(record["task"], {})
+    if moments is None:
+        moments = TASK_MOMENTS.get(record["task"], {})
+    named = [[float(t), phase_to_state.get(p, p)] for t, p in tl.get("true_phase") or []]
+    until = moments.get("until_success") or {}
+    if until:
+        success = success_moment(record)
+        out = [
+            [t, until[state] if state in until and (success is None or t < success) else state]
+            for t, state in named
+        ]
+        # the phase that was current at the success moment is itself from then on
+        current = next((s for t, s in reversed(named) if t <= success), None) if success else None
+        if current in until:
+            out = sorted([*out, [success, current]], key=lambda row: row[0])
+        named = out
+    persist = moments.get("persist") or {}
+    held, out = None, []
+    for t, state in named:
+        if state in persist:
+            held = state
+        elif held is not None and state in persist[held]:
+            state = held
+        else:
+            held = None
+        out.append([t, state])
+    return _value_changes(out)
+
+
 def trial_switching(record, states_of=None, phase_to_state=None) -> dict | None:
     """Per trial: agreement with the true phase of the decision state (reactive: MAP; linear:
     the node whose controller ran), of the filter's MAP and of the state whose controller ran
@@ -181,7 +246,8 @@ def trial_switching(record, states_of=None, phase_to_state=None) -> dict | None:
         return None
     if phase_to_state is None:
         phase_to_state = TRUE_PHASE_TO_STATE.get(record["task"], {})
-    truth = _value_changes([[t, phase_to_state.get(p, p)] for t, p in truth_raw])
+    truth = true_states(record, phase_to_state)
+    by_name = true_states(record, phase_to_state, moments={})
     map_changes = _value_changes([[t, s] for t, s in map_raw])
     if states_of is None:
         states_of = controller_states(record["task"])
@@ -196,6 +262,7 @@ def trial_switching(record, states_of=None, phase_to_state=None) -> dict | None:
         "agreement": agreement(pairs),
         "map_agreement": agreement(overlap_seconds(truth, map_changes, end)),
         "controller_agreement": agreement(overlap_seconds(truth, commanded, end)),
+        "phase_agreement": agreement(overlap_seconds(by_name, decided, end)),
         "known_s": sum(pairs.values()),
         "confusion_s": confusion,
         "true_phase_changes": max(0, len(truth) - 1),
@@ -258,6 +325,7 @@ def cell_switching(records, states_of=None, phase_to_state=None) -> dict | None:
                 "agreement",
                 "map_agreement",
                 "controller_agreement",
+                "phase_agreement",
                 "true_phase_changes",
                 "map_changes",
                 "decision_changes",

@@ -117,6 +117,57 @@ def test_a_different_naming_of_the_true_phases_is_mapped_by_the_dict():
     assert mapped["agreement"] == pytest.approx(0.5)
 
 
+# the drawer's last phases: the truth's drawer_open from 0.20 m (at 3 s), the task's success
+# (0.27 m) at 4 s; the fingers' links on the bar chatter in between (contact at 2.5-2.7 s)
+PULL_TRUTH = [
+    [0.0, "front_plate_contact"],
+    [1.0, "handle_grasped"],
+    [2.5, "front_plate_contact"],
+    [2.7, "handle_grasped"],
+    [3.0, "drawer_open"],
+]
+
+
+def pull_record(success_time):
+    rec = drawer_record("reactive", PULL_TRUTH, [[0.0, "front_plate_contact"]], duration=5.0)
+    rec["timeline"]["map_state"] = [[0.0, "front_plate_contact"], [1.0, "handle_grasped"]]
+    rec["outcome"]["success"] = success_time is not None
+    rec["outcome"]["success_time_s"] = success_time
+    return rec
+
+
+def test_the_truth_is_moved_to_the_drawer_tasks_moments():
+    rec = pull_record(4.0)
+    assert switching.true_states(rec) == [
+        [0.0, "front_plate_contact"],
+        [1.0, "handle_grasped"],  # the contact chatter while holding the bar, and the pull
+        [4.0, "drawer_open"],  # from 0.20 m: the success opening
+    ]
+    t = switching.trial_switching(rec, DRAWER_CONTROLLERS)
+    assert t["agreement"] == pytest.approx(4.0 / 5.0)  # MAP handle_grasped past the success
+    assert t["phase_agreement"] == pytest.approx(2.8 / 5.0)  # by name: 0-1, 1-2.5, 2.7-3
+    assert t["true_phase_changes"] == 2
+    by_name = switching.true_states(rec, moments={})
+    assert [s for _t, s in by_name] == [s for _t, s in PULL_TRUTH]
+
+
+def test_a_drawer_that_never_reaches_the_success_opening_is_never_open():
+    rec = pull_record(None)
+    assert switching.true_states(rec)[-1] == [1.0, "handle_grasped"]
+    assert switching.trial_switching(rec, DRAWER_CONTROLLERS)["agreement"] == pytest.approx(1.0)
+
+
+def test_a_contact_after_letting_go_is_contact_again():
+    truth = [*PULL_TRUTH[:2], [2.0, "free_space"], [2.5, "front_plate_contact"]]
+    rec = drawer_record("reactive", truth, [[0.0, "free_space"]])
+    assert [s for _t, s in switching.true_states(rec)] == [
+        "front_plate_contact",
+        "handle_grasped",
+        "free_space",
+        "front_plate_contact",
+    ]
+
+
 def test_a_record_without_the_timelines_has_no_switching_figures():
     rec = drawer_record("reactive", TRUTH, MAP)
     del rec["timeline"]["true_phase"]
