@@ -25,7 +25,11 @@ reactive_margin: 0.0         # hysteresis, off as in the paper
 reactive_min_dwell: 0.0
 linear_confirmations: 1      # linear baseline: comparisons in a row before advancing (paper: 1)
 # linear baseline: s of sample time one comparison is made on (mean FT and mean vision
-# log-likelihood over the window); 0 = every update on its own (one 500 Hz FT sample)
+# log-likelihood over the window); 0 = every update on its own (one filter cycle; with
+# filter_rate 0 one 500 Hz FT sample, the paper's rule). The drawer task ships 1.0 s
+# (config/tasks/drawer_opening_supervisor.yaml, loaded over this file: on single 30 Hz cycles
+# its linear baseline grasped before the fingers reached the bar, 0 of 2 undisturbed; with
+# the 1 s mean 3 of 5; doc/design_notes.md, "The linear baseline")
 linear_window: 0.0
 # HMM A_ii for every state; 0 = the task file's transition model (live-tunable, like the
 # hysteresis, filter rate, low-pass, timeouts and command rate: cfg/Supervisor.cfg)

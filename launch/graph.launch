@@ -18,6 +18,7 @@
 
   <include file="$(find online_behavior_selection)/launch/supervisor.launch">
     <arg name="task" value="$(arg task)"/>
+    <arg name="overrides" value="$(find online_behavior_selection)/config/tasks/$(arg task)_supervisor.yaml"/>
     <arg name="method" value="$(arg method)"/>
     <arg name="wrench_topic" value="$(arg wrench_topic)"/>
     <arg name="wrench_type" value="$(arg wrench_type)"/>

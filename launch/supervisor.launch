@@ -8,9 +8,11 @@
   <arg name="lockstep" default="false"/>
   <arg name="respawn" default="false" doc="true: restarted when it dies (fault episodes); false: it is required"/>
   <arg name="config" default="$(find online_behavior_selection)/config/supervisor.yaml"/>
+  <arg name="overrides" default="" doc="optional parameter file loaded over config, e.g. config/tasks/drawer_opening_supervisor.yaml"/>
   <node pkg="online_behavior_selection" type="supervisor" name="supervisor" output="screen"
         required="$(eval not respawn)" respawn="$(arg respawn)">
     <rosparam command="load" file="$(arg config)"/>
+    <rosparam if="$(eval overrides != '')" command="load" file="$(arg overrides)"/>
     <param name="task" value="$(arg task)"/>
     <param name="method" value="$(arg method)"/>
     <param name="wrench_topic" value="$(arg wrench_topic)"/>

@@ -60,7 +60,9 @@ class LinearSelector:
     It starts at the first node and advances to the next node when that node's combined
     (FT x vision) likelihood exceeds the current node's; it never goes back. It does not use the
     filtered belief. `confirmations` > 1 requires that many consecutive comparisons to advance
-    (1 = the paper's rule).
+    (1 = the paper's rule); a comparison in which the two nodes are equally likely (states that
+    share an FT model, compared in an update without an image) neither counts nor breaks the
+    run.
 
     `window` (s): what one comparison is made on. 0 compares every update's own likelihoods:
     one 500 Hz FT sample, with an image only in the updates that got one. A window > 0 compares,
@@ -141,8 +143,10 @@ class LinearSelector:
             if self._streak >= self.confirmations:
                 self.current += 1
                 self._streak = 0
-        else:
+        elif not has_evidence or nxt != cur:
             self._streak = 0
+        # nxt == cur: nothing told the two nodes apart (states that share an FT model, in an
+        # update without an image); the streak neither grows nor ends
         return self.current
 
 

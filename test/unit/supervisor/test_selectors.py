@@ -64,6 +64,22 @@ def test_linear_ignores_steps_without_evidence_and_confirmations():
     assert s.select([0.5, 0.5], np.log([0.1, 0.9]), [np.nan] * 2, 4) == 1
 
 
+def test_linear_confirmations_hold_through_updates_that_cannot_tell_the_nodes_apart():
+    """Two states with one FT model (the drawer's free space and pre-grasp) differ only in the
+    updates with an image; a bag's 3 Hz colour leaves most 30 Hz updates without one."""
+    s = LinearSelector(2, confirmations=3)
+    same_ft, no_image = np.log([0.5, 0.5]), [np.nan] * 2
+    go_image = np.log([0.2, 0.8])
+    for i in range(2):
+        assert s.select([0.5, 0.5], same_ft, go_image, 2 * i) == 0
+        assert s.select([0.5, 0.5], same_ft, no_image, 2 * i + 1) == 0  # a tie: the run holds
+    assert s.select([0.5, 0.5], same_ft, go_image, 4) == 1
+    s = LinearSelector(2, confirmations=2)
+    assert s.select([0.5, 0.5], same_ft, go_image, 0) == 0
+    assert s.select([0.5, 0.5], same_ft, np.log([0.8, 0.2]), 1) == 0  # the run ends
+    assert s.select([0.5, 0.5], same_ft, go_image, 2) == 0
+
+
 def test_make_selector_rejects_unknown_method():
     assert make_selector("linear", 3).name == "linear"
     with pytest.raises(ValueError, match="unknown method"):
