@@ -77,6 +77,11 @@ def messages(reader, topics: Iterable[str], required: Iterable[str] = ()) -> Ite
         yield conn.topic, time_ns, reader.deserialize(raw, conn.msgtype)
 
 
+def stamp_ns(msg) -> int:
+    """A message's header stamp in integer nanoseconds (exact, for comparing stamps)."""
+    return int(msg.header.stamp.sec) * 1_000_000_000 + int(msg.header.stamp.nanosec)
+
+
 def stamp_seconds(msg) -> float:
     """A message's header stamp in seconds (rosbags' Time has sec and nanosec)."""
     return msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
