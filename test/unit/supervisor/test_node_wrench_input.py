@@ -40,7 +40,7 @@ def _node(lockstep=False, wrench_type="stamped", sim_time=True):
     n._filtered_stamp = n._wrench_done_stamp = n._image_pending_stamp = None
     n._sim_time = sim_time  # a replay (replay.launch) and the simulator run on sim time
     n._last_decision = None
-    n.pub_ack = None
+    n.lockstep = mock.Mock(acks_steps=False)  # no acks published (LockstepClient)
     n._sample_time = lambda _stamp: 0.0
     n._reject = mock.Mock()
     n._publish_wrench, n._publish_decision, n._publish_hold = mock.Mock(), mock.Mock(), mock.Mock()
