@@ -10,7 +10,7 @@ import math
 import pathlib
 from dataclasses import dataclass
 
-from ..common.config_check import ConfigError
+from ..common.config_check import Checker, ConfigError
 
 PACKAGE_ROOT = pathlib.Path(__file__).resolve().parents[3]
 TASK_DIR = PACKAGE_ROOT / "config" / "tasks"
@@ -113,8 +113,9 @@ def read_parameters(get, namespace: str = "~", declare=None) -> SupervisorParams
     """`declare(Declaration)`, if given, is told each parameter's type, default and range."""
     declare = declare or (lambda _declaration: None)
 
-    def fail(name, value, problem):
-        raise ParameterError(f"{namespace}{name}: {problem} (got {value!r})")
+    # the package's one checker; each error names the parameter with its namespace
+    check = Checker("parameter", {}, prefix=namespace, error=ParameterError)
+    fail = check.fail
 
     def text(name, default, choices=None):
         declare(Declaration(name, "str", default, choices=tuple(choices or ())))
@@ -128,25 +129,13 @@ def read_parameters(get, namespace: str = "~", declare=None) -> SupervisorParams
     def number(name, default, lo=-math.inf, hi=math.inf, integer=False):
         declare(Declaration(name, "int" if integer else "double", default, lo, hi))
         v = get(name, default)
-        if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
-            fail(name, v, "must be a finite number")
-        if integer and int(v) != v:
-            fail(name, v, "must be an integer")
-        if not lo <= v <= hi:
-            fail(name, v, f"must be in [{lo}, {hi}]")
-        return int(v) if integer else float(v)
+        if integer and isinstance(v, float) and v.is_integer():
+            v = int(v)  # 50.0 from a YAML file or a tool is the integer 50
+        return check.check_number(name, v, lo, hi, integer)
 
     def vector3(name, default):
         declare(Declaration(name, "vector3", list(default)))
-        v = get(name, default)
-        if (
-            not isinstance(v, (list, tuple))
-            or len(v) != 3
-            or any(isinstance(x, bool) or not isinstance(x, (int, float)) for x in v)
-            or not all(math.isfinite(x) for x in v)
-        ):
-            fail(name, v, "must be a list of 3 finite numbers")
-        return tuple(float(x) for x in v)
+        return tuple(check.check_vector(name, get(name, default), 3))
 
     def flag(name, default):
         declare(Declaration(name, "bool", default))
@@ -198,9 +187,10 @@ def check_self_probability(value: float, n_states: int, namespace: str = "~") ->
     """A_ii below 1/K would make staying less likely than moving to some one other state:
     the filter would forget every state within an update. 0 keeps the task file's A."""
     if value != 0.0 and n_states > 1 and value < 1.0 / n_states:
-        raise ParameterError(
-            f"{namespace}self_probability: must be 0 (the task file's) or in [1/{n_states}, 1] "
-            f"for this task's {n_states} states (got {value!r})"
+        Checker("parameter", {}, prefix=namespace, error=ParameterError).fail(
+            "self_probability",
+            value,
+            f"must be 0 (the task file's) or in [1/{n_states}, 1] for {n_states} states",
         )
 
 
