@@ -2,18 +2,8 @@
 
 #include <algorithm>
 #include <cmath>
-#include <sstream>
 
 namespace obs_controllers {
-namespace {
-
-std::string num(double v) {
-  std::ostringstream s;
-  s << v;
-  return s.str();
-}
-
-}  // namespace
 
 ControllerCore::ControllerCore(const ArmKinematics& kinematics, const CoreParams& params,
                                std::vector<std::shared_ptr<const GoalView>> views,
@@ -70,7 +60,7 @@ void ControllerCore::select(const CommandSpec& cmd) {
     command_problem_ = "unknown controller type " + std::to_string(cmd.type);
   else if (!std::isfinite(cmd.hand_inflation) ||
            (!keep_hand && (cmd.hand_inflation < 0.0 || cmd.hand_inflation > 1.0)))
-    command_problem_ = "hand_inflation " + num(cmd.hand_inflation) + " outside [0, 1]";
+    command_problem_ = "hand_inflation " + formatNumber(cmd.hand_inflation) + " outside [0, 1]";
   else
     command_problem_ = controller ? controller->checkCommand(cmd) : "";
   if (!command_problem_.empty()) {

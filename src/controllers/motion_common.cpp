@@ -1,18 +1,8 @@
 #include "online_behavior_selection/controllers/motion_common.h"
 
 #include <cmath>
-#include <sstream>
 
 namespace obs_controllers {
-namespace {
-
-std::string num(double v) {
-  std::ostringstream s;
-  s << v;
-  return s.str();
-}
-
-}  // namespace
 
 Eigen::Vector3d rotationVector(const Eigen::Matrix3d& R) {
   const Eigen::AngleAxisd aa(R);
@@ -46,13 +36,14 @@ Vector6d toBaseAxes(const Eigen::Matrix3d& R, const Vector6d& tool_twist) {
 
 std::string checkMotionCommand(const CommandSpec& cmd, bool unit_direction) {
   if (!std::isfinite(cmd.speed) || cmd.speed < 0.0)
-    return "speed " + num(cmd.speed) + " is not a finite value >= 0";
+    return "speed " + formatNumber(cmd.speed) + " is not a finite value >= 0";
   if (!cmd.motion_direction.allFinite()) return "motion_direction has NaN/inf";
   if (!cmd.target_offset.allFinite()) return "target_offset has NaN/inf";
   if (!std::isfinite(cmd.motion_delay) || cmd.motion_delay < 0.0)
-    return "motion_delay " + num(cmd.motion_delay) + " is not a finite value >= 0";
+    return "motion_delay " + formatNumber(cmd.motion_delay) + " is not a finite value >= 0";
   if (unit_direction && cmd.speed > 0.0 && std::abs(cmd.motion_direction.norm() - 1.0) > 1e-3)
-    return "motion_direction is not a unit vector (norm " + num(cmd.motion_direction.norm()) + ")";
+    return "motion_direction is not a unit vector (norm " +
+           formatNumber(cmd.motion_direction.norm()) + ")";
   if (!cmd.desired_wrench.allFinite()) return "desired_wrench has NaN/inf";
   if (!cmd.stiffness.allFinite() || (cmd.stiffness.array() < 0.0).any())
     return "stiffness has NaN/inf or a negative entry";

@@ -4,15 +4,11 @@
 #include <sstream>
 
 namespace obs_controllers {
-namespace {
-
-std::string num(double v) {
+std::string formatNumber(double v) {
   std::ostringstream s;
   s << v;
   return s.str();
 }
-
-}  // namespace
 
 bool sameSelection(const CommandSpec& a, const CommandSpec& b) {
   return a.sequence == b.sequence && a.type == b.type && a.controller == b.controller &&
@@ -26,8 +22,8 @@ std::string validateParams(const CoreParams& p) {
     const double lo = p.safety.workspace_min[i], hi = p.safety.workspace_max[i];
     // NaN fails the comparison; +-inf are allowed (the default box is off)
     if (!(lo < hi))
-      return "workspace/min[" + std::to_string(i) + "] = " + num(lo) +
-             ": must be < workspace/max[" + std::to_string(i) + "] (" + num(hi) + ")";
+      return "workspace/min[" + std::to_string(i) + "] = " + formatNumber(lo) +
+             ": must be < workspace/max[" + std::to_string(i) + "] (" + formatNumber(hi) + ")";
   }
   return validateTracking(p.tracking, static_cast<int>(p.tracking.position_gain.size()));
 }

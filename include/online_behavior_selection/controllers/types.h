@@ -191,6 +191,9 @@ struct CoreParams {
   double command_timeout = parameters::defaults::command_timeout;
 };
 
+// A number as error messages show it (shortest form, as std::ostream writes it).
+std::string formatNumber(double v);
+
 // Empty if valid; else "<key> = <value>: <why>" for the first bad entry. The tracker's lists are
 // checked against the length of reference_tracking/position_gain; validateTracking checks them
 // against the chain once it is known.

@@ -104,14 +104,7 @@ class SupervisorNode:
         self.operator = OperatorGate(self.core.state_names, p.autonomy, p.confirm_timeout)
         self._running_index = None  # the state whose controller the last command runs
         self._reconfigure_status = "none yet"
-        self.wrench_proc = WrenchPreprocessor(
-            p.tool_mass,
-            p.tool_com,
-            p.sensor_to_tool,
-            p.lowpass_cutoff_hz,
-            p.tare_samples,
-            p.ft_max_abs_reading,
-        )
+        self.wrench_proc = WrenchPreprocessor.from_params(p)
         self.cycle = CycleAverager(1.0 / p.filter_rate if p.filter_rate > 0 else 0.0)
         self._lock = threading.Lock()
         self._R_base_tool = None

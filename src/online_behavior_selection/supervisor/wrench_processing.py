@@ -46,6 +46,18 @@ class WrenchPreprocessor:
         self.last_rejection = None
         self.request_tare()
 
+    @classmethod
+    def from_params(cls, p) -> WrenchPreprocessor:
+        """As the supervisor's parameters (params.SupervisorParams) configure it."""
+        return cls(
+            p.tool_mass,
+            p.tool_com,
+            p.sensor_to_tool,
+            p.lowpass_cutoff_hz,
+            p.tare_samples,
+            p.ft_max_abs_reading,
+        )
+
     # -- tare ---------------------------------------------------------------------------------
     def request_tare(self) -> None:
         """Start (re-)taring: the next `tare_samples` samples are averaged."""

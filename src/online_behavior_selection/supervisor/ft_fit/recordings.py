@@ -40,14 +40,7 @@ def supervisor_preprocessor(config_path=DEFAULT_SUPERVISOR_CONFIG) -> WrenchPrep
     """The supervisor's WrenchPreprocessor, from its parameter file (as the node builds it)."""
     data = load_yaml(config_path)
     p = read_parameters(lambda key, default: data.get(key, default), "")
-    return WrenchPreprocessor(
-        p.tool_mass,
-        p.tool_com,
-        p.sensor_to_tool,
-        p.lowpass_cutoff_hz,
-        p.tare_samples,
-        p.ft_max_abs_reading,
-    )
+    return WrenchPreprocessor.from_params(p)
 
 
 def record_disturbances(bag) -> list:
