@@ -12,14 +12,14 @@ from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import PoseStamped, Wrench
 from online_behavior_selection.msg import Belief, ControllerCommand
 
-MASS, COM = 0.48, np.array([0.0, 0.0, 0.08])  # as config/supervisor.yaml
-SENSOR_TO_TOOL = np.array([0.0, 0.0, 0.125])
-SEQUENCE = [  # (state, tool-frame wrench of the environment at the tool origin)
-    ("free_space", [0, 0, 0, 0, 0, 0]),
-    ("front_plate_contact", [0, 0, -5, 0, 0, 0]),
-    ("handle_grasped", [-5, 0, 0, 0, -0.1, 0]),
-    ("drawer_open", [-5, 0, 5, 0, -0.1, 0]),
-    ("front_plate_contact", [0, 0, -5, 0, 0, 0]),
+# The states whose FT signatures are published in turn; each signature is the state's own FT
+# model mean from the task file (tool frame, at the tool origin), so a refit moves it along.
+SEQUENCE_STATES = [
+    "free_space",
+    "front_plate_contact",
+    "handle_grasped",
+    "drawer_open",
+    "front_plate_contact",
 ]
 CONTROLLERS = {
     "free_space": "ibvs_to_pregrasp",
@@ -29,12 +29,24 @@ CONTROLLERS = {
 }
 
 
-def raw_reading(env_at_tool, R):
-    """Sensor reading (sensor frame, at the sensor origin) for an environment wrench."""
+def task_signatures():
+    """(state, its FT model mean) for SEQUENCE_STATES, from the task file the node runs."""
+    from online_behavior_selection.supervisor.params import resolve_task_file
+    from online_behavior_selection.supervisor.task_spec import load_task
+
+    task = load_task(resolve_task_file(rospy.get_param("/supervisor/task")))
+    means = {state.name: state.ft_mean for state in task.states}
+    return [(name, means[name]) for name in SEQUENCE_STATES]
+
+
+def raw_reading(env_at_tool, R, tool):
+    """Sensor reading (sensor frame, at the sensor origin) for an environment wrench, with the
+    tool load the supervisor compensates (tool: mass, centre of mass, sensor-to-tool offset)."""
+    mass, com, sensor_to_tool = tool
     f = np.asarray(env_at_tool[:3], float)
-    tau_sensor = np.asarray(env_at_tool[3:], float) + np.cross(SENSOR_TO_TOOL, f)
-    f_g = MASS * R.T @ np.array([0, 0, -9.81])
-    return np.concatenate([f + f_g, tau_sensor + np.cross(COM, f_g)])
+    tau_sensor = np.asarray(env_at_tool[3:], float) + np.cross(sensor_to_tool, f)
+    f_g = mass * R.T @ np.array([0, 0, -9.81])
+    return np.concatenate([f + f_g, tau_sensor + np.cross(com, f_g)])
 
 
 class SupervisorFtSequence(unittest.TestCase):
@@ -48,6 +60,13 @@ class SupervisorFtSequence(unittest.TestCase):
         self.pub_w = rospy.Publisher("/fts/fts_states", Wrench, queue_size=100)
         self.pub_p = rospy.Publisher("/wam/pose", PoseStamped, queue_size=10)
         self.n = rospy.get_param("~samples_per_state", 150)
+        # as the supervisor's parameters say (config/supervisor.yaml)
+        self.tool = (
+            float(rospy.get_param("/supervisor/tool_mass")),
+            np.asarray(rospy.get_param("/supervisor/tool_com"), float),
+            np.asarray(rospy.get_param("/supervisor/sensor_to_tool"), float),
+        )
+        self.filter_rate = float(rospy.get_param("/supervisor/filter_rate"))
         self.noise = rospy.get_param("~noise_std", 0.2)
         deadline = rospy.Time.now() + rospy.Duration(20)
         while self.pub_w.get_num_connections() == 0 and rospy.Time.now() < deadline:
@@ -69,7 +88,8 @@ class SupervisorFtSequence(unittest.TestCase):
         for _ in range(n):
             pose.header.stamp = rospy.Time.now()
             self.pub_p.publish(pose)
-            v = raw_reading(env, R) + rng.normal(0, self.noise, 6) * [1, 1, 1, 0.1, 0.1, 0.1]
+            noise = rng.normal(0, self.noise, 6) * [1, 1, 1, 0.1, 0.1, 0.1]
+            v = raw_reading(env, R, self.tool) + noise
             w = Wrench()
             w.force.x, w.force.y, w.force.z, w.torque.x, w.torque.y, w.torque.z = v
             self.pub_w.publish(w)
@@ -83,16 +103,19 @@ class SupervisorFtSequence(unittest.TestCase):
         assert np.isclose(c * c - s * s, 0)
         self._publish(np.zeros(6), 100, R, rng)  # tare
         marks = []
-        for state, env in SEQUENCE:
+        sequence = task_signatures()
+        for state, env in sequence:
             with self.lock:
                 start = len(self.beliefs)
             self._publish(env, self.n, R, rng)
             rospy.sleep(0.2)
             with self.lock:
                 marks.append((state, self.beliefs[start:]))
+        # one belief per filter update: per sample, or per 1/filter_rate s of samples (500 Hz)
+        per_segment = self.n * self.filter_rate / 500.0 if self.filter_rate > 0 else self.n
         for state, beliefs in marks:
-            self.assertGreater(len(beliefs), self.n // 2, f"too few beliefs during {state}")
-            tail = beliefs[-self.n // 3 :]
+            self.assertGreater(len(beliefs), per_segment // 2, f"too few beliefs during {state}")
+            tail = beliefs[-max(2, len(beliefs) // 3) :]
             maps = {b.map_state for b in tail}
             self.assertEqual(maps, {state}, f"during {state} MAP was {maps}")
             for b in tail:
@@ -119,7 +142,7 @@ class SupervisorFtSequence(unittest.TestCase):
                 runs.append([m.controller, t, None])
         lasting = [r[0] for r in runs if r[2] is None or r[2] - r[1] >= 0.1]
         changes = [n for i, n in enumerate(lasting) if i == 0 or n != lasting[i - 1]]
-        self.assertEqual(changes, [CONTROLLERS[s] for s, _ in SEQUENCE], f"runs {runs}")
+        self.assertEqual(changes, [CONTROLLERS[s] for s in SEQUENCE_STATES], f"runs {runs}")
         self.assertEqual(seqs, sorted(seqs))
 
     def test_stale_wrench_gives_hold(self):
