@@ -29,14 +29,23 @@ CONTROLLERS = {
 }
 
 
-def task_signatures():
-    """(state, its FT model mean) for SEQUENCE_STATES, from the task file the node runs."""
+def task_signatures(states=SEQUENCE_STATES):
+    """(state, its FT model mean) for `states`, from the task file the node runs."""
     from online_behavior_selection.supervisor.params import resolve_task_file
     from online_behavior_selection.supervisor.task_spec import load_task
 
     task = load_task(resolve_task_file(rospy.get_param("/supervisor/task")))
     means = {state.name: state.ft_mean for state in task.states}
-    return [(name, means[name]) for name in SEQUENCE_STATES]
+    return [(name, means[name]) for name in states]
+
+
+def tool_load():
+    """(mass, centre of mass, sensor-to-tool offset) as the supervisor's parameters say."""
+    return (
+        float(rospy.get_param("/supervisor/tool_mass")),
+        np.asarray(rospy.get_param("/supervisor/tool_com"), float),
+        np.asarray(rospy.get_param("/supervisor/sensor_to_tool"), float),
+    )
 
 
 def raw_reading(env_at_tool, R, tool):
@@ -60,12 +69,7 @@ class SupervisorFtSequence(unittest.TestCase):
         self.pub_w = rospy.Publisher("/fts/fts_states", Wrench, queue_size=100)
         self.pub_p = rospy.Publisher("/wam/pose", PoseStamped, queue_size=10)
         self.n = rospy.get_param("~samples_per_state", 150)
-        # as the supervisor's parameters say (config/supervisor.yaml)
-        self.tool = (
-            float(rospy.get_param("/supervisor/tool_mass")),
-            np.asarray(rospy.get_param("/supervisor/tool_com"), float),
-            np.asarray(rospy.get_param("/supervisor/sensor_to_tool"), float),
-        )
+        self.tool = tool_load()
         self.filter_rate = float(rospy.get_param("/supervisor/filter_rate"))
         self.noise = rospy.get_param("~noise_std", 0.2)
         deadline = rospy.Time.now() + rospy.Duration(20)

@@ -13,11 +13,10 @@ from dynamic_reconfigure.client import Client as ReconfigureClient
 from geometry_msgs.msg import PoseStamped, Wrench
 from online_behavior_selection.msg import Belief, ControllerCommand
 from online_behavior_selection.srv import OperatorRequest, StateRequest
-from supervisor_ft_sequence import raw_reading
+from supervisor_ft_sequence import raw_reading, task_signatures, tool_load
 
 # tool along base x, x down (the quaternion published below)
 R_TOOL = np.array([[0, 0, -1], [0, 1, 0], [1, 0, 0]], float)
-SIGNATURES = {"free_space": [0, 0, 0, 0, 0, 0], "front_plate_contact": [0, 0, -5, 0, 0, 0]}
 CONTROLLERS = {"free_space": "ibvs_to_pregrasp", "front_plate_contact": "slide_down_to_handle"}
 
 
@@ -34,6 +33,9 @@ class SupervisorOperator(unittest.TestCase):
         cls.pub_w = rospy.Publisher("/fts/fts_states", Wrench, queue_size=100)
         cls.pub_p = rospy.Publisher("/wam/pose", PoseStamped, queue_size=10)
         cls.signature = "free_space"
+        # each state's FT model mean from the task file, with the supervisor's tool load
+        cls.signatures = dict(task_signatures(["free_space", "front_plate_contact"]))
+        cls.tool = tool_load()
         cls.streaming = True
         for name in ("pin_state", "release", "pause", "resume", "confirm"):
             rospy.wait_for_service(f"/supervisor/{name}", timeout=30)
@@ -64,8 +66,9 @@ class SupervisorOperator(unittest.TestCase):
         while cls.streaming and not rospy.is_shutdown():
             pose.header.stamp = rospy.Time.now()
             cls.pub_p.publish(pose)
-            env = SIGNATURES[cls.signature]
-            v = raw_reading(env, R_TOOL) + rng.normal(0, 0.2, 6) * [1, 1, 1, 0.1, 0.1, 0.1]
+            env = cls.signatures[cls.signature]
+            noise = rng.normal(0, 0.2, 6) * [1, 1, 1, 0.1, 0.1, 0.1]
+            v = raw_reading(env, R_TOOL, cls.tool) + noise
             w = Wrench()
             w.force.x, w.force.y, w.force.z, w.torque.x, w.torque.y, w.torque.z = v
             try:
