@@ -106,7 +106,17 @@ def _bound(text: str, inclusive: bool) -> Bound:
 
 
 def load(path: pathlib.Path = DECLARATION) -> list[Group]:
-    data = yaml.safe_load(path.read_text())
+    """The declaration's groups; a bad entry raises ValueError, one line naming the file."""
+    try:
+        return _load(yaml.safe_load(path.read_text()))
+    except (OSError, yaml.YAMLError, KeyError, TypeError, ValueError) as exc:
+        why = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+        if isinstance(exc, KeyError):
+            why = f"missing key {exc}"
+        raise ValueError(f"{path}: {why}") from None
+
+
+def _load(data) -> list[Group]:
     groups, keys = [], {}
     for g in data["groups"]:
         params = []
@@ -397,6 +407,14 @@ def main(argv: list[str] | None = None) -> int:
     page.add_argument("--write", action="store_true", help="write it into the page")
     page.add_argument("--check", action="store_true", help="fail if the page differs")
     args = parser.parse_args(argv)
+    try:
+        return _run(args)
+    except ValueError as exc:  # a bad declaration: one line, no traceback in the build log
+        print(f"controller_parameters: {exc}", file=sys.stderr)
+        return 2
+
+
+def _run(args) -> int:
     if args.command == "header":
         text = cpp_header()
         if not args.out.exists() or args.out.read_text() != text:  # no rebuild when unchanged
